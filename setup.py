@@ -1,0 +1,42 @@
+"""magsat_ros: ament_python layout, so `colcon build` + `ros2 run magsat_ros <node>` and `pip install` both work."""
+from glob import glob
+
+from setuptools import find_packages, setup
+
+PACKAGE = "magsat_ros"
+
+# Node executables: `ros2 run magsat_ros <name>` (colcon puts them in lib/magsat_ros) and `magsat-<name>` (pip).
+NODES = {
+    "plant": "magsat_ros.nodes.plant:main",
+    "ir_scanner": "magsat_ros.nodes.ir_scanner:main",
+    "gyro": "magsat_ros.nodes.gyro:main",
+    "fsw": "magsat_ros.nodes.fsw:main",
+    "ground": "magsat_ros.nodes.ground:main",
+    "recorder": "magsat_ros.nodes.recorder:main",
+    "replay": "magsat_ros.nodes.replay:main",
+}
+
+console_scripts = ["magsat = magsat_ros.cli.main:main"]
+console_scripts += [f"{name} = {target}" for name, target in NODES.items()]
+console_scripts += [f"magsat-{name.replace('_', '-')} = {target}" for name, target in NODES.items()]
+
+setup(
+    name=PACKAGE,
+    version="0.1.0",
+    packages=find_packages(exclude=["test", "test.*"]),
+    data_files=[
+        ("share/ament_index/resource_index/packages", ["resource/" + PACKAGE]),
+        ("share/" + PACKAGE, ["package.xml"]),
+        ("share/" + PACKAGE + "/config", glob("config/*.yaml")),
+    ],
+    package_data={PACKAGE: ["data/*"]},
+    include_package_data=True,
+    install_requires=["setuptools"],
+    zip_safe=True,
+    maintainer="magsat_ros developers",
+    maintainer_email="magsat-ros@example.org",
+    description="Magsat flight-software-in-the-loop emulator over ROS 2",
+    license="Apache-2.0",
+    tests_require=["pytest"],
+    entry_points={"console_scripts": console_scripts},
+)
