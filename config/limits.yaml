@@ -74,6 +74,21 @@ numbers:
   initial_roll_deg: [-90.0, 90.0]
   initial_pitch_deg: [-90.0, 90.0]
   initial_yaw_deg: [-180.0, 180.0]
+  atmosphere_superrotation_scale: [0.0, 3.0]
+  aero_force_cd_area_m2: [0.0, 50.0]
+  com_offset_x_m: [-0.5, 0.5]
+  com_offset_y_m: [-0.5, 0.5]
+  com_offset_z_m: [-0.5, 0.5]
+  aero_boom_linear_m2: [-1.0, 1.0]
+  aero_boom_root_offset_m: [-3.0, 3.0]
+  coil_gain_error_fraction: [-0.9, 0.9]
+  wheel_friction_coulomb_Nm: [0.0, 0.01]
+  srp_area_m2: [0.0, 50.0]
+  srp_reflectivity: [0.0, 1.0]
+  srp_cp_offset_x_m: [-2.0, 2.0]
+  srp_cp_offset_y_m: [-2.0, 2.0]
+  srp_cp_offset_z_m: [-2.0, 2.0]
+  solar_pressure_N_m2: [0.0, 1.0e-4]
 integers:
   seed: [0, 4294967295]
   dynamics_substeps: [1, 1000]
@@ -90,6 +105,7 @@ choices:
   atmosphere_rotation_model: [king_hele, corotating]
   magnetic_model: [igrf, dipole]
   fsw_mode: [mission, pitch_only, standby]
-booleans: [orbit_j2_enabled, orbit_drag_decay_enabled, coils_enabled]
+booleans: [orbit_j2_enabled, orbit_drag_decay_enabled, coils_enabled, gravity_gradient_enabled, aero_enabled,
+           magnetic_torque_enabled, srp_enabled]
 strings:
   epoch_utc: iso8601_utc

@@ -98,6 +98,28 @@
     rollyaw_pole_window_deg: 15.0           # *assumed*: |argument of latitude - 90/270| for Dec correction
     coils_enabled: true                     # ground command
     fsw_mode: "mission"                     # "mission" | "pitch_only" | "standby"; ground command
+    # ---------------------------------------------------------------- model switches and effect parameters
+    # The nominal values leave each effect off (or at its nominal law); the gap diagnoser's effect library
+    # (issue "Diagnose the sim-to-real gap") switches them on and fits them.
+    gravity_gradient_enabled: true          # torque switch (tests turn torques off for conservation checks)
+    aero_enabled: true                      # torque switch
+    magnetic_torque_enabled: true           # coil + residual dipole torque switch
+    atmosphere_superrotation_scale: 1.0     # Lambda = 1 + scale * (Lambda_KingHele(h) - 1); 1 = seed Eq. 1
+    aero_force_cd_area_m2: 2.52             # *derived*: Cd A/m 0.014 m^2/kg (ref) times 179.88 kg; drag along the wind
+    com_offset_x_m: 0.0                     # *assumed* 0: centre-of-mass offset from the aero reference point, body x
+    com_offset_y_m: 0.0                     # *assumed* 0
+    com_offset_z_m: 0.0                     # *assumed* 0
+    aero_boom_linear_m2: 0.0                # seed Eq. 5 linear boom term (N~_L L), yaw component; 0 in the seed model
+    aero_boom_root_offset_m: 0.0            # *assumed* 0: effective boom length = L + offset (root shadowing)
+    coil_gain_error_fraction: 0.0           # *assumed* 0: delivered dipole = commanded * (1 + error)
+    wheel_friction_coulomb_Nm: 0.0          # *assumed* 0
+    srp_enabled: false                      # solar radiation pressure torque (cannonball-plus-offset model)
+    srp_area_m2: 3.0                        # *assumed*: sunlit projected area, body + panels
+    srp_reflectivity: 0.3                   # *assumed*
+    srp_cp_offset_x_m: 0.0                  # *assumed*: centre of pressure minus centre of mass, body frame
+    srp_cp_offset_y_m: 0.0                  # *assumed*
+    srp_cp_offset_z_m: 0.1                  # *assumed*
+    solar_pressure_N_m2: 4.56e-6            # IERS / Vallado: solar flux 1361 W/m^2 over c
     # ---------------------------------------------------------------- simulation and graph
     seed: 0                                 # master random seed
     dynamics_substeps: 1                    # RK4 substeps per control period

@@ -1,0 +1,38 @@
+"""`magsat bench TARGET [--json]`: benchmarks that print their figure (never timed tests).
+
+Targets map to functions ``f(args) -> (report: dict, text: str)`` in the layer they measure.
+"""
+from __future__ import annotations
+
+import argparse
+import importlib
+
+from ..core.errors import MagsatError
+from .main import emit
+
+TARGETS = {
+    "core": ("magsat_ros.sim.bench", "bench_core", "closed-loop headless control steps per wall second"),
+    "ros": ("magsat_ros.nodes.bench", "bench_ros", "lockstep control cycles per wall second, full graph"),
+    "bag": ("magsat_ros.bag.bench", "bench_bag", "recorder sustained messages per second, zero loss"),
+    "diagnose": ("magsat_ros.diagnosis.bench", "bench_diagnose", "seconds to diagnose a 5-day bag"),
+}
+
+
+def run(args: argparse.Namespace) -> int:
+    module, func, _ = TARGETS[args.target]
+    try:
+        fn = getattr(importlib.import_module(module), func)
+    except (ImportError, AttributeError) as exc:
+        raise MagsatError(f"benchmark {args.target!r} is not available in this build ({exc})") from None
+    report, text = fn(args)
+    emit(report, args.json, text)
+    return 0
+
+
+def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
+    p = sub.add_parser("bench", help="run a benchmark and print its figure",
+                       description="; ".join(f"{k}: {v[2]}" for k, v in TARGETS.items()))
+    p.add_argument("target", choices=sorted(TARGETS), help="what to measure")
+    p.add_argument("--json", action="store_true", help="print the report as JSON")
+    p.add_argument("--quick", action="store_true", help="a shorter run (for smoke checks)")
+    p.set_defaults(func=run)
