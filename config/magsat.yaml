@@ -49,9 +49,9 @@
     atmosphere_density_scale: 1.0           # multiplier on density, 1 = nominal
     atmosphere_rotation_model: "king_hele"  # "king_hele" (seed Eq. 1) or "corotating" (Lambda = 1)
     # King-Hele rotation, rev/day = c0 + c1 h[km], three pieces (seed Eq. 1)
-    king_hele_breaks_km: [367.0, 413.0, 560.0]
-    king_hele_c0_rev_day: [0.8311, 4.5713, 2.2617]
-    king_hele_c1_rev_day_km: [0.0015, -0.0087, -0.0031]
+    king_hele_breaks_km: [367.0, 413.0, 560.0]        # seed Eq. 1: upper altitude of each piece
+    king_hele_c0_rev_day: [0.8311, 4.5713, 2.2617]     # seed Eq. 1
+    king_hele_c1_rev_day_km: [0.0015, -0.0087, -0.0031]  # seed Eq. 1
     # ---------------------------------------------------------------- orbit (epoch elements, mean)
     epoch_utc: "1979-10-30T14:16:00"        # launch, Scout G-1 (public launch records)
     orbit_perigee_altitude_km: 350.0        # seed
