@@ -89,9 +89,17 @@ numbers:
   srp_cp_offset_y_m: [-2.0, 2.0]
   srp_cp_offset_z_m: [-2.0, 2.0]
   solar_pressure_N_m2: [0.0, 1.0e-4]
+  # bags (issue 4)
+  bag_flush_period_s: [0.01, 3600.0]
+  bag_discovery_period_s: [0.01, 60.0]
+  bag_replay_match_timeout_s: [0.1, 600.0]
+  bag_substitute_tolerance: [0.0, 1.0e+6]
 integers:
   seed: [0, 4294967295]
   dynamics_substeps: [1, 1000]
+  # bags (issue 4)
+  bag_chunk_size_bytes: [1024, 1073741824]
+  bag_subscription_depth: [1, 100000]
 arrays:
   aero_N0_m3: [3, -10.0, 10.0]
   aero_NL_m: [3, -1.0, 1.0]
