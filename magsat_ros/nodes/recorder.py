@@ -1,0 +1,342 @@
+"""`recorder` node: records every topic of the graph, any type, into a rosbag2 MCAP bag (see bag/writer.py).
+
+``ros2 run magsat_ros recorder BAG`` / ``magsat-recorder BAG [--topics RE] [--exclude RE] [--clock sim|wall]``
+
+* Discovery: every ``bag_discovery_period_s`` the node lists the graph's topics and subscribes to each new one
+  that has a publisher (late joiners included; hidden topics, a path component starting with ``_``, are
+  skipped as rosbag2 does). Subscriptions are raw (``raw=True``): the CDR bytes go to the bag untouched, never
+  deserialized. Only ``/clock`` is decoded, to know the simulation time.
+* QoS: the subscription adapts to the publishers' offered QoS (``get_publishers_info_by_topic``): reliable only
+  if every publisher is reliable, transient-local only if every publisher is, KEEP_LAST depth
+  ``bag_subscription_depth``. The offered profiles go to the bag (rosbag2's ``offered_qos_profiles``).
+* Times: MCAP ``log_time`` = simulation time of the latest ``/clock`` message received (``--clock sim``,
+  default; 0 until the first ``/clock``) or the wall receive time (``--clock wall``); ``publish_time`` = the
+  middleware's wall-clock receive time (ns since the Unix epoch); ``sequence`` = the publisher's
+  sequence number (mod 2**32).
+* Counters, per topic: ``received`` (taken from the middleware), ``written`` (appended to the bag),
+  ``lost_seq_gaps`` (gaps in the publisher sequence numbers after the first message, counted only while the
+  topic has a single publisher, since the sequence is per publisher), ``missed_before_subscribe`` (first
+  sequence number - 1: published before the recorder matched), ``lost_rmw_events`` (the middleware's
+  message-lost events). ``lost = max(lost_seq_gaps, lost_rmw_events)``. They are stored in the bag
+  (metadata.yaml ``custom_data['magsat_recorder']`` as JSON and an MCAP metadata record of that name).
+* Shutdown: SIGINT or SIGTERM finalizes the bag (last chunk, summary, metadata.yaml). After SIGKILL the bag
+  loses at most the chunk being filled (chunks close at ``bag_chunk_size_bytes`` or every ``bag_flush_period_s``).
+* Readiness: after the first discovery pass it prints ``recorder ready`` on stdout (the launcher waits for it).
+
+Throughput: the subscription callback drains its queue with ``take_message`` before returning, so the
+executor's per-wait overhead is paid once per burst, not once per message (``magsat bench bag``).
+"""
+from __future__ import annotations
+
+import argparse
+import importlib
+import json
+import re
+import signal
+import sys
+import time
+from dataclasses import asdict, dataclass
+from pathlib import Path
+from typing import Any, Sequence
+
+import rclpy
+from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+from rclpy.node import Node
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+from rclpy.serialization import deserialize_message
+from rclpy.signals import SignalHandlerOptions
+
+from ..bag.errors import BagError, BagExistsError, BagTypeError
+from ..bag.writer import BagWriter, TopicInfo
+from ..core.errors import MagsatError
+from ..core.params import Params, load_params
+
+__all__ = ["Recorder", "TopicCounters", "main", "build_parser", "qos_to_dict", "message_class"]
+
+STATS_KEY = "magsat_recorder"
+
+
+def message_class(type_name: str) -> Any:
+    """Python class of ``pkg/msg/Name`` (raises BagTypeError if the interface package is not importable)."""
+    try:
+        pkg, kind, name = type_name.split("/")
+        return getattr(importlib.import_module(f"{pkg}.{kind}"), name)
+    except (ValueError, ImportError, AttributeError):
+        raise BagTypeError(f"message type {type_name!r} is not importable (install its interface package)") from None
+
+
+def _duration_dict(d: Any) -> dict[str, int]:
+    ns = int(getattr(d, "nanoseconds", 0))
+    sec, nsec = divmod(ns, 1_000_000_000)
+    return {"sec": sec, "nsec": nsec}
+
+
+def qos_to_dict(q: QoSProfile) -> dict[str, Any]:
+    """rosbag2 (metadata v9) form of one offered QoS profile."""
+    return {
+        "history": q.history.name.lower(),
+        "depth": int(q.depth),
+        "reliability": q.reliability.name.lower(),
+        "durability": q.durability.name.lower(),
+        "deadline": _duration_dict(q.deadline),
+        "lifespan": _duration_dict(q.lifespan),
+        "liveliness": q.liveliness.name.lower(),
+        "liveliness_lease_duration": _duration_dict(q.liveliness_lease_duration),
+        "avoid_ros_namespace_conventions": bool(q.avoid_ros_namespace_conventions),
+    }
+
+
+@dataclass
+class TopicCounters:
+    """Per-topic counters (see the module docstring for what each one measures)."""
+
+    type: str
+    publishers: int = 0
+    received: int = 0
+    written: int = 0
+    lost_seq_gaps: int = 0
+    missed_before_subscribe: int = 0
+    lost_rmw_events: int = 0
+    seq_checked: bool = True     # False once the topic had more than one publisher
+    first_seq: int = -1
+    last_seq: int = -1
+
+    @property
+    def lost(self) -> int:
+        return max(self.lost_seq_gaps, self.lost_rmw_events)
+
+
+class Recorder(Node):
+    """Records the graph's topics into ``bag_path`` (thin: discovery + raw takes; the bag is bag/writer.py)."""
+
+    def __init__(self, bag_path: str, params: Params, *, include: str | None = None, exclude: str | None = None,
+                 clock: str = "sim", node_name: str = "recorder") -> None:
+        super().__init__(node_name)
+        if clock not in ("sim", "wall"):
+            raise MagsatError(f"--clock {clock!r}: choose sim or wall")
+        self.params = params
+        self.clock_mode = clock
+        self.include = re.compile(include) if include else None
+        self.exclude = re.compile(exclude) if exclude else None
+        self.writer = BagWriter(bag_path, chunk_size_bytes=int(params["bag_chunk_size_bytes"]))
+        self.depth = int(params["bag_subscription_depth"])
+        self.counters: dict[str, TopicCounters] = {}
+        self._topics: dict[str, TopicInfo] = {}
+        self._subs: dict[str, Any] = {}
+        self._skipped: dict[str, str] = {}
+        self.sim_time_ns = 0
+        self._clock_cls: Any = None
+        self._last_flush = time.monotonic()
+        self._last_discovery = 0.0
+
+    # ------------------------------------------------------------------ discovery
+    def _wanted(self, name: str) -> bool:
+        if any(part.startswith("_") for part in name.split("/") if part):
+            return False
+        if self.include is not None and not self.include.search(name):
+            return False
+        if self.exclude is not None and self.exclude.search(name):
+            return False
+        return True
+
+    def discover(self) -> int:
+        """Subscribe to every new wanted topic that has a publisher; refresh publisher counts. Returns #new."""
+        new = 0
+        for name, types in self.get_topic_names_and_types():
+            if name in self._subs:
+                c = self.counters[name]
+                n = self.count_publishers(name)
+                c.publishers = max(c.publishers, n)
+                if n > 1:
+                    c.seq_checked = False
+                continue
+            if name in self._skipped or not self._wanted(name):
+                continue
+            infos = self.get_publishers_info_by_topic(name)
+            if not infos:
+                continue
+            type_name = types[0]
+            try:
+                self._subscribe(name, type_name, infos)
+                new += 1
+            except BagError as exc:
+                self._skipped[name] = str(exc)
+                self.get_logger().warning(f"not recording {name}: {exc}")
+        return new
+
+    def _subscribe(self, name: str, type_name: str, infos: Sequence[Any]) -> None:
+        cls = message_class(type_name)
+        offered = [i.qos_profile for i in infos if i.topic_type == type_name] or [infos[0].qos_profile]
+        reliable = all(q.reliability == ReliabilityPolicy.RELIABLE for q in offered)
+        transient = all(q.durability == DurabilityPolicy.TRANSIENT_LOCAL for q in offered)
+        qos = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=self.depth,
+                         reliability=ReliabilityPolicy.RELIABLE if reliable else ReliabilityPolicy.BEST_EFFORT,
+                         durability=DurabilityPolicy.TRANSIENT_LOCAL if transient else DurabilityPolicy.VOLATILE)
+        type_hash = ""
+        try:
+            th = infos[0].topic_type_hash
+            type_hash = th if isinstance(th, str) else str(th)
+            if not type_hash.startswith("RIHS01_"):
+                type_hash = ""
+        except AttributeError:
+            pass
+        info = self.writer.add_topic(name, type_name, qos_profiles=[qos_to_dict(q) for q in offered],
+                                     type_hash=type_hash)
+        counters = TopicCounters(type=type_name, publishers=len(infos), seq_checked=len(infos) == 1)
+        self.counters[name] = counters
+        self._topics[name] = info
+        is_clock = name == "/clock" and type_name == "rosgraph_msgs/msg/Clock"
+        if is_clock:
+            self._clock_cls = cls
+        from rclpy.event_handler import SubscriptionEventCallbacks
+
+        def lost(ev: Any, c: TopicCounters = counters) -> None:
+            c.lost_rmw_events += int(ev.total_count_change)
+
+        holder: dict[str, Any] = {}
+        cb = self._make_callback(name, info, counters, cls, is_clock, holder)
+        try:
+            sub = self.create_subscription(cls, name, cb, qos, raw=True,
+                                           event_callbacks=SubscriptionEventCallbacks(message_lost=lost))
+        except Exception:  # noqa: BLE001 - an rmw without message-lost events
+            sub = self.create_subscription(cls, name, cb, qos, raw=True)
+        holder["sub"] = sub
+        self._subs[name] = sub
+        self.get_logger().info(f"recording {name} [{type_name}] "
+                               f"{'reliable' if reliable else 'best_effort'}{' transient_local' if transient else ''}")
+
+    def _make_callback(self, name: str, info: TopicInfo, c: TopicCounters, cls: Any, is_clock: bool,
+                       holder: dict[str, Any]) -> Any:
+        write = self.writer.write
+        sim = self.clock_mode == "sim"
+
+        def one(data: bytes, mi: dict[str, Any]) -> None:
+            c.received += 1
+            seq = mi.get("publication_sequence_number") or 0
+            if seq:
+                if c.first_seq < 0:
+                    c.first_seq = seq
+                    c.missed_before_subscribe = seq - 1
+                elif c.seq_checked and seq > c.last_seq + 1:
+                    c.lost_seq_gaps += seq - c.last_seq - 1
+                c.last_seq = seq
+            recv = int(mi.get("received_timestamp") or time.time_ns())
+            if is_clock:
+                m = deserialize_message(data, cls)
+                self.sim_time_ns = int(m.clock.sec) * 1_000_000_000 + int(m.clock.nanosec)
+            write(info, self.sim_time_ns if sim else recv, data, recv, seq)
+            c.written += 1
+
+        def callback(data: bytes, mi: dict[str, Any]) -> None:
+            one(data, mi)
+            sub = holder.get("sub")
+            if sub is None:
+                return
+            with sub.handle:
+                take = sub.handle.take_message
+                for _ in range(100_000):      # drain the queue (bounded so discovery and flushes still run)
+                    r = take(cls, True)
+                    if r is None:
+                        break
+                    one(r[0], r[1])
+
+        return callback
+
+    # ------------------------------------------------------------------ housekeeping
+    def stats(self) -> dict[str, Any]:
+        topics = {}
+        for name, c in self.counters.items():
+            d = asdict(c)
+            d.pop("first_seq")
+            d.pop("last_seq")
+            d["lost"] = c.lost
+            topics[name] = d
+        return {"clock": self.clock_mode, "topics": topics, "skipped": dict(self._skipped),
+                "received": sum(c.received for c in self.counters.values()),
+                "written": sum(c.written for c in self.counters.values()),
+                "lost": sum(c.lost for c in self.counters.values())}
+
+    def periodic(self) -> None:
+        now = time.monotonic()
+        if now - self._last_discovery >= float(self.params["bag_discovery_period_s"]):
+            self._last_discovery = now
+            self.discover()
+        if now - self._last_flush >= float(self.params["bag_flush_period_s"]):
+            self._last_flush = now
+            self.writer.flush(fsync=True)
+            self.writer.custom_data[STATS_KEY] = json.dumps(self.stats(), sort_keys=True)
+            self.writer.write_metadata_yaml()
+
+    def finalize(self) -> dict[str, Any]:
+        """Close the bag with the final counters; returns them."""
+        st = self.stats()
+        self.writer.custom_data[STATS_KEY] = json.dumps(st, sort_keys=True)
+        self.writer.close()
+        return st
+
+
+def build_parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(prog="recorder", description="record every topic into a rosbag2 MCAP bag")
+    p.add_argument("bag", help="output bag directory (must not exist)")
+    p.add_argument("--topics", default=None, help="record only topics matching this regular expression")
+    p.add_argument("--exclude", default=None, help="do not record topics matching this regular expression")
+    p.add_argument("--clock", choices=["sim", "wall"], default="sim",
+                   help="log time: simulation time from /clock (default) or wall receive time")
+    p.add_argument("--params", default=None, help="parameter file (default config/magsat.yaml)")
+    p.add_argument("--duration", type=float, default=0.0, help="stop after this many wall seconds (0 = until signal)")
+    p.add_argument("--max-messages", type=int, default=0, help="stop after this many messages (0 = no limit)")
+    p.add_argument("--stats-json", action="store_true", help="print the final counters as JSON on stdout")
+    return p
+
+
+def run(argv: Sequence[str] | None = None) -> int:
+    args, _ros_args = build_parser().parse_known_args(argv)
+    params = load_params(args.params)
+    if Path(args.bag).exists():
+        raise BagExistsError(f"{args.bag} exists already, not overwriting")
+    stop = {"flag": False}
+
+    def on_signal(signum: int, _frame: Any) -> None:
+        stop["flag"] = True
+
+    rclpy.init(args=None, signal_handler_options=SignalHandlerOptions.NO)
+    signal.signal(signal.SIGINT, on_signal)
+    signal.signal(signal.SIGTERM, on_signal)
+    node = Recorder(args.bag, params, include=args.topics, exclude=args.exclude, clock=args.clock)
+    executor = SingleThreadedExecutor()
+    executor.add_node(node)
+    t_end = time.monotonic() + args.duration if args.duration > 0 else float("inf")
+    try:
+        node.discover()
+        print("recorder ready", flush=True)
+        while not stop["flag"] and time.monotonic() < t_end:
+            executor.spin_once(timeout_sec=0.02)
+            node.periodic()
+            if args.max_messages and node.writer.message_count >= args.max_messages:
+                break
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    finally:
+        st = node.finalize()
+        executor.remove_node(node)
+        node.destroy_node()
+        if rclpy.ok():
+            rclpy.shutdown()
+    if args.stats_json:
+        print(json.dumps(st, sort_keys=True), flush=True)
+    else:
+        print(f"recorder: {st['written']} messages on {len(st['topics'])} topics written to {args.bag}, "
+              f"lost {st['lost']}", file=sys.stderr, flush=True)
+    return 0
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    try:
+        return run(argv if argv is not None else sys.argv[1:])
+    except MagsatError as exc:
+        sys.stderr.write(f"recorder: {exc}\n")
+        return 2
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
