@@ -94,12 +94,19 @@ numbers:
   bag_discovery_period_s: [0.01, 60.0]
   bag_replay_match_timeout_s: [0.1, 600.0]
   bag_substitute_tolerance: [0.0, 1.0e+6]
+  # paper engineer
+  paper_rollyaw_orbit_period_min: [80.0, 120.0]
+  paper_wheel_momentum_ref_Nms: [0.1, 20.0]
+  paper_trace_days: [0.05, 30.0]
+  paper_jacobian_step: [1.0e-9, 1.0e-3]
 integers:
   seed: [0, 4294967295]
   dynamics_substeps: [1, 1000]
   # bags (issue 4)
   bag_chunk_size_bytes: [1024, 1073741824]
   bag_subscription_depth: [1, 100000]
+  # paper engineer
+  paper_sim_record_every: [1, 3600]
 arrays:
   aero_N0_m3: [3, -10.0, 10.0]
   aero_NL_m: [3, -1.0, 1.0]
@@ -107,6 +114,9 @@ arrays:
   king_hele_breaks_km: [3, 0.0, 3000.0]
   king_hele_c0_rev_day: [3, -10.0, 10.0]
   king_hele_c1_rev_day_km: [3, -1.0, 1.0]
+  # paper engineer
+  paper_Ixz_sweep_kg_m2: [5, -10.0, 10.0]
+  paper_trace_boom_offsets_m: [4, -12.0, 12.0]
 choices:
   aero_model: [coefficient, panel]
   atmosphere_density_model: [exponential, nrlmsis]

@@ -134,3 +134,11 @@
     bag_subscription_depth: 1000            # KEEP_LAST depth of each recording subscription (absorbs bursts)
     bag_replay_match_timeout_s: 5.0         # replay waits this long for subscribers/fsw before giving up
     bag_substitute_tolerance: 1.0e-9        # |live - recorded| above this (in the channel's unit) is a divergence
+    # ---------------------------------------------------------------- paper reproduction (owner: paper; `magsat paper`)
+    paper_rollyaw_orbit_period_min: 92.26   # seed: orbit period used for the roll-yaw analysis (Eq. 26)
+    paper_wheel_momentum_ref_Nms: 3.0       # ref: wheel momentum 3.0 N m s (the configured wheel gives J_w x 1500 rpm)
+    paper_Ixz_sweep_kg_m2: [-2.0, -1.0, -0.5, 0.0, 1.0]  # ref: Ixz unknown, sweep -2..+2 (Fig. 6 family)
+    paper_trace_days: 5.0                   # seed Figs. 10-11: five days
+    paper_trace_boom_offsets_m: [0.0, 0.09, 1.3, 1.8]  # seed Figs. 8-11: trim, +9 cm, +1.3 m, +1.8 m
+    paper_jacobian_step: 1.0e-6             # relative central-difference step, numerical linearization
+    paper_sim_record_every: 30              # record every N control steps in the paper's simulations
