@@ -87,7 +87,8 @@ class BagWriter:
     """Write a rosbag2 MCAP bag. Refuses an existing path. Use as a context manager or call close()."""
 
     def __init__(self, path: str | os.PathLike[str], *, chunk_size_bytes: int = 1 << 20,
-                 compression: str = "zstd", custom_data: Mapping[str, str] | None = None) -> None:
+                 compression: str = "zstd", custom_data: Mapping[str, str] | None = None,
+                 mcap_name: str | None = None) -> None:
         self.path = Path(path)
         if self.path.exists():
             raise BagExistsError(f"{self.path} exists already, not overwriting")
@@ -95,7 +96,7 @@ class BagWriter:
             self.path.mkdir(parents=True)
         except OSError as exc:
             raise BagError(f"cannot create bag directory {self.path}: {exc.strerror}") from None
-        self.mcap_name = f"{self.path.name}_0.mcap"
+        self.mcap_name = mcap_name or f"{self.path.name}_0.mcap"
         self._file = _DirectFile(self.path / self.mcap_name)
         comp = {"zstd": CompressionType.ZSTD, "lz4": CompressionType.LZ4, "none": CompressionType.NONE}
         if compression not in comp:
@@ -184,6 +185,8 @@ class BagWriter:
         self._mcap.flush()
         info = self.metadata()["rosbag2_bagfile_information"]
         self._mcap.add_metadata("rosbag2", {"serialized_metadata": yaml.safe_dump(info, sort_keys=False)})
+        for key, value in self.custom_data.items():   # e.g. the recorder's counters, also in metadata.yaml
+            self._mcap.add_metadata(key, {"value": value})
         self._mcap.finish()
         self._file.fsync()
         self._file.close()

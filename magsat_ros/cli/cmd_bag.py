@@ -1,0 +1,69 @@
+"""`magsat bag info|export|repair`: bag tools (logic in magsat_ros.bag; argparse only here)."""
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+from .main import emit
+
+__all__ = ["register"]
+
+
+def _info(args: argparse.Namespace) -> int:
+    from ..bag.info import bag_info, format_info
+
+    info = bag_info(args.bag, digest=args.digest)
+    emit(info, args.json, format_info(info))
+    return 0
+
+
+def _export(args: argparse.Namespace) -> int:
+    from ..bag.export import export_csv
+    from ..bag.reader import BagReader
+
+    reader = BagReader(args.bag)
+    if reader.truncated:
+        sys.stderr.write(f"magsat bag: warning: {args.bag} is truncated; exporting its readable part\n")
+    topics = [t for chunk in (args.topics or []) for t in chunk.split(",") if t] or None
+    out = args.output or str(Path(args.bag).with_name(Path(args.bag).name + "_csv"))
+    files = export_csv(reader, topics, out, args.format)
+    emit({"files": files}, args.json, "\n".join(files))
+    return 0
+
+
+def _repair(args: argparse.Namespace) -> int:
+    from ..bag.repair import repair_bag
+
+    report = repair_bag(args.bag, args.output)
+    text = (f"repaired {report['source']} -> {report['output']}: {report['messages']} messages kept"
+            + (f", {report['unreadable_tail_bytes']} B unreadable tail dropped" if report["was_truncated"] else
+               " (the bag was complete)"))
+    emit(report, args.json, text)
+    return 0
+
+
+def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
+    p = sub.add_parser("bag", help="inspect, export and repair rosbag2 MCAP bags")
+    bsub = p.add_subparsers(dest="bag_command", metavar="BAGCOMMAND", parser_class=type(p))
+    bsub.required = True
+
+    pi = bsub.add_parser("info", help="topics, types, counts, rates, duration, loss counters")
+    pi.add_argument("bag", help="bag directory or .mcap file")
+    pi.add_argument("--json", action="store_true", help="print the report as JSON")
+    pi.add_argument("--digest", action="store_true", help="add a SHA-256 of all payloads, in order, per topic")
+    pi.set_defaults(func=_info)
+
+    pe = bsub.add_parser("export", help="export topics to CSV (one file per topic)")
+    pe.add_argument("bag", help="bag directory or .mcap file")
+    pe.add_argument("--topics", nargs="+", default=None, help="topics to export (default: all)")
+    pe.add_argument("--format", default="csv", help="output format (csv)")
+    pe.add_argument("-o", "--output", default=None, help="output directory (default: BAG_csv)")
+    pe.add_argument("--json", action="store_true", help="print the list of files as JSON")
+    pe.set_defaults(func=_export)
+
+    pr = bsub.add_parser("repair", help="rewrite a damaged (killed) bag whole, with index and metadata.yaml")
+    pr.add_argument("bag", help="bag directory or .mcap file")
+    pr.add_argument("-o", "--output", default=None, help="write the repaired bag here (default: in place)")
+    pr.add_argument("--json", action="store_true", help="print the report as JSON")
+    pr.set_defaults(func=_repair)
