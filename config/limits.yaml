@@ -89,6 +89,15 @@ numbers:
   srp_cp_offset_y_m: [-2.0, 2.0]
   srp_cp_offset_z_m: [-2.0, 2.0]
   solar_pressure_N_m2: [0.0, 1.0e-4]
+  # env engineer
+  orbit_reentry_altitude_km: [80.0, 300.0]
+  earth_flattening: [0.0, 0.01]
+  atmosphere_nrlmsis_table_step_s: [0.1, 600.0]
+  aero_panel_chord_m: [0.01, 5.0]
+  aero_panel_centre_x_m: [-5.0, 5.0]
+  aero_mag_boom_diameter_m: [0.001, 0.5]
+  aero_mag_platform_size_m: [0.0, 2.0]
+  aero_fit_max_angle_deg: [0.1, 30.0]
   # bags (issue 4)
   bag_flush_period_s: [0.01, 3600.0]
   bag_discovery_period_s: [0.01, 60.0]
@@ -114,6 +123,11 @@ arrays:
   king_hele_breaks_km: [3, 0.0, 3000.0]
   king_hele_c0_rev_day: [3, -10.0, 10.0]
   king_hele_c1_rev_day_km: [3, -1.0, 1.0]
+  # env engineer
+  aero_body_size_m: [3, 0.01, 10.0]
+  aero_body_centre_m: [3, -5.0, 5.0]
+  aero_trim_boom_root_m: [3, -5.0, 5.0]
+  aero_fit_boom_lengths_m: [5, 0.0, 12.0]
   # paper engineer
   paper_Ixz_sweep_kg_m2: [5, -10.0, 10.0]
   paper_trace_boom_offsets_m: [4, -12.0, 12.0]

@@ -134,6 +134,23 @@
     bag_subscription_depth: 1000            # KEEP_LAST depth of each recording subscription (absorbs bursts)
     bag_replay_match_timeout_s: 5.0         # replay waits this long for subscribers/fsw before giving up
     bag_substitute_tolerance: 1.0e-9        # |live - recorded| above this (in the channel's unit) is a divergence
+    # ---------------------------------------------------------------- env engineer: orbit, atmosphere, panel aerodynamics
+    # (owner: env). Panel geometry for the free-molecular model (seed Eq. 3); the seed gives only the height
+    # 1.55 m and the 3.4 m panel tip-to-tip span, everything else is *assumed*.
+    orbit_reentry_altitude_km: 150.0        # *assumed*: mission replay stops when mean altitude a - R_e falls here
+    earth_flattening: 0.0033528106647474805 # WGS-84 (1/298.257223563); geodetic altitude for NRLMSIS
+    atmosphere_nrlmsis_table_step_s: 10.0   # *assumed*: NRLMSIS tabulation step (log-density spline between)
+    aero_body_size_m: [1.55, 0.77, 0.77]    # x: seed height 1.55 m taken along roll (boom axis, *assumed*); y, z *assumed*
+    aero_body_centre_m: [0.0, 0.0, 0.0]     # *assumed*: body box centre minus centre of mass, body frame
+    aero_panel_chord_m: 0.5                 # *assumed*: solar panel extent along x
+    aero_panel_centre_x_m: 0.0              # *assumed*: panels' centre x minus centre of mass x
+    # four flat panels (two-sided) as fins from the body's +-y and +-z faces, edge-on to the flow at zero attitude
+    # (*assumed* layout); span of each = (panel_tip_to_tip_m - body side) / 2
+    aero_mag_boom_diameter_m: 0.05          # *assumed*: magnetometer boom (trails along -x from the body's -x face)
+    aero_mag_platform_size_m: 0.3           # *assumed*: cube edge of the magnetometer platform at the boom tip
+    aero_trim_boom_root_m: [0.0, -0.385, 0.0]  # *assumed*: trim boom root on the body's -y face (along -y)
+    aero_fit_max_angle_deg: 5.0             # fit of N0, N_L, N_J: attitude grid within +- this (small angles)
+    aero_fit_boom_lengths_m: [0.0, 3.0, 6.0, 9.0, 12.0]  # fit boom lengths (0..12 m, seed range)
     # ---------------------------------------------------------------- paper reproduction (owner: paper; `magsat paper`)
     paper_rollyaw_orbit_period_min: 92.26   # seed: orbit period used for the roll-yaw analysis (Eq. 26)
     paper_wheel_momentum_ref_Nms: 3.0       # ref: wheel momentum 3.0 N m s (the configured wheel gives J_w x 1500 rpm)
