@@ -108,6 +108,7 @@ numbers:
   paper_wheel_momentum_ref_Nms: [0.1, 20.0]
   paper_trace_days: [0.05, 30.0]
   paper_jacobian_step: [1.0e-9, 1.0e-3]
+  paper_Ixz_figures_kg_m2: [-10.0, 10.0]
 integers:
   seed: [0, 4294967295]
   dynamics_substeps: [1, 1000]
@@ -141,3 +142,4 @@ booleans: [orbit_j2_enabled, orbit_drag_decay_enabled, coils_enabled, gravity_gr
            magnetic_torque_enabled, srp_enabled]
 strings:
   epoch_utc: iso8601_utc
+  paper_reentry_utc: iso8601_utc

@@ -159,3 +159,7 @@
     paper_trace_boom_offsets_m: [0.0, 0.09, 1.3, 1.8]  # seed Figs. 8-11: trim, +9 cm, +1.3 m, +1.8 m
     paper_jacobian_step: 1.0e-6             # relative central-difference step, numerical linearization
     paper_sim_record_every: 30              # record every N control steps in the paper's simulations
+    paper_reentry_utc: "1980-06-11T07:20:00"  # ref: reentry 1980-06-11 ~07:20 UT (EOS 61(30) 1980); the mission replay's
+                                            # Cd A/m is calibrated to it for Fig. 6 and the singularity date
+    paper_Ixz_figures_kg_m2: -1.0           # *assumed*, inside the ref's -2..+2 sweep: any Ixz < -0.79 kg m^2 gives the
+                                            # seed's Fig. 6 signs (theta_e > 0 before May 1980, < 0 after)
