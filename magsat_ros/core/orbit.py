@@ -110,17 +110,18 @@ def solve_kepler(M: Any, e: Any) -> np.ndarray:
 
 @njit(cache=True)
 def true_anomaly(E: float, e: float) -> float:
-    """True anomaly from eccentric anomaly (Vallado (2-14)), same revolution count as E."""
-    return 2.0 * math.atan2(math.sqrt(1.0 + e) * math.sin(0.5 * E), math.sqrt(1.0 - e) * math.cos(0.5 * E)) \
-        + 2.0 * math.pi * math.floor((E + math.pi) / (2.0 * math.pi))
+    """True anomaly from eccentric anomaly, same revolution count as E: f = E + 2 atan2(b sin E, 1 - b cos E),
+    b = e / (1 + sqrt(1 - e^2)) (Broucke & Cefola 1973; equivalent to Vallado (2-14) modulo 2 pi)."""
+    b = e / (1.0 + math.sqrt(1.0 - e * e))
+    return E + 2.0 * math.atan2(b * math.sin(E), 1.0 - b * math.cos(E))
 
 
 def true_anomaly_exact(M: Any, e: Any) -> np.ndarray:
     """Exact true anomaly from the mean anomaly (Kepler solve), vectorised."""
     E = solve_kepler(M, e)
     eb = np.broadcast_to(np.asarray(e, dtype=np.float64), E.shape)
-    return 2.0 * np.arctan2(np.sqrt(1.0 + eb) * np.sin(0.5 * E), np.sqrt(1.0 - eb) * np.cos(0.5 * E)) \
-        + _TWO_PI * np.floor((E + math.pi) / _TWO_PI)
+    b = eb / (1.0 + np.sqrt(1.0 - eb * eb))
+    return E + 2.0 * np.arctan2(b * np.sin(E), 1.0 - b * np.cos(E))
 
 
 def true_anomaly_eq18(M: Any, e: Any) -> np.ndarray:
@@ -186,8 +187,7 @@ def elements_to_rv(a: float, e: float, i: float, raan: float, argp: float, M: fl
     v[0] = Px * vxp + Qx * vyp + raan_dot * (-r[1]) + argp_dot * (Wy * r[2] - Wz * r[1])
     v[1] = Py * vxp + Qy * vyp + raan_dot * r[0] + argp_dot * (Wz * r[0] - Wx * r[2])
     v[2] = Pz * vxp + Qz * vyp + argp_dot * (Wx * r[1] - Wy * r[0])
-    f = 2.0 * math.atan2(math.sqrt(1.0 + e) * math.sin(0.5 * E), math.sqrt(1.0 - e) * math.cos(0.5 * E))
-    return r, v, f
+    return r, v, true_anomaly(E, e)
 
 
 @njit(cache=True)
