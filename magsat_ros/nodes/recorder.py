@@ -51,7 +51,7 @@ from ..bag.writer import BagWriter, TopicInfo
 from ..core.errors import MagsatError
 from ..core.params import Params, load_params
 
-__all__ = ["Recorder", "TopicCounters", "main", "build_parser", "qos_to_dict", "message_class"]
+__all__ = ["Recorder", "TopicCounters", "main", "build_parser", "qos_to_dict", "message_class", "parse_overrides"]
 
 STATS_KEY = "magsat_recorder"
 
@@ -275,6 +275,19 @@ class Recorder(Node):
         return st
 
 
+def parse_overrides(items: Sequence[str]) -> dict[str, Any]:
+    """['key=value', ...] -> {key: YAML-parsed value} (for --param)."""
+    import yaml
+
+    out: dict[str, Any] = {}
+    for item in items:
+        key, sep, value = item.partition("=")
+        if not sep or not key:
+            raise MagsatError(f"--param {item!r}: expected KEY=VALUE")
+        out[key.strip()] = yaml.safe_load(value)
+    return out
+
+
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="recorder", description="record every topic into a rosbag2 MCAP bag")
     p.add_argument("bag", help="output bag directory (must not exist)")
@@ -283,6 +296,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--clock", choices=["sim", "wall"], default="sim",
                    help="log time: simulation time from /clock (default) or wall receive time")
     p.add_argument("--params", default=None, help="parameter file (default config/magsat.yaml)")
+    p.add_argument("--param", action="append", default=[], metavar="KEY=VALUE",
+                   help="override one parameter (YAML value), e.g. bag_flush_period_s=0.2")
     p.add_argument("--duration", type=float, default=0.0, help="stop after this many wall seconds (0 = until signal)")
     p.add_argument("--max-messages", type=int, default=0, help="stop after this many messages (0 = no limit)")
     p.add_argument("--stats-json", action="store_true", help="print the final counters as JSON on stdout")
@@ -291,7 +306,7 @@ def build_parser() -> argparse.ArgumentParser:
 
 def run(argv: Sequence[str] | None = None) -> int:
     args, _ros_args = build_parser().parse_known_args(argv)
-    params = load_params(args.params)
+    params = load_params(args.params, overrides=parse_overrides(args.param))
     if Path(args.bag).exists():
         raise BagExistsError(f"{args.bag} exists already, not overwriting")
     stop = {"flag": False}
