@@ -93,6 +93,7 @@ numbers:
   orbit_reentry_altitude_km: [80.0, 300.0]
   earth_flattening: [0.0, 0.01]
   atmosphere_nrlmsis_table_step_s: [0.1, 600.0]
+  magnetic_reference_radius_km: [6300.0, 6400.0]
   aero_panel_chord_m: [0.01, 5.0]
   aero_panel_centre_x_m: [-5.0, 5.0]
   aero_mag_boom_diameter_m: [0.001, 0.5]
@@ -109,6 +110,7 @@ numbers:
   paper_trace_days: [0.05, 30.0]
   paper_jacobian_step: [1.0e-9, 1.0e-3]
   paper_Ixz_figures_kg_m2: [-10.0, 10.0]
+  rollyaw_min_authority_ratio: [0.0, 100.0]   # engine
 integers:
   seed: [0, 4294967295]
   dynamics_substeps: [1, 1000]

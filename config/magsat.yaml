@@ -140,6 +140,7 @@
     orbit_reentry_altitude_km: 150.0        # *assumed*: mission replay stops when mean altitude a - R_e falls here
     earth_flattening: 0.0033528106647474805 # WGS-84 (1/298.257223563); geodetic altitude for NRLMSIS
     atmosphere_nrlmsis_table_step_s: 10.0   # *assumed*: NRLMSIS tabulation step (log-density spline between)
+    magnetic_reference_radius_km: 6371.2    # IGRF reference radius a of the Gauss coefficients (dipole option)
     aero_body_size_m: [1.55, 0.77, 0.77]    # x: seed height 1.55 m taken along roll (boom axis, *assumed*); y, z *assumed*
     aero_body_centre_m: [0.0, 0.0, 0.0]     # *assumed*: body box centre minus centre of mass, body frame
     aero_panel_chord_m: 0.5                 # *assumed*: solar panel extent along x
@@ -163,3 +164,6 @@
                                             # Cd A/m is calibrated to it for Fig. 6 and the singularity date
     paper_Ixz_figures_kg_m2: -1.0           # *assumed*, inside the ref's -2..+2 sweep: any Ixz < -0.79 kg m^2 gives the
                                             # seed's Fig. 6 signs (theta_e > 0 before May 1980, < 0 after)
+    # ---------------------------------------------------------------- engine (owner: engine): flight-logic detail
+    rollyaw_min_authority_ratio: 1.0        # *assumed*: the Y coil fires for an error only if it moves that error at
+                                            # least this many times faster than the other one (flight_logic.py)

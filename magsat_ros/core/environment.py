@@ -136,7 +136,7 @@ def build_environment(params: Any, t_s: Any) -> Environment:
             return _track_r(params, tc)
         b = mag.field_table_N_T(epoch, t, r_func, params["magnetic_table_step_s"])
     else:
-        b = mag.dipole_field_N_T(epoch, t, r, mag.dipole_gauss_T(params), re_m)
+        b = mag.dipole_field_N_T(epoch, t, r, mag.dipole_gauss_T(params), params["magnetic_reference_radius_km"] * 1e3)
     sun = orb.sun_unit_N(epoch, t)
     ecl = orb.in_eclipse_cylindrical(r, sun, re_m)
     return Environment(

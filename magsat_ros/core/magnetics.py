@@ -7,7 +7,8 @@
   are evaluated once per UTC day (at its middle): the secular variation (< 100 nT/yr) moves the field by
   < 0.15 nT within half a day.
 - N <-> E: E = R3(GMST) N (rotation about z by the IAU-1982 GMST; polar motion and precession ignored).
-- Tilted dipole (degree-1 Gauss coefficients, ``dipole_g10/g11/h11_nT``): with g = [g11, h11, g10] in E,
+- Tilted dipole (degree-1 Gauss coefficients, ``dipole_g10/g11/h11_nT``): with g = [g11, h11, g10] in E and
+  a the IGRF reference radius 6371.2 km (``magnetic_reference_radius_km``, not the equatorial radius),
   V = a^3 (g . r) / r^3, B = -grad V = (a/r)^3 [3 (g . r_hat) r_hat - g] (Langel 1987, Eq. 4 with n = 1).
 - Coil torque: T = m x B (m in A m^2, B in T).
 """
