@@ -9,10 +9,11 @@
 * QoS: the subscription adapts to the publishers' offered QoS (``get_publishers_info_by_topic``): reliable only
   if every publisher is reliable, transient-local only if every publisher is, KEEP_LAST depth
   ``bag_subscription_depth``. The offered profiles go to the bag (rosbag2's ``offered_qos_profiles``).
-* Times: MCAP ``log_time`` = simulation time of the latest ``/clock`` message received (``--clock sim``,
-  default; 0 until the first ``/clock``) or the wall receive time (``--clock wall``); ``publish_time`` = the
-  middleware's wall-clock receive time (ns since the Unix epoch); ``sequence`` = the publisher's
-  sequence number (mod 2**32).
+* Times: MCAP ``log_time`` = simulation time at reception (``--clock sim``, default): the value of the latest
+  ``/clock`` message whose middleware receive timestamp precedes the message's own (0 before the first
+  ``/clock``), so the executor's order of serving topics does not matter; or the wall receive time
+  (``--clock wall``). ``publish_time`` = the middleware's wall-clock receive time (ns since the Unix epoch);
+  ``sequence`` = the publisher's sequence number (mod 2**32).
 * Counters, per topic: ``received`` (taken from the middleware), ``written`` (appended to the bag),
   ``lost_seq_gaps`` (gaps in the publisher sequence numbers after the first message, counted only while the
   topic has a single publisher, since the sequence is per publisher), ``missed_before_subscribe`` (first
@@ -29,15 +30,19 @@ executor's per-wait overhead is paid once per burst, not once per message (``mag
 from __future__ import annotations
 
 import argparse
+import bisect
 import importlib
 import json
+import os
 import re
 import signal
+import subprocess
 import sys
+import threading
 import time
 from dataclasses import asdict, dataclass
 from pathlib import Path
-from typing import Any, Sequence
+from typing import Any, Mapping, Sequence
 
 import rclpy
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
@@ -51,7 +56,8 @@ from ..bag.writer import BagWriter, TopicInfo
 from ..core.errors import MagsatError
 from ..core.params import Params, load_params
 
-__all__ = ["Recorder", "TopicCounters", "main", "build_parser", "qos_to_dict", "message_class", "parse_overrides"]
+__all__ = ["Recorder", "TopicCounters", "main", "build_parser", "qos_to_dict", "message_class", "parse_overrides",
+           "start_recorder", "stop_recorder"]
 
 STATS_KEY = "magsat_recorder"
 
@@ -124,8 +130,9 @@ class Recorder(Node):
         self._topics: dict[str, TopicInfo] = {}
         self._subs: dict[str, Any] = {}
         self._skipped: dict[str, str] = {}
-        self.sim_time_ns = 0
-        self._clock_cls: Any = None
+        self._clock_recv: list[int] = []      # middleware receive times (ns) of the /clock messages
+        self._clock_sim: list[int] = []       # their simulation times (ns)
+        self._clock_holder: dict[str, Any] | None = None
         self._last_flush = time.monotonic()
         self._last_discovery = 0.0
 
@@ -186,8 +193,6 @@ class Recorder(Node):
         self.counters[name] = counters
         self._topics[name] = info
         is_clock = name == "/clock" and type_name == "rosgraph_msgs/msg/Clock"
-        if is_clock:
-            self._clock_cls = cls
         from rclpy.event_handler import SubscriptionEventCallbacks
 
         def lost(ev: Any, c: TopicCounters = counters) -> None:
@@ -201,6 +206,8 @@ class Recorder(Node):
         except Exception:  # noqa: BLE001 - an rmw without message-lost events
             sub = self.create_subscription(cls, name, cb, qos, raw=True)
         holder["sub"] = sub
+        if is_clock:
+            self._clock_holder = holder
         self._subs[name] = sub
         self.get_logger().info(f"recording {name} [{type_name}] "
                                f"{'reliable' if reliable else 'best_effort'}{' transient_local' if transient else ''}")
@@ -209,6 +216,7 @@ class Recorder(Node):
                        holder: dict[str, Any]) -> Any:
         write = self.writer.write
         sim = self.clock_mode == "sim"
+        clock_recv, clock_sim = self._clock_recv, self._clock_sim
 
         def one(data: bytes, mi: dict[str, Any]) -> None:
             c.received += 1
@@ -223,22 +231,40 @@ class Recorder(Node):
             recv = int(mi.get("received_timestamp") or time.time_ns())
             if is_clock:
                 m = deserialize_message(data, cls)
-                self.sim_time_ns = int(m.clock.sec) * 1_000_000_000 + int(m.clock.nanosec)
-            write(info, self.sim_time_ns if sim else recv, data, recv, seq)
+                log_ns = int(m.clock.sec) * 1_000_000_000 + int(m.clock.nanosec)
+                clock_recv.append(recv)
+                clock_sim.append(log_ns)
+                if len(clock_recv) > 20000:
+                    del clock_recv[:10000], clock_sim[:10000]
+            elif sim:
+                # simulation time at reception: the latest /clock *received* (middleware timestamp) before this
+                # message, whatever order the executor serves the topics in (the /clock queue is drained first)
+                i = bisect.bisect_right(clock_recv, recv) - 1
+                log_ns = clock_sim[i] if i >= 0 else 0
+            else:
+                log_ns = recv
+            write(info, log_ns, data, recv, seq)
             c.written += 1
 
-        def callback(data: bytes, mi: dict[str, Any]) -> None:
-            one(data, mi)
+        def drain() -> None:
             sub = holder.get("sub")
             if sub is None:
                 return
             with sub.handle:
                 take = sub.handle.take_message
-                for _ in range(100_000):      # drain the queue (bounded so discovery and flushes still run)
+                for _ in range(100_000):      # bounded so discovery and flushes still run
                     r = take(cls, True)
                     if r is None:
                         break
                     one(r[0], r[1])
+
+        holder["drain"] = drain
+
+        def callback(data: bytes, mi: dict[str, Any]) -> None:
+            if not is_clock and self._clock_holder is not None:
+                self._clock_holder["drain"]()
+            one(data, mi)
+            drain()
 
         return callback
 
@@ -343,6 +369,56 @@ def run(argv: Sequence[str] | None = None) -> int:
         print(f"recorder: {st['written']} messages on {len(st['topics'])} topics written to {args.bag}, "
               f"lost {st['lost']}", file=sys.stderr, flush=True)
     return 0
+
+
+# ---------------------------------------------------------------------- launcher integration hook
+def start_recorder(bag: str | os.PathLike[str], *, extra_args: Sequence[str] = (),
+                   env: Mapping[str, str] | None = None, ready_timeout_s: float = 20.0) -> subprocess.Popen[str]:
+    """Start a recorder process on ``bag`` and return once it has made its first discovery pass.
+
+    For ``magsat launch --record BAG``: call it *before* starting the graph's nodes (so every topic is
+    matched from its first message), with the same ``env`` (ROS_DOMAIN_ID etc.) as the nodes; stop it with
+    :func:`stop_recorder` after the nodes have finished. Raises BagExistsError if ``bag`` exists and
+    MagsatError if the recorder does not come up within ``ready_timeout_s``.
+    """
+    if Path(bag).exists():
+        raise BagExistsError(f"{bag} exists already, not overwriting")
+    cmd = [sys.executable, "-m", "magsat_ros.nodes.recorder", str(bag), "--stats-json", *extra_args]
+    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                            env=dict(env) if env is not None else None)
+    ready = {"ok": False}
+
+    def wait_line() -> None:
+        line = proc.stdout.readline() if proc.stdout else ""
+        ready["ok"] = "recorder ready" in line
+
+    t = threading.Thread(target=wait_line, daemon=True)
+    t.start()
+    t.join(ready_timeout_s)
+    if not ready["ok"]:
+        proc.kill()
+        _out, err = proc.communicate()
+        last = (err or "").strip().splitlines()[-1:] or ["no output"]
+        raise MagsatError(f"recorder for {bag} did not start within {ready_timeout_s} s: {last[0]}")
+    return proc
+
+
+def stop_recorder(proc: subprocess.Popen[str], timeout_s: float = 30.0) -> dict[str, Any]:
+    """SIGINT the recorder, wait for it to finalize the bag; return its final counters (see Recorder.stats)."""
+    if proc.poll() is None:
+        proc.send_signal(signal.SIGINT)
+    try:
+        out, _err = proc.communicate(timeout=timeout_s)
+    except subprocess.TimeoutExpired:
+        proc.kill()
+        out, _err = proc.communicate()
+        raise MagsatError(f"recorder did not finalize its bag within {timeout_s} s (killed; "
+                          "`magsat bag repair` recovers it)") from None
+    lines = (out or "").strip().splitlines()
+    try:
+        return dict(json.loads(lines[-1]))
+    except (IndexError, json.JSONDecodeError):
+        raise MagsatError(f"recorder exited with status {proc.returncode} without its counters") from None
 
 
 def main(argv: Sequence[str] | None = None) -> int:
