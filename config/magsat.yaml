@@ -139,7 +139,7 @@
     # 1.55 m and the 3.4 m panel tip-to-tip span, everything else is *assumed*.
     orbit_reentry_altitude_km: 150.0        # *assumed*: mission replay stops when mean altitude a - R_e falls here
     earth_flattening: 0.0033528106647474805 # WGS-84 (1/298.257223563); geodetic altitude for NRLMSIS
-    atmosphere_nrlmsis_table_step_s: 10.0   # *assumed*: NRLMSIS tabulation step (log-density spline between)
+    atmosphere_nrlmsis_table_step_s: 10.0   # *assumed*: NRLMSIS tabulation step (log density interpolated between)
     magnetic_reference_radius_km: 6371.2    # IGRF reference radius a of the Gauss coefficients (dipole option)
     aero_body_size_m: [1.55, 0.77, 0.77]    # x: seed height 1.55 m taken along roll (boom axis, *assumed*); y, z *assumed*
     aero_body_centre_m: [0.0, 0.0, 0.0]     # *assumed*: body box centre minus centre of mass, body frame

@@ -8,8 +8,8 @@ engine's fused numba loop reads row by row; the attitude-dependent torques are t
   the engine forms Lambda = 1 + s (lambda_kh - 1) and v_rel_N = v_N - Lambda * omega_cross_r_N.
 
 Costs: the orbit is closed-form (one Kepler solve per point); IGRF is called on a coarse grid
-(``magnetic_table_step_s``) and splined; NRLMSIS on a coarse grid (``atmosphere_nrlmsis_table_step_s``), its
-log-density splined. Coarse grids are aligned to multiples of their step, so chunks of a long run built
+(``magnetic_table_step_s``) and interpolated; NRLMSIS on a coarse grid (``atmosphere_nrlmsis_table_step_s``),
+its log-density interpolated (local quintic Lagrange, ``magnetics.lagrange_uniform``). Coarse grids are aligned to multiples of their step, so chunks of a long run built
 separately see the same nodes. Nothing is cached on disk.
 """
 from __future__ import annotations
@@ -18,7 +18,6 @@ import math
 from typing import Any, NamedTuple
 
 import numpy as np
-from scipy.interpolate import CubicSpline
 
 from . import atmosphere as atm
 from . import magnetics as mag
@@ -85,7 +84,7 @@ def _coarse_grid(t: np.ndarray, step_s: float, pad: int = 3) -> np.ndarray:
 
 
 def _track_r(params: Any, tc: np.ndarray) -> np.ndarray:
-    """Positions on a coarse grid that may reach before t = 0 (spline padding): with drag decay the mean
+    """Positions on a coarse grid that may reach before t = 0 (interpolation padding): with drag decay the mean
     elements start at the epoch, so the few padding nodes before it use the epoch elements without decay."""
     if not params["orbit_drag_decay_enabled"] or tc[0] >= 0.0:
         return orbit_track(params, tc)["r"]
@@ -104,7 +103,7 @@ def _nrlmsis_density(params: Any, t: np.ndarray) -> np.ndarray:
     rE = mag.rotate_N_to_E(rc, orb.gmst_rad(params.epoch, tc))
     lat, lon, h_m = atm.geodetic_from_ecef(rE, params["earth_radius_km"] * 1e3, params["earth_flattening"])
     rho = atm.nrlmsis_density(atm.utc_datetime64(params.epoch, tc), np.degrees(lat), np.degrees(lon), h_m * 1e-3)
-    return np.exp(CubicSpline(tc, np.log(rho))(t))
+    return np.exp(mag.lagrange_uniform(tc, np.log(rho), t))
 
 
 def build_environment(params: Any, t_s: Any) -> Environment:

@@ -3,7 +3,8 @@
 - IGRF: ``ppigrf.igrf_gc(r_km, colat_deg, lon_deg, date)`` takes GEOCENTRIC spherical coordinates and returns
   (B_r, B_theta, B_phi) in nT (theta = colatitude, southward; phi eastward). One call costs ~20 ms, so the field
   is evaluated vectorised on a coarse time grid along the orbit (``magnetic_table_step_s``) and interpolated
-  onto the control grid by a cubic spline in time, component-wise in N (``field_table_N_T``). The coefficients
+  onto the control grid by local quintic Lagrange polynomials in time, component-wise in N
+  (``field_table_N_T``). The coefficients
   are evaluated once per UTC day (at its middle): the secular variation (< 100 nT/yr) moves the field by
   < 0.15 nT within half a day.
 - N <-> E: E = R3(GMST) N (rotation about z by the IAU-1982 GMST; polar motion and precession ignored).
@@ -20,12 +21,11 @@ from typing import Any, Callable
 
 import numpy as np
 from numba import njit
-from scipy.interpolate import CubicSpline
 
 from .orbit import gmst_rad
 
 __all__ = ["coil_torque_B", "dipole_field_E_T", "dipole_gauss_T", "dipole_field_N_T", "igrf_field_N_T",
-           "field_table_N_T", "rotate_N_to_E", "rotate_E_to_N"]
+           "field_table_N_T", "lagrange_uniform", "rotate_N_to_E", "rotate_E_to_N"]
 
 _NT = 1e-9
 
@@ -106,16 +106,37 @@ def igrf_field_N_T(epoch: datetime, t_s: Any, r_N_m: np.ndarray, max_degree: int
     return rotate_E_to_N(bE, g)
 
 
+def lagrange_uniform(tc: np.ndarray, yc: np.ndarray, t: np.ndarray) -> np.ndarray:
+    """Local 6-point (quintic) Lagrange interpolation on the uniform nodes tc (step h, at least 3 nodes
+    beyond t on each side): y(t) from the nodes floor(t/h)-2 .. floor(t/h)+3. Purely local, so tables built
+    in chunks agree with one table to rounding. Error ~ h^6 |y^(6)| / 700."""
+    h = tc[1] - tc[0]
+    u = (t - tc[0]) / h
+    j = np.floor(u).astype(np.int64)
+    s = u - j
+    offs = np.arange(-2, 4)
+    w = np.ones((t.size, 6))
+    for a in range(6):
+        for b in range(6):
+            if a != b:
+                w[:, a] *= (s - offs[b]) / (offs[a] - offs[b])
+    idx = j[:, None] + offs[None, :]
+    if idx.min() < 0 or idx.max() >= tc.size:
+        raise ValueError("lagrange_uniform: t outside the padded node range")
+    ys = yc[idx]
+    return np.einsum("ta,ta...->t...", w, ys)
+
+
 def field_table_N_T(epoch: datetime, t_s: np.ndarray, r_func: Callable[[np.ndarray], np.ndarray],
                     step_s: float, model: Callable[..., np.ndarray] | None = None) -> np.ndarray:
     """Field in N on the grid t_s (T,), tabulated every ``step_s`` along the track r_func(t) -> r_N (T,3) and
-    interpolated by a cubic spline in time. The coarse grid is aligned to multiples of step_s (so chunks
-    aligned to t = 0 see the same nodes) and padded by 3 nodes each side. ``model(epoch, t, r)`` defaults to
-    ``igrf_field_N_T``."""
+    interpolated by local quintic Lagrange polynomials in time (``lagrange_uniform``). The coarse grid is
+    aligned to multiples of step_s (so chunks aligned to t = 0 see the same nodes) and padded by 3 nodes each
+    side. ``model(epoch, t, r)`` defaults to ``igrf_field_N_T``."""
     model = model or igrf_field_N_T
     t = np.asarray(t_s, dtype=np.float64)
     k0 = math.floor(t[0] / step_s) - 3
     k1 = math.ceil(t[-1] / step_s) + 3
     tc = np.arange(k0, k1 + 1, dtype=np.float64) * step_s
     bc = model(epoch, tc, r_func(tc))
-    return CubicSpline(tc, bc, axis=0)(t)
+    return lagrange_uniform(tc, bc, t)
