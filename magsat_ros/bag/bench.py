@@ -31,6 +31,8 @@ __all__ = ["bench_bag", "run_trial"]
 
 BENCH_DOMAIN_ID = "68"   # bag engineer's range 40-69; tests use 40-67
 TARGET_MSG_S = 20000.0
+DEPTH = 1000   # recorder queue depth in the benchmark: 4 topics x 1000 = at most ~0.15 s of buffering at 25k msg/s,
+               # so the figure is a sustained rate, not a burst absorbed by a deep queue
 
 
 def _env() -> dict[str, str]:
@@ -49,18 +51,24 @@ def run_trial(rate_msg_s: float, seconds: float, topics: int, workdir: Path) -> 
     """One recorder + flood publisher trial at ``rate_msg_s`` (total over ``topics``)."""
     bag = workdir / f"bench_{int(rate_msg_s)}"
     env = _env()
-    rec = subprocess.Popen(_recorder_cmd() + [str(bag), "--stats-json", "--topics", r"^/bench/"],
+    rec = subprocess.Popen(_recorder_cmd() + [str(bag), "--stats-json", "--topics", r"^/bench/",
+                                              "--param", f"bag_subscription_depth={DEPTH}"],
                            stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, env=env, text=True)
     try:
-        line = rec.stdout.readline() if rec.stdout else ""
+        lines = []
+        for _ in range(200):   # the middleware may print warnings on stdout before the recorder is ready
+            line = rec.stdout.readline() if rec.stdout else ""
+            lines.append(line)
+            if not line or "recorder ready" in line:
+                break
         if "recorder ready" not in line:
-            raise RuntimeError(f"recorder did not start: {line!r}")
+            raise RuntimeError(f"recorder did not start: {''.join(lines)[-300:]!r}")
         pub = subprocess.run([sys.executable, "-m", "magsat_ros.bag.bench", "--flood", str(rate_msg_s),
                               str(seconds), str(topics)], capture_output=True, text=True, env=env,
                              timeout=seconds + 60)
         if pub.returncode != 0:
             raise RuntimeError(f"flood publisher failed: {pub.stderr.strip()[-300:]}")
-        sent = json.loads(pub.stdout.strip().splitlines()[-1])
+        sent = json.loads([ln for ln in pub.stdout.splitlines() if ln.startswith("{")][-1])
         time.sleep(0.5)  # let the recorder drain its queues
     finally:
         if rec.poll() is None:
@@ -70,7 +78,8 @@ def run_trial(rate_msg_s: float, seconds: float, topics: int, workdir: Path) -> 
         except subprocess.TimeoutExpired:
             rec.kill()
             out, _ = rec.communicate()
-    stats = json.loads(out.strip().splitlines()[-1]) if out.strip() else {}
+    js = [ln for ln in out.splitlines() if ln.startswith("{")]
+    stats = json.loads(js[-1]) if js else {}
     reader = BagReader(bag)
     in_bag = {n: t.count for n, t in reader.topics.items()}
     lost = {n: sent["sent"][n] - in_bag.get(n, 0) for n in sent["sent"]}
@@ -85,7 +94,7 @@ def run_trial(rate_msg_s: float, seconds: float, topics: int, workdir: Path) -> 
 
 def bench_bag(args: argparse.Namespace) -> tuple[dict[str, Any], str]:
     quick = bool(getattr(args, "quick", False))
-    seconds = 1.5 if quick else 4.0
+    seconds = 1.5 if quick else 5.0
     topics = 4
     rate = 10000.0 if quick else 15000.0
     max_trials = 3 if quick else 8
@@ -107,7 +116,7 @@ def bench_bag(args: argparse.Namespace) -> tuple[dict[str, Any], str]:
               "bytes_per_message": best["bytes_per_message"] if best else None,
               "payload_bytes_per_message": best["payload_bytes_per_message"] if best else None,
               "topics": topics, "seconds_per_trial": seconds, "message_type": "std_msgs/msg/Float64",
-              "qos": "reliable, keep_last 1000", "trials": trials,
+              "qos": f"reliable, keep_last {DEPTH} (publisher and recorder)", "trials": trials,
               "limited_by": ("loss" if trials and trials[-1]["lost"] > 0 else "publisher rate"
                              if trials and trials[-1]["achieved_msg_s"] < 0.95 * trials[-1]["target_msg_s"]
                              else "trial count")}

@@ -19,6 +19,7 @@ at most the chunk being filled; ``flush(fsync=True)`` also survives power loss.
 from __future__ import annotations
 
 import os
+import threading
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -110,6 +111,7 @@ class BagWriter:
         self.end_ns: int | None = None
         self.message_count = 0
         self._closed = False
+        self._fsync_thread: threading.Thread | None = None
         self.write_metadata_yaml()
 
     # ------------------------------------------------------------------ topics and messages
@@ -141,10 +143,14 @@ class BagWriter:
             self.end_ns = log_time_ns
 
     def flush(self, fsync: bool = False) -> None:
-        """Close the chunk being filled (if it holds messages) and hand it to the OS; fsync if asked."""
+        """Close the chunk being filled (if it holds messages) and hand it to the OS; fsync if asked.
+
+        The fsync runs in a background thread (it releases the GIL), so a slow disk does not stall the caller.
+        """
         self._mcap.flush()
-        if fsync:
-            self._file.fsync()
+        if fsync and (self._fsync_thread is None or not self._fsync_thread.is_alive()):
+            self._fsync_thread = threading.Thread(target=self._file.fsync, name="bag-fsync", daemon=True)
+            self._fsync_thread.start()
 
     # ------------------------------------------------------------------ metadata
     def metadata(self) -> dict[str, Any]:
@@ -188,6 +194,8 @@ class BagWriter:
         for key, value in self.custom_data.items():   # e.g. the recorder's counters, also in metadata.yaml
             self._mcap.add_metadata(key, {"value": value})
         self._mcap.finish()
+        if self._fsync_thread is not None:
+            self._fsync_thread.join()
         self._file.fsync()
         self._file.close()
         self.write_metadata_yaml()

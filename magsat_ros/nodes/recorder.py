@@ -389,8 +389,11 @@ def start_recorder(bag: str | os.PathLike[str], *, extra_args: Sequence[str] = (
     ready = {"ok": False}
 
     def wait_line() -> None:
-        line = proc.stdout.readline() if proc.stdout else ""
-        ready["ok"] = "recorder ready" in line
+        while proc.stdout is not None:   # the middleware may print warnings on stdout first
+            line = proc.stdout.readline()
+            if not line or "recorder ready" in line:
+                ready["ok"] = bool(line)
+                return
 
     t = threading.Thread(target=wait_line, daemon=True)
     t.start()
@@ -414,7 +417,7 @@ def stop_recorder(proc: subprocess.Popen[str], timeout_s: float = 30.0) -> dict[
         out, _err = proc.communicate()
         raise MagsatError(f"recorder did not finalize its bag within {timeout_s} s (killed; "
                           "`magsat bag repair` recovers it)") from None
-    lines = (out or "").strip().splitlines()
+    lines = [ln for ln in (out or "").splitlines() if ln.startswith("{")]
     try:
         return dict(json.loads(lines[-1]))
     except (IndexError, json.JSONDecodeError):

@@ -35,7 +35,7 @@ def _publish(env: dict[str, str]) -> dict[str, int]:
     out = subprocess.run([sys.executable, str(GEN), str(STEPS), "--late"], env=env, capture_output=True, text=True,
                          timeout=60)
     assert out.returncode == 0, out.stderr[-500:]
-    return json.loads(out.stdout.strip().splitlines()[-1])
+    return json.loads([ln for ln in out.stdout.splitlines() if ln.startswith("{")][-1])
 
 
 @pytest.fixture(scope="module")
