@@ -131,7 +131,7 @@
     bag_chunk_size_bytes: 1048576           # MCAP chunk size before zstd; 1 MiB, the mcap library's default
     bag_flush_period_s: 1.0                 # a chunk is closed and fsynced at least this often: bounds the loss after SIGKILL
     bag_discovery_period_s: 0.2             # how often the recorder looks for new topics (late joiners)
-    bag_subscription_depth: 1000            # KEEP_LAST depth of each recording subscription (absorbs bursts)
+    bag_subscription_depth: 10000           # KEEP_LAST depth of each recording subscription (absorbs stalls of ~0.5 s at 20k msg/s)
     bag_replay_match_timeout_s: 5.0         # replay waits this long for subscribers/fsw before giving up
     bag_substitute_tolerance: 1.0e-9        # |live - recorded| above this (in the channel's unit) is a divergence
     # ---------------------------------------------------------------- env engineer: orbit, atmosphere, panel aerodynamics
