@@ -165,5 +165,5 @@
     paper_Ixz_figures_kg_m2: -1.0           # *assumed*, inside the ref's -2..+2 sweep: any Ixz < -0.79 kg m^2 gives the
                                             # seed's Fig. 6 signs (theta_e > 0 before May 1980, < 0 after)
     # ---------------------------------------------------------------- engine (owner: engine): flight-logic detail
-    rollyaw_min_authority_ratio: 1.0        # *assumed*: the Y coil fires for an error only if it moves that error at
+    rollyaw_min_authority_ratio: 0.5        # *assumed* (best of 0, 0.5, 1, 2 in a 1-day sweep): the Y coil fires for an error only if it moves that error at
                                             # least this many times faster than the other one (flight_logic.py)

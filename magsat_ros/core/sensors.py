@@ -1,0 +1,113 @@
+"""Attitude sensors: IR horizon scanner (roll, pitch), pitch-rate gyro, wheel tachometer. Seeded noise.
+
+Measurement vector per member (layout ``M_*``): ``[ir_roll_rad, ir_pitch_rad, gyro_rate_y_rad_s, tach_rpm]``.
+
+- IR scanner: roll phi and pitch theta of B against the local horizon = the 3-1-2 Euler angles of ``dcm_BO``
+  (frames.py), plus bias, Gaussian noise and quantization. Yaw is not sensed (ref sheet: yaw neither measured
+  nor controlled).
+- Pitch gyro: a rate gyro measures the INERTIAL rate of its case, so it reads ``omega_BN_B[1]`` (+ bias +
+  noise). Held at rest in the orbit frame it reads -orbit rate (y_O = -h/|h|); the flight logic adds the
+  ephemeris orbit rate to get the pitch rate relative to O.
+- Tachometer: wheel speed relative to the body, ``Omega_rel = h / J_w + omega_y`` (dynamics.py), in rpm,
+  quantized.
+- Update rates: each sensor samples at its rate; with ``n = rate * control_period`` >= 1 samples per control
+  period the value delivered at the control instant is their mean (noise sigma / sqrt(floor(n)); the attitude
+  change within a period is neglected); with n < 1 the last sample is held for round(1 / n) control steps.
+
+Noise streams: every member has its own ``numpy.random.default_rng(seed)`` and draws standard normals in
+fixed chunks of ``NOISE_CHUNK`` control steps, shape (chunk, 3) = (IR roll, IR pitch, gyro). A batch member
+therefore equals a single run with the same seed, and drawing chunk by chunk (Plant) equals drawing a whole
+run at once (simulate).
+"""
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+from numba import njit
+
+from .dynamics import IH, IQ, IW, RPM_PER_RAD_S, mmt3
+from .frames import dcm_from_quat, euler312_from_dcm
+
+__all__ = ["M_ROLL", "M_PITCH", "M_GYRO", "M_TACH", "NM", "NOISE_CHUNK", "NSP", "sensor_vector",
+           "NoiseStream", "measure", "quantize"]
+
+M_ROLL, M_PITCH, M_GYRO, M_TACH = 0, 1, 2, 3
+NM = 4
+NOISE_CHUNK = 4096
+# sensor parameter vector layout
+S_IRSIG, S_ROLLB, S_PITCHB, S_IRQ, S_IRHOLD, S_GSIG, S_GB, S_GHOLD, S_TQ, S_JW = range(10)
+NSP = 10
+
+
+def sensor_vector(params: Any) -> np.ndarray:
+    """Pack one member's sensor parameters (a Params) into a float64 vector (layout ``S_*``)."""
+    dt = params["control_period_s"]
+    sp = np.zeros(NSP)
+    d2r = math.pi / 180.0
+    n_ir = params["ir_update_rate_hz"] * dt
+    n_g = params["gyro_update_rate_hz"] * dt
+    sp[S_IRSIG] = params["ir_noise_deg"] * d2r / math.sqrt(max(1.0, math.floor(n_ir + 1e-9)))
+    sp[S_ROLLB] = params["ir_roll_bias_deg"] * d2r
+    sp[S_PITCHB] = params["ir_pitch_bias_deg"] * d2r
+    sp[S_IRQ] = params["ir_quantization_deg"] * d2r
+    sp[S_IRHOLD] = 1.0 if n_ir >= 1.0 else float(max(1, round(1.0 / n_ir)))
+    sp[S_GSIG] = params["gyro_noise_deg_s"] * d2r / math.sqrt(max(1.0, math.floor(n_g + 1e-9)))
+    sp[S_GB] = params["gyro_bias_deg_s"] * d2r
+    sp[S_GHOLD] = 1.0 if n_g >= 1.0 else float(max(1, round(1.0 / n_g)))
+    sp[S_TQ] = params["tach_quantization_rpm"]
+    sp[S_JW] = params["wheel_inertia_kg_m2"]
+    return sp
+
+
+class NoiseStream:
+    """Standard-normal sensor noise for one member, drawn in fixed chunks from default_rng(seed)."""
+
+    def __init__(self, seed: int) -> None:
+        self.seed = int(seed)
+        self._rng = np.random.default_rng(self.seed)
+        self._chunks: list[np.ndarray] = []
+
+    def upto(self, n_steps: int) -> np.ndarray:
+        """Noise rows for control steps 0 .. n_steps-1, shape (n_steps, 3)."""
+        while len(self._chunks) * NOISE_CHUNK < n_steps:
+            self._chunks.append(self._rng.standard_normal((NOISE_CHUNK, 3)))
+        return np.concatenate(self._chunks)[:n_steps] if self._chunks else np.zeros((0, 3))
+
+    def chunk(self, index: int) -> np.ndarray:
+        """Chunk number ``index`` (rows index*NOISE_CHUNK ...), drawing earlier chunks as needed."""
+        while len(self._chunks) <= index:
+            self._chunks.append(self._rng.standard_normal((NOISE_CHUNK, 3)))
+        return self._chunks[index]
+
+    def drop_before(self, index: int) -> None:
+        """Forget chunks below ``index`` (memory for free-running plants); they cannot be asked again."""
+        for k in range(min(index, len(self._chunks))):
+            self._chunks[k] = np.empty((0, 3))
+
+
+@njit(cache=True)
+def quantize(v: float, step: float) -> float:
+    """Round v to the nearest multiple of step (no quantization when step <= 0)."""
+    if step <= 0.0:
+        return v
+    return step * math.floor(v / step + 0.5)
+
+
+@njit(cache=True)
+def measure(x: np.ndarray, c_on: np.ndarray, noise: np.ndarray, sp: np.ndarray, k: int,
+            hold: np.ndarray) -> None:
+    """Sensor outputs at control step k for state x; updates ``hold`` (NM,) in place (it is the output).
+
+    ``c_on`` is dcm_ON at this instant; ``noise`` the member's three standard normals for step k.
+    """
+    if k % int(sp[S_IRHOLD]) == 0:
+        c_bo = mmt3(dcm_from_quat(x[IQ:IQ + 4]), c_on)
+        _, phi, theta = euler312_from_dcm(c_bo)
+        hold[M_ROLL] = quantize(phi + sp[S_ROLLB] + sp[S_IRSIG] * noise[0], sp[S_IRQ])
+        hold[M_PITCH] = quantize(theta + sp[S_PITCHB] + sp[S_IRSIG] * noise[1], sp[S_IRQ])
+    if k % int(sp[S_GHOLD]) == 0:
+        hold[M_GYRO] = x[IW + 1] + sp[S_GB] + sp[S_GSIG] * noise[2]
+    omega_rel = x[IH] / sp[S_JW] + x[IW + 1]
+    hold[M_TACH] = quantize(omega_rel * RPM_PER_RAD_S, sp[S_TQ])

@@ -1,0 +1,201 @@
+"""Headless batched closed-loop simulator: plant + sensors + flight logic in one fused numba kernel.
+
+``simulate(params, days, seeds=[...], member_overrides={key: array(B)}, record_every=N, commands=[...])``
+
+The per-step loop (environment rows from the shared table, torques, RK4, sensors with pre-drawn noise,
+flight logic) runs in ``_run_segment``, a numba kernel parallel over members (``prange``); each member's
+arithmetic is ``plant.member_step``, the very function ``Plant`` + ``FlightLogic`` use, so a batch member is
+bit-identical to a single Python-stepped plant with the same seed and commands.
+
+Why numba: the loop is a long sequential recurrence per member with tiny 3-vectors, which numpy cannot
+vectorize along time and pure Python runs at ~1e4 steps/s; numba compiles the same Python source to
+machine code (no separate C/C++ build on a fresh machine, wheels on PyPI), keeps the core pure Python for
+readers, parallelizes over members with ``prange`` and caches compiled code on disk.
+
+The environment table is built once per run in chunks (plant.CHUNK_STEPS control steps each, shared by all
+members; per-member density / superrotation scales are applied inside the loop), the noise per chunk per
+member from each member's own generator.
+"""
+from __future__ import annotations
+
+import math
+from typing import Any, Callable, Iterable, Mapping, Sequence
+
+import numpy as np
+from numba import njit, prange
+
+from ..core.dynamics import NA, NE, NX, panel_geometry, physics_vector
+from ..core.errors import ParameterError
+from ..core.flight_logic import F_BIAS, F_DUMP, F_FIREX, F_FIREY, F_FIREZ, FlightLogic
+from ..core.sensors import NM, NoiseStream, sensor_vector
+from .plant import CHUNK_STEPS, SPECIAL_OVERRIDES, EnvironmentChunks, initial_state, member_step
+from .results import SimResult, derive_records
+
+__all__ = ["simulate", "member_params_list"]
+
+# in-kernel accumulators per member
+A_STEPS, A_DUMP_STARTS, A_DUMP_STEPS, A_CX, A_CY, A_CZ, A_RPM_MIN, A_RPM_MAX = range(8)
+NACC = 8
+# recorded flags
+NFLAGS = 5   # dump_active, coil_x, coil_y, coil_z firing, commanded pitch bias (rad)
+
+
+@njit(parallel=True, cache=True)
+def _run_segment(envc, j0, j1, k_base, x, pv, geom, sp, noise, hold, fst, fp, dt, substeps, rec_every,
+                 rec_x, rec_meas, rec_act, rec_flags, acc):
+    """Steps j0 <= j < j1 of the current chunk (global step k = k_base + j) for every member."""
+    nb = x.shape[0]
+    r2 = 2 * substeps
+    for b in prange(nb):
+        eph = np.zeros(5)
+        act = np.zeros(NA)
+        xb = x[b]
+        for j in range(j0, j1):
+            k = k_base + j
+            was_dump = fst[b, F_DUMP]
+            member_step(xb, envc[r2 * j: r2 * j + r2 + 1], pv[b], geom, sp[b], noise[b, j], k, hold[b],
+                        fst[b], fp[b], dt, substeps, eph, act)
+            if k % rec_every == 0:
+                i = k // rec_every
+                if i < rec_x.shape[1]:
+                    rec_meas[b, i] = hold[b]
+                    rec_act[b, i] = act
+                    rec_flags[b, i, 0] = fst[b, F_DUMP]
+                    rec_flags[b, i, 1] = fst[b, F_FIREX]
+                    rec_flags[b, i, 2] = fst[b, F_FIREY]
+                    rec_flags[b, i, 3] = fst[b, F_FIREZ]
+                    rec_flags[b, i, 4] = fst[b, F_BIAS]
+            acc[b, A_STEPS] += 1.0
+            if fst[b, F_DUMP] > 0.5:
+                acc[b, A_DUMP_STEPS] += 1.0
+                if was_dump < 0.5:
+                    acc[b, A_DUMP_STARTS] += 1.0
+            acc[b, A_CX] += fst[b, F_FIREX]
+            acc[b, A_CY] += fst[b, F_FIREY]
+            acc[b, A_CZ] += fst[b, F_FIREZ]
+            rpm = hold[b, 3]
+            if rpm < acc[b, A_RPM_MIN]:
+                acc[b, A_RPM_MIN] = rpm
+            if rpm > acc[b, A_RPM_MAX]:
+                acc[b, A_RPM_MAX] = rpm
+            # the state after the step is recorded at the next multiple of rec_every (state at t_k)
+            if (k + 1) % rec_every == 0:
+                i2 = (k + 1) // rec_every
+                if i2 < rec_x.shape[1]:
+                    rec_x[b, i2] = xb
+
+
+def member_params_list(params: Any, n: int, member_overrides: Mapping[str, Any] | None) -> tuple[list[Any], dict]:
+    """Per-member Params from {key: array(n)} (config keys), plus the special (non-config) overrides."""
+    ov = dict(member_overrides or {})
+    special = {k: np.broadcast_to(np.asarray(ov.pop(k), dtype=float), (n,)) for k in SPECIAL_OVERRIDES if k in ov}
+    arrays = {}
+    for key, val in ov.items():
+        if key not in params:
+            raise ParameterError(f"member_overrides: unknown parameter {key!r}")
+        a = np.asarray(val)
+        if a.ndim == 0:
+            a = np.broadcast_to(a, (n,))
+        if a.shape[0] != n:
+            raise ParameterError(f"member_overrides[{key!r}]: expected {n} values (one per member), got {a.shape[0]}")
+        arrays[key] = a
+    plist = []
+    for i in range(n):
+        kw = {k: a[i].item() if hasattr(a[i], "item") else a[i] for k, a in arrays.items()}
+        plist.append(params.replace(**kw) if kw else params)
+    return plist, special
+
+
+def simulate(params: Any, days: float, seeds: Sequence[int] = (0,), member_overrides: Mapping[str, Any] | None = None,
+             record_every: int = 1, commands: Iterable[tuple[float, str, Any]] = (),
+             progress: Callable[[float], None] | None = None, batch: int | None = None) -> SimResult:
+    """Run the closed loop for ``days`` days at ``control_period_s``; see module docstring.
+
+    ``seeds``: one per member (a single seed is broadcast to ``batch`` members or the overrides' length).
+    ``commands``: ground commands (t_s, name, value), applied to every member through
+    ``FlightLogic.apply_command`` before the first control step with t >= t_s; verdicts are in the result.
+    ``record_every``: keep every N-th control step (state at t_k = k dt for k = 0, N, 2N, ...).
+    """
+    if not (isinstance(days, (int, float)) and 0.0 < float(days) <= 400.0):
+        raise ParameterError(f"days: {days!r} is out of range (0, 400]")
+    if not (isinstance(record_every, (int, np.integer)) and record_every >= 1):
+        raise ParameterError(f"record_every: expected an integer >= 1, got {record_every!r}")
+    ov_len = [np.size(v) for v in (member_overrides or {}).values() if np.ndim(v) > 0]
+    n = batch or max([len(seeds)] + ov_len)
+    if len(seeds) not in (1, n):
+        raise ParameterError(f"seeds: expected 1 or {n} seeds, got {len(seeds)}")
+    seeds_n = [int(s) for s in (list(seeds) * n if len(seeds) == 1 else seeds)]
+    plist, special = member_params_list(params, n, member_overrides)
+    p0 = plist[0]
+    for key in ("control_period_s", "dynamics_substeps", "epoch_utc"):
+        if any(p[key] != p0[key] for p in plist):
+            raise ParameterError(f"member_overrides: {key} must be the same for every member")
+    dt = float(p0["control_period_s"])
+    substeps = int(p0["dynamics_substeps"])
+    n_steps = int(round(float(days) * 86400.0 / dt))
+    n_rec = n_steps // record_every + 1
+
+    srp = special.get("srp_scale")
+    pv = np.stack([physics_vector(p, None if srp is None else float(srp[i])) for i, p in enumerate(plist)])
+    sp = np.stack([sensor_vector(p) for p in plist])
+    geom = panel_geometry(p0)
+    x = np.stack([initial_state(p) for p in plist])
+    boom_cmd = special.get("boom_length_cmd_m")
+    fl = FlightLogic(p0, batch=n, member_params=plist, boom_cmd_m=boom_cmd)
+    hold = np.zeros((n, NM))
+    noise_streams = [NoiseStream(s) for s in seeds_n]
+    env = EnvironmentChunks(p0)
+
+    rec_x = np.full((n, n_rec, NX), np.nan)
+    rec_x[:, 0] = x
+    rec_meas = np.full((n, n_rec, NM), np.nan)
+    rec_act = np.full((n, n_rec, NA), np.nan)
+    rec_flags = np.zeros((n, n_rec, NFLAGS))
+    acc = np.zeros((n, NACC))
+    acc[:, A_RPM_MIN] = np.inf
+    acc[:, A_RPM_MAX] = -np.inf
+    rec_env = np.zeros((n_rec, NE))
+
+    sched = sorted(((max(0, int(math.ceil(t / dt - 1e-9))), name, value) for t, name, value in commands),
+                   key=lambda c: c[0])
+    verdicts: list[dict[str, Any]] = []
+    ci = 0
+    n_chunks = (n_steps + CHUNK_STEPS - 1) // CHUNK_STEPS
+    r2 = 2 * substeps
+    for c in range(n_chunks):
+        envc = env.chunk(c)
+        env.drop_before(c)
+        k_base = c * CHUNK_STEPS
+        j_end = min(CHUNK_STEPS, n_steps - k_base)
+        noise = np.ascontiguousarray(np.stack([s.chunk(c) for s in noise_streams]))
+        for s in noise_streams:
+            s.drop_before(c + 1)
+        ks = np.arange(k_base, k_base + j_end + 1)
+        sel = ks[ks % record_every == 0]
+        sel = sel[sel // record_every < n_rec]
+        rec_env[sel // record_every] = envc[r2 * (sel - k_base)]
+        j = 0
+        while j < j_end:
+            while ci < len(sched) and sched[ci][0] <= k_base + j:
+                k_cmd, name, value = sched[ci]
+                ok, reason = fl.apply_command(name, value)
+                verdicts.append({"t_s": (k_base + j) * dt, "name": name, "value": value, "accepted": ok,
+                                 "reason": reason})
+                ci += 1
+            j_stop = j_end
+            if ci < len(sched):
+                j_stop = min(j_end, max(j + 1, sched[ci][0] - k_base))
+            _run_segment(envc, j, j_stop, k_base, x, pv, geom, sp, noise, hold, fl.state, fl.fp, dt, substeps,
+                         record_every, rec_x, rec_meas, rec_act, rec_flags, acc)
+            j = j_stop
+        if progress is not None:
+            progress((k_base + j_end) / n_steps)
+
+    t_rec = np.arange(n_rec) * record_every * dt
+    keep = t_rec <= n_steps * dt + 1e-9
+    # the last recorded sample needs its measurement/actuator entries only if a step was taken from it
+    return derive_records(
+        params=p0, seeds=seeds_n, t_s=t_rec[keep], x=rec_x[:, keep], meas=rec_meas[:, keep],
+        act=rec_act[:, keep], flags=rec_flags[:, keep], env_rows=rec_env[keep], acc=acc, pv=pv,
+        verdicts=verdicts, final_x=x.copy(), fsw_state=fl.state.copy(), dt=dt, n_steps=n_steps,
+        record_every=record_every)

@@ -1,0 +1,237 @@
+"""The plant stepped one control period at a time (for the ROS plant node), and the shared building blocks
+of the fused batch simulator: the packed environment table in fixed chunks, per-member vectors, and the
+per-member step kernel.
+
+Timing of one control step k (t_k = k * dt), the same in ``Plant`` and in ``simulate``:
+1. sensors sample the state at t_k (noise row k of the member's stream);
+2. the flight logic turns (measurements, ephemeris at t_k) into actuator commands;
+3. the plant integrates t_k -> t_k+1 with those commands held (RK4, ``dynamics_substeps`` substeps).
+
+Environment: ``core.environment.build_environment`` tabulated on a grid of half-substeps (RK4 needs t,
+t + h/2, t + h), in chunks of ``CHUNK_STEPS`` control steps aligned to t = 0; chunk c holds
+``2 * substeps * CHUNK_STEPS + 1`` rows. Both ``Plant`` and ``simulate`` read step k from chunk k // CHUNK_STEPS,
+so they see the very same numbers, and a free-running plant builds chunks as it goes.
+"""
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+from numba import njit
+
+from ..core.dynamics import (E_B, E_R, E_V, IH, IL, IQ, IW, NA, NE, NX, RPM_PER_RAD_S, delivered_dipole_B,
+                             mv3, panel_geometry, physics_vector, rk4_step)
+from ..core.errors import ParameterError
+from ..core.flight_logic import fsw_step_member
+from ..core.frames import dcm_312, dcm_from_quat, dcm_ON, quat_from_dcm
+from ..core.sensors import NM, NOISE_CHUNK, NoiseStream, measure, sensor_vector
+
+__all__ = ["Plant", "CHUNK_STEPS", "EnvironmentChunks", "pack_environment", "initial_state",
+           "member_step", "ephemeris_from_row", "SPECIAL_OVERRIDES"]
+
+CHUNK_STEPS = NOISE_CHUNK          # control steps per environment chunk (and per noise chunk)
+# member_overrides keys that are not config keys
+SPECIAL_OVERRIDES = ("boom_length_cmd_m", "srp_scale")
+
+
+def pack_environment(env: Any) -> np.ndarray:
+    """Environment NamedTuple (core.environment) -> (T, NE) float64 table, layout dynamics.ENV."""
+    t = env.r_N_m.shape[0]
+    out = np.zeros((t, NE))
+    out[:, 0:3] = env.r_N_m
+    out[:, 3:6] = env.v_N_m_s
+    out[:, 6] = env.density_kg_m3
+    out[:, 7] = env.lambda_kh
+    out[:, 8:11] = env.omega_cross_r_N_m_s
+    out[:, 11:14] = env.b_N_T
+    out[:, 14:17] = env.sun_N_unit
+    out[:, 17] = np.asarray(env.in_eclipse, dtype=float)
+    out[:, 18] = env.arg_latitude_rad
+    out[:, 19] = env.mean_motion_rad_s
+    out[:, 20] = env.true_anomaly_rad
+    return out
+
+
+class EnvironmentChunks:
+    """Lazily built, cached environment chunks (shared by all members of a run)."""
+
+    def __init__(self, params: Any) -> None:
+        self.params = params
+        self.dt = float(params["control_period_s"])
+        self.substeps = int(params["dynamics_substeps"])
+        self.rows = 2 * self.substeps * CHUNK_STEPS + 1
+        self._cache: dict[int, np.ndarray] = {}
+
+    def times(self, c: int) -> np.ndarray:
+        return (c * CHUNK_STEPS + np.arange(self.rows) / (2.0 * self.substeps)) * self.dt
+
+    def chunk(self, c: int) -> np.ndarray:
+        if c not in self._cache:
+            from ..core.environment import build_environment
+
+            self._cache[c] = np.ascontiguousarray(pack_environment(build_environment(self.params, self.times(c))))
+        return self._cache[c]
+
+    def drop_before(self, c: int) -> None:
+        for k in [k for k in self._cache if k < c]:
+            del self._cache[k]
+
+
+def initial_state(params: Any) -> np.ndarray:
+    """State x (9,) at t = 0: attitude from initial_{yaw,roll,pitch}_deg vs O, rate of O, nominal wheel."""
+    from ..core.environment import build_environment
+
+    e = build_environment(params, np.array([0.0]))
+    r, v = e.r_N_m[0], e.v_N_m_s[0]
+    d2r = math.pi / 180.0
+    c_on = dcm_ON(r, v)
+    c_bo = dcm_312(params["initial_yaw_deg"] * d2r, params["initial_roll_deg"] * d2r,
+                   params["initial_pitch_deg"] * d2r)
+    c_bn = c_bo @ c_on
+    x = np.zeros(NX)
+    x[IQ:IQ + 4] = quat_from_dcm(c_bn)
+    # omega_ON = |h| / r^2 about +h = -y_O: body at rest in O
+    h = np.cross(r, v)
+    w_on_n = h / float(r @ r)
+    x[IW:IW + 3] = c_bn @ w_on_n
+    omega_rel = params["wheel_speed_nominal_rpm"] / RPM_PER_RAD_S
+    x[IH] = params["wheel_inertia_kg_m2"] * (omega_rel - x[IW + 1])    # h = J_w (Omega_rel + a.omega)
+    x[IL] = params["trim_boom_length_initial_m"]
+    return x
+
+
+@njit(cache=True)
+def ephemeris_from_row(row: np.ndarray, c_on: np.ndarray, eph: np.ndarray) -> None:
+    """On-board ephemeris [arg_latitude, orbit rate |h|/r^2, b_O (T)] from one environment row."""
+    r = row[E_R:E_R + 3]
+    v = row[E_V:E_V + 3]
+    hx = r[1] * v[2] - r[2] * v[1]
+    hy = r[2] * v[0] - r[0] * v[2]
+    hz = r[0] * v[1] - r[1] * v[0]
+    r2 = r[0] * r[0] + r[1] * r[1] + r[2] * r[2]
+    eph[0] = row[18]
+    eph[1] = math.sqrt(hx * hx + hy * hy + hz * hz) / r2
+    b_o = mv3(c_on, row[E_B:E_B + 3].copy())
+    eph[2] = b_o[0]
+    eph[3] = b_o[1]
+    eph[4] = b_o[2]
+
+
+@njit(cache=True)
+def member_step(x, rows, pv, geom, sp, noise_row, k, hold, fst, fp, dt, substeps, eph, act):
+    """One control step of one member (sense, logic, integrate); x, hold, fst, eph, act updated in place."""
+    c_on = dcm_ON(rows[0, E_R:E_R + 3].copy(), rows[0, E_V:E_V + 3].copy())
+    measure(x, c_on, noise_row, sp, k, hold)
+    ephemeris_from_row(rows[0], c_on, eph)
+    fsw_step_member(hold, eph, fst, fp, act)
+    x[:] = rk4_step(x, rows, act, pv, geom, dt, substeps)
+
+
+class Plant:
+    """One member's physics + sensors stepped one control period at a time (see module docstring).
+
+    ``overrides``: per-member values as in ``simulate``'s member_overrides (scalars here).
+    """
+
+    def __init__(self, params: Any, seed: int = 0, overrides: dict[str, Any] | None = None) -> None:
+        ov = dict(overrides or {})
+        special = {k: ov.pop(k) for k in SPECIAL_OVERRIDES if k in ov}
+        self.params = params.replace(**ov) if ov else params
+        p = self.params
+        self.dt = float(p["control_period_s"])
+        self.substeps = int(p["dynamics_substeps"])
+        self.env = EnvironmentChunks(p)
+        self.pv = physics_vector(p, special.get("srp_scale"))
+        self.geom = panel_geometry(p)
+        self.sp = sensor_vector(p)
+        self.noise = NoiseStream(seed)
+        self.x = initial_state(p)
+        self.hold = np.zeros(NM)
+        self.k = 0
+        self._meas_k = -1
+        self.boom_cmd_m = float(special.get("boom_length_cmd_m", p["trim_boom_length_initial_m"]))
+        self.last_act = np.zeros(NA)
+        self.last_act[4] = self.boom_cmd_m
+
+    # ---------------------------------------------------------------- time and rows
+    @property
+    def time_s(self) -> float:
+        return self.k * self.dt
+
+    def _rows(self) -> np.ndarray:
+        c, j = divmod(self.k, CHUNK_STEPS)
+        if c > 0:
+            self.env.drop_before(c)
+        return self.env.chunk(c)[2 * self.substeps * j: 2 * self.substeps * (j + 1) + 1]
+
+    def _c_on(self) -> np.ndarray:
+        row = self._rows()[0]
+        return dcm_ON(row[0:3].copy(), row[3:6].copy())
+
+    # ---------------------------------------------------------------- API
+    def measure(self) -> np.ndarray:
+        """Sensor outputs at the current time [ir_roll_rad, ir_pitch_rad, gyro_rate_y_rad_s, tach_rpm]."""
+        if self._meas_k != self.k:
+            c, j = divmod(self.k, CHUNK_STEPS)
+            noise_row = np.ascontiguousarray(self.noise.chunk(c)[j])
+            if c > 0:
+                self.noise.drop_before(c)
+            measure(self.x, self._c_on(), noise_row, self.sp, self.k, self.hold)
+            self._meas_k = self.k
+        return self.hold.copy()
+
+    def ephemeris(self) -> np.ndarray:
+        """On-board ephemeris [arg_latitude_rad, orbit_rate_rad_s, b_O_x, b_O_y, b_O_z (T)] now."""
+        eph = np.zeros(5)
+        ephemeris_from_row(self._rows()[0], self._c_on(), eph)
+        return eph
+
+    def set_boom_command(self, length_m: float) -> None:
+        """Boom length command used when the actuator vector carries none (4 entries or NaN)."""
+        lmax = self.params["trim_boom_length_max_m"]
+        if not 0.0 <= float(length_m) <= lmax:
+            raise ParameterError(f"boom length command: {length_m!r} m is out of range [0.0, {lmax}]")
+        self.boom_cmd_m = float(length_m)
+
+    def step(self, actuator_cmds: np.ndarray) -> None:
+        """Integrate one control period with [wheel_torque_Nm, m_x, m_y, m_z (A m^2)(, boom_length_cmd_m)]."""
+        self.measure()                              # sensors sample at t_k even if nobody asked
+        a = np.asarray(actuator_cmds, dtype=float).ravel()
+        act = np.zeros(NA)
+        act[:min(NA, a.size)] = a[:NA]
+        if a.size < NA or not math.isfinite(act[4]):
+            act[4] = self.boom_cmd_m
+        else:
+            self.boom_cmd_m = float(act[4])
+        self.last_act = act
+        self.x = rk4_step(self.x, self._rows(), act, self.pv, self.geom, self.dt, self.substeps)
+        self.k += 1
+
+    def truth(self) -> dict[str, Any]:
+        """True state now: q_BN, omega_BN_B, wheel, boom, Euler angles vs O, RA/Dec of the pitch axis vs NON."""
+        from ..core.frames import euler312_from_dcm, pitch_axis_ra_dec_rel_non
+
+        row = self._rows()[0]
+        r, v = row[0:3].copy(), row[3:6].copy()
+        c_bn = dcm_from_quat(self.x[IQ:IQ + 4].copy())
+        psi, phi, theta = euler312_from_dcm(c_bn @ dcm_ON(r, v).T)
+        a, d = pitch_axis_ra_dec_rel_non(c_bn, r, v)
+        jw = self.params["wheel_inertia_kg_m2"]
+        return {
+            "t_s": self.time_s, "q_BN": self.x[IQ:IQ + 4].copy(), "omega_BN_B_rad_s": self.x[IW:IW + 3].copy(),
+            "h_wheel_Nms": float(self.x[IH]), "boom_length_m": float(self.x[IL]),
+            "wheel_speed_rpm": float((self.x[IH] / jw + self.x[IW + 1]) * RPM_PER_RAD_S),
+            "euler_BO_rad": np.array([psi, phi, theta]), "ra_rel_non_rad": a, "dec_rel_non_rad": d,
+            "coil_dipole_A_m2": delivered_dipole_B(self.last_act[1:4].copy(), self.pv),
+        }
+
+    def environment(self) -> dict[str, Any]:
+        """Environment at the current time (the packed row, by name)."""
+        row = self._rows()[0]
+        return {"t_s": self.time_s, "r_N_m": row[0:3].copy(), "v_N_m_s": row[3:6].copy(),
+                "density_kg_m3": float(row[6] * self.pv[31]), "lambda_kh": float(row[7]),
+                "omega_cross_r_N_m_s": row[8:11].copy(), "b_N_T": row[11:14].copy(),
+                "sun_N_unit": row[14:17].copy(), "in_eclipse": bool(row[17] > 0.5),
+                "arg_latitude_rad": float(row[18]), "mean_motion_rad_s": float(row[19]),
+                "true_anomaly_rad": float(row[20])}
