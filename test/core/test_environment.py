@@ -98,7 +98,7 @@ def test_nrlmsis_column_matches_direct_calls():
 
 
 def test_drag_decay_switch_lowers_the_orbit():
-    p = P.replace(orbit_drag_decay_enabled=True)
+    p = P.replace(orbit_drag_decay_enabled=True, magnetic_model="dipole")   # dipole: no 20-day IGRF table
     t = np.array([0.0, 10 * 86400.0, 20 * 86400.0])
     env = build_environment(p, t)
     assert env.a_m[0] == pytest.approx(orb.elements_from_params(P).a_m)
