@@ -296,14 +296,16 @@ def equilibrium_pitch_instantaneous_rad(M_rad: np.ndarray, a_m: float, e: float,
 
 
 # ---------------------------------------------------------------- integral pitch equilibrium: Eqs. 20-25
-def bessel_series_K1_K2(K0: float, n_terms: int = 3) -> tuple[float, float]:
-    """K1 = 1 + K0^2/4 + K0^4/64 + ... (Eq. 24), K2 = K0/2 + K0^3/16 + ... (Eq. 25), first n_terms terms.
+def bessel_series_K1_K2(K0: float, n_terms_K1: int = 3, n_terms_K2: int = 2) -> tuple[float, float]:
+    """K1 = 1 + K0^2/4 + K0^4/64 + ... (Eq. 24), K2 = K0/2 + K0^3/16 + ... (Eq. 25), first n terms of each
+    (default: the terms the seed prints, three and two).
 
     The series are those of the modified Bessel functions I0(K0) and I1(K0): general terms
     (K0/2)^(2k) / (k!)^2 and (K0/2)^(2k+1) / (k! (k+1)!). The seed prints the first three and two terms.
     """
-    K1 = sum((K0 / 2.0) ** (2 * k) / math.factorial(k) ** 2 for k in range(n_terms))                   # Eq. 24
-    K2 = sum((K0 / 2.0) ** (2 * k + 1) / (math.factorial(k) * math.factorial(k + 1)) for k in range(n_terms))  # Eq. 25
+    K1 = sum((K0 / 2.0) ** (2 * k) / math.factorial(k) ** 2 for k in range(n_terms_K1))                   # Eq. 24
+    K2 = sum((K0 / 2.0) ** (2 * k + 1) / (math.factorial(k) * math.factorial(k + 1))
+             for k in range(n_terms_K2))                                                                   # Eq. 25
     return K1, K2
 
 
@@ -318,7 +320,7 @@ def _rho0_K0(a_m: float, e: float, params: Mapping[str, Any]) -> tuple[float, fl
 
 def equilibrium_pitch_integral_series_rad(a_m: float, e: float, params: Mapping[str, Any],
                                           L_m: float | None = None, Ixz_kg_m2: float | None = None,
-                                          n_terms: int = 3) -> float:
+                                          n_terms: tuple[int, int] = (3, 2)) -> float:
     """Integral pitch equilibrium angle, Eq. 23 with the K1, K2 series of Eqs. 24-25.
 
         theta_e = [6 Ixz / (a(1-e^2))^2 + Q rho0 N_B2] / [6 (Ixx - Izz) / (a(1-e^2))^2 - Q rho0 N_J22]
@@ -334,19 +336,19 @@ def equilibrium_pitch_integral_series_rad(a_m: float, e: float, params: Mapping[
     Ixx, _, Izz, _, Ixz_p, _ = _inertia(params)
     Ixz = Ixz_p if Ixz_kg_m2 is None else float(Ixz_kg_m2)
     rho0, K0 = _rho0_K0(a_m, e, params)
-    K1, K2 = bessel_series_K1_K2(K0, n_terms)                                    # Eqs. 24-25
+    K1, K2 = bessel_series_K1_K2(K0, *n_terms)                                   # Eqs. 24-25
     Q = (1.0 + e * e) * K1 + 2.0 * e * K2                                        # Eq. 23
     N_B2, N_J22 = _aero_pitch(params, L)
     p2 = (a_m * (1.0 - e * e)) ** 2
     return (6.0 * Ixz / p2 + Q * rho0 * N_B2) / (6.0 * (Ixx - Izz) / p2 - Q * rho0 * N_J22)   # Eq. 23
 
 
-def eq23_denominator(a_m: float, e: float, params: Mapping[str, Any], n_terms: int = 8) -> float:
+def eq23_denominator(a_m: float, e: float, params: Mapping[str, Any], n_terms: int = 12) -> float:
     """Denominator of Eq. 23, 1/m^2-scaled: 6 (Ixx - Izz)/(a(1-e^2))^2 - Q rho0 N_J22. Its zero is the seed's
     singularity (attitude-dependent aero and gravity-gradient pitch stiffness equal and opposite)."""
     Ixx, _, Izz, *_ = _inertia(params)
     rho0, K0 = _rho0_K0(a_m, e, params)
-    K1, K2 = bessel_series_K1_K2(K0, n_terms)
+    K1, K2 = bessel_series_K1_K2(K0, n_terms, n_terms)
     Q = (1.0 + e * e) * K1 + 2.0 * e * K2
     _, N_J22 = _aero_pitch(params, 0.0)
     return 6.0 * (Ixx - Izz) / (a_m * (1.0 - e * e)) ** 2 - Q * rho0 * N_J22

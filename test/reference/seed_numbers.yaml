@@ -165,10 +165,21 @@ rows:
                 why: "K0 ~ 1.2-1.7: the first omitted terms K0^6/2304 and K0^5/384 are ~0.2-0.4% of K1, K2"}
 
   - key: closed_form_vs_nonlinear_deg
-    statement: closed-form roll-yaw motion (Eqs. 33-37) vs the nonlinear simulation, RMS of the pitch-axis offset
+    statement: closed-form roll-yaw motion (Eqs. 33-37) vs the nonlinear simulation, RMS pitch-axis offset over the first orbit
     seed: 0.0
     unit: deg
-    where: seed Eqs. 29-37 (project check; circular orbit, no coil firing)
+    where: seed Eqs. 29-37 (project check; circular orbit, no coil firing, pitch bias at Eq. 23's angle)
     tolerance: {name: gyroscope_approximation, kind: abs, value: 0.5,
-                why: "Eqs. 27-28 drop the nutation and the Iyy-Izz, Ixx inertia terms (relative size ~ Ixx w0 / h_w
-                      and eps/w0, a few %); over 5 days of a ~5 deg motion that is a few tenths of a degree"}
+                why: "Eqs. 27-28 drop the nutation and the inertia terms (relative size Izz w0 / h_w ~ 10% of the
+                      orbital-rate terms, a few % of the motion's amplitude) and set V_d = V_sc; on a ~5 deg motion
+                      that is a few tenths of a degree within one orbit"}
+
+  - key: closed_form_beat_period_percent
+    statement: period of the slow (counterclockwise) motion, closed form (Eq. 37) vs the nonlinear simulation
+    seed: 0.0
+    unit: "%"
+    where: seed Eq. 37 (project check; same runs)
+    tolerance: {name: wind_and_gyroscope, kind: abs, value: 5.0,
+                why: "the closed form takes P_d with V_sc^2 (the wind adds ~1-2% to V_d^2 on a 97-deg orbit) and
+                      the gyroscope form of Eqs. 27-28; the beat frequency omega_3 - w0 is itself only ~4% of w0,
+                      so a 1% error in eps2 is a 1% error in the period"}
