@@ -358,7 +358,11 @@ def mission_replay(params: Any, max_days: float = 2000.0, sample_step_days: floa
     ``orbit_reentry_altitude_km`` (Eq. 2 density, Cd A/m = orbit_cd_area_over_mass_m2_kg).
 
     Below ~200 km the remaining life is under a day, so the choice of the stopping altitude moves the
-    lifetime by hours, not days."""
+    lifetime by hours, not days.
+
+    Measured with the config (Cd A/m = 0.014 m^2/kg, Eq. 2, launch 1979-10-30 14:16 UTC): life 200.9 days
+    (reentry 1980-05-18), mean period 92.26 min on 1980-02-29 at 320 x 450 km. The actual 225.7-day life needs
+    Cd A/m = 0.01246 m^2/kg with this averaging (then 92.26 min falls on 1980-03-15)."""
     el, rhs = _decay_rhs_factory(params, True)
     h_stop_m = params["orbit_reentry_altitude_km"] * 1e3
 

@@ -102,7 +102,9 @@ def test_nrlmsis_density_near_eq2_at_350_km_november_1979():
     rho = atm.nrlmsis_density(t, lat, lon, np.full(lat.size, 350.0))
     eq2 = atm.density_exponential(350.0, P["atmosphere_density_k_kg_m3"], P["atmosphere_scale_height_km"])
     mean = float(np.mean(rho))
-    assert eq2 / 3 < mean < eq2 * 3
+    # brief: within a factor ~3. Measured: the global mean is 1.003 x Eq. 2 (local 0.74-1.50), as the seed's k
+    # was chosen for a 1200-1300 K exosphere, i.e. this high-activity month; hold it to a factor 1.5
+    assert eq2 / 1.5 < mean < eq2 * 1.5
     assert np.all(rho > 0)
 
 
