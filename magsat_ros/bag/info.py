@@ -27,6 +27,7 @@ def recorder_stats(reader: BagReader) -> dict[str, Any] | None:
 def bag_info(path: str | os.PathLike[str], digest: bool = False) -> dict[str, Any]:
     """Summary dict of a bag (JSON-ready). Rates are messages per second of log (simulation) time."""
     r = BagReader(path)
+    r.compute_topic_times()
     stats = recorder_stats(r) or {}
     st_topics = stats.get("topics", {})
     topics = []

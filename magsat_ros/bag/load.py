@@ -10,6 +10,7 @@ sequence number), all int64, and ``t_s`` = ``log_time_ns / 1e9``.
 """
 from __future__ import annotations
 
+import operator
 import os
 from typing import Any, Callable, Iterable, Mapping
 
@@ -112,10 +113,12 @@ def load_bag(path: str | os.PathLike[str] | BagReader,
     metas = [reader.topics[n] for n in names]
     store = typestore_for(metas)
     decoders = {m.name: decoder_for(store, m) for m in metas}
-    rows: dict[str, list[dict[str, Any]]] = {n: [] for n in names}
+    fields = {m.name: _empty_fields(store, m.type) for m in metas}
+    getters = {n: _row_getter(f) for n, f in fields.items()}
+    rows: dict[str, list[tuple[Any, ...]]] = {n: [] for n in names}
     times: dict[str, list[tuple[int, int, int]]] = {n: [] for n in names}
     for m in reader.messages(names):
-        rows[m.topic].append(flatten_message(decoders[m.topic](m.data), store))
+        rows[m.topic].append(getters[m.topic](decoders[m.topic](m.data)))
         times[m.topic].append((m.log_time_ns, m.receive_time_ns, m.sequence))
     out: dict[str, dict[str, np.ndarray]] = {}
     for n in names:
@@ -123,13 +126,22 @@ def load_bag(path: str | os.PathLike[str] | BagReader,
         cols: dict[str, np.ndarray] = {"log_time_ns": tt[:, 0], "receive_time_ns": tt[:, 1], "sequence": tt[:, 2],
                                        "t_s": tt[:, 0] / 1e9}
         if rows[n]:
-            for key in rows[n][0]:
-                cols[key] = _column([r[key] for r in rows[n]])
+            for key, values in zip(fields[n], zip(*rows[n])):
+                cols[key] = _column(list(values))
         else:
-            probe = _empty_fields(store, reader.topics[n].type)
-            cols.update({k: np.zeros((0,)) for k in probe})
+            cols.update({k: np.zeros((0,)) for k in fields[n]})
         out[n] = cols
     return out
+
+
+def _row_getter(paths: list[str]) -> Callable[[Any], tuple[Any, ...]]:
+    """One C-level call per message: operator.attrgetter over every dotted leaf path."""
+    if not paths:
+        return lambda _msg: ()
+    get = operator.attrgetter(*paths)
+    if len(paths) == 1:
+        return lambda msg: (get(msg),)
+    return get  # type: ignore[return-value]
 
 
 def _empty_fields(store: Any, typ: str, prefix: str = "") -> list[str]:

@@ -1,6 +1,7 @@
 """Tolerant rosbag2/MCAP reader: the one way the project reads bags (info, export, load_bag, replay, repair).
 
-It accepts a rosbag2 directory (``metadata.yaml`` + ``.mcap`` files) or a single ``.mcap`` file and reads the
+A complete file (closed by its writer) is opened from its summary section; a file without one (writer killed)
+is scanned record by record. It accepts a rosbag2 directory (``metadata.yaml`` + ``.mcap`` files) or a single ``.mcap`` file and reads the
 records sequentially with the ``mcap`` library, in file order (= the recorder's receive order). It does not need
 the summary section, so a bag whose writer was killed (SIGKILL, power loss) still opens: reading stops at the
 first record that is incomplete or fails its CRC, which loses at most the chunk the writer was filling. What was
@@ -16,6 +17,7 @@ from typing import Any, Iterable, Iterator, NamedTuple
 
 import yaml
 from mcap.exceptions import McapError
+from mcap.reader import make_reader
 from mcap.records import Channel, Chunk, Footer, Message, Metadata, Schema
 from mcap.stream_reader import StreamReader, breakup_chunk
 
@@ -108,7 +110,7 @@ class BagReader:
         self.topics: dict[str, TopicMeta] = {}
         self.status: list[FileStatus] = []
         self.mcap_metadata: dict[str, dict[str, str]] = {}
-        self._scanned = False
+        self._file_spans: list[tuple[int, int]] = []
         self._scan()
 
     # ------------------------------------------------------------------ properties
@@ -123,12 +125,25 @@ class BagReader:
     @property
     def start_ns(self) -> int:
         ts = [t.first_log_time_ns for t in self.topics.values() if t.first_log_time_ns is not None]
+        ts += [a for a, _b in self._file_spans]
         return min(ts) if ts else 0
 
     @property
     def end_ns(self) -> int:
         ts = [t.last_log_time_ns for t in self.topics.values() if t.last_log_time_ns is not None]
+        ts += [b for _a, b in self._file_spans]
         return max(ts) if ts else 0
+
+    def compute_topic_times(self) -> None:
+        """Fill every topic's exact first/last log time (one pass; the summary path does not know them)."""
+        if all(t.first_log_time_ns is not None or t.count == 0 for t in self.topics.values()):
+            return
+        for m in self.messages():
+            t = self.topics[m.topic]
+            if t.first_log_time_ns is None or m.log_time_ns < t.first_log_time_ns:
+                t.first_log_time_ns = m.log_time_ns
+            if t.last_log_time_ns is None or m.log_time_ns > t.last_log_time_ns:
+                t.last_log_time_ns = m.log_time_ns
 
     def custom_data(self) -> dict[str, str]:
         cd = (self.rosbag2_metadata or {}).get("custom_data") or {}
@@ -166,8 +181,32 @@ class BagReader:
                         status.complete = True
                     yield rec
 
+    def _from_summary(self, f: Path) -> bool:
+        """Complete file: topics and counts from its summary section (no pass over the messages)."""
+        try:
+            with open(f, "rb") as fh:
+                reader = make_reader(fh)
+                summary = reader.get_summary()
+                if summary is None or summary.statistics is None:
+                    return False
+                meta = {m.name: dict(m.metadata) for m in reader.iter_metadata()}
+                chunks = len(summary.chunk_indexes)
+        except (McapError, struct.error, ValueError, EOFError, OSError):
+            return False
+        for cid, ch in summary.channels.items():
+            t = self._topic_for(ch, summary.schemas)
+            t.count += summary.statistics.channel_message_counts.get(cid, 0)
+        if summary.statistics.message_count:
+            self._file_spans.append((summary.statistics.message_start_time, summary.statistics.message_end_time))
+        self.mcap_metadata.update(meta)
+        size = f.stat().st_size
+        self.status.append(FileStatus(str(f), size, complete=True, readable_bytes=size, chunks=chunks))
+        return True
+
     def _scan(self) -> None:
         for f in self.files:
+            if self._from_summary(f):
+                continue
             st = FileStatus(str(f), f.stat().st_size)
             schemas: dict[int, Schema] = {}
             chans: dict[int, TopicMeta] = {}

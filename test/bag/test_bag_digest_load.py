@@ -88,3 +88,12 @@ def test_not_a_bag_is_refused_with_the_reason(tmp_path: Path) -> None:
         BagReader(tmp_path / "empty")
     with pytest.raises(NotABagError, match="no such bag"):
         BagReader(tmp_path / "missing")
+
+
+def test_bag_package_reads_without_ros() -> None:
+    import subprocess
+    import sys
+
+    code = "import sys, magsat_ros.bag as b; b.load_bag; print('rclpy' in sys.modules)"
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60)
+    assert out.stdout.strip() == "False", out.stderr
