@@ -110,3 +110,11 @@ def test_drag_decay_switch_lowers_the_orbit():
 def test_bad_time_grid_is_refused():
     with pytest.raises(ValueError, match="increasing"):
         build_environment(P, np.array([0.0, 2.0, 1.0]))
+
+
+def test_environment_layer_is_ros_free():
+    import subprocess
+    import sys
+    code = ("import sys; import magsat_ros.core.environment, magsat_ros.core.aerodynamics, "
+            "magsat_ros.core.gravity_gradient; assert 'rclpy' not in sys.modules, 'rclpy imported'")
+    subprocess.run([sys.executable, "-c", code], check=True, timeout=120)

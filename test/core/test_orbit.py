@@ -198,3 +198,15 @@ def test_cylindrical_eclipse():
     s = np.array([1.0, 0.0, 0.0])
     r = np.array([[-7e6, 0, 0], [7e6, 0, 0], [-7e6, 0, 6.3e6], [-7e6, 0, 6.4e6], [0, 7e6, 0]])
     np.testing.assert_array_equal(orb.in_eclipse_cylindrical(r, s, RE), [True, False, True, False, False])
+
+
+def test_njit_kernel_equals_vectorised_propagation():
+    t = np.array([0.0, 1234.5, 86400.0 * 3.3])
+    r, v = orb.propagate(EL, t)
+    n = math.sqrt(MU / EL.a_m ** 3)
+    wd, pd, md = orb.j2_secular_rates(EL.a_m, EL.e, EL.i_rad, MU, EL.j2, RE)
+    for k in range(t.size):
+        rk, vk = orb.propagate_kernel(t[k], EL.a_m, EL.e, EL.i_rad, EL.raan_rad, EL.argp_rad, EL.M0_rad,
+                                      float(wd), float(pd), n + float(md), MU)
+        np.testing.assert_allclose(rk, r[k], rtol=1e-13, atol=1e-6)
+        np.testing.assert_allclose(vk, v[k], rtol=1e-13, atol=1e-9)
