@@ -8,6 +8,7 @@
 #                        finite-difference step used to build the signature (forward difference, same unit as the key).
 #   kind: model_form  -> a discrete switch of a model law (`switch: {key: value}` against the nominal's value). Its
 #                        fitted parameter is the amplitude `a` of the difference (1 = the full switch); prior [0, 1.5].
+#   batch_override    -> optional, model_form only: the simulator's per-member override equivalent to the switch.
 #   separate_with     -> what data would separate this effect from the ones it is most easily confused with
 #                        (reported when the verdict is "ambiguous").
 #   report            -> optional: a derived quantity printed beside the fitted value.
@@ -111,6 +112,7 @@ effects:
     title: "solar radiation pressure torque"
     kind: model_form
     switch: {srp_enabled: true}
+    batch_override: {srp_scale: 1.0}   # the simulator scales SRP per member, so signatures share the batch
     source: "IERS solar pressure with the area, reflectivity and centre-of-pressure offset of config/magsat.yaml (*assumed*)"
     separate_with: "arcs through eclipse (the torque vanishes in the Earth's shadow)"
   panel_aero:
@@ -125,3 +127,30 @@ effects:
     switch: {magnetic_model: igrf}
     source: "IGRF (ppigrf) vs its own degree-1 terms"
     separate_with: "coil firings over the South Atlantic and high latitudes (where higher harmonics are largest)"
+
+# Settings of the diagnoser itself (magsat diagnose / validate-diagnosis). Not physics: choices of the analysis.
+diagnosis:
+  bin_s: 60.0              # residual bin width; nutation (154 s) is partly averaged, the orbit (92 min) resolved
+  arc_orbits: 1.5          # issue: re-estimate the initial state per arc of one to two orbits
+  settle_s: 600.0          # bins this soon after an arc start are not fitted (pitch loop slow pole ~130 s, x 4.6)
+  record_every: 10         # simulator output every 10 control steps (the flight's definitive attitude is 0.1 Hz)
+  alpha: 0.01              # family-wise level of each decision (Holm within the family)
+  max_effects: 2           # at most "effects X and Y"
+  ambiguity_lr: 10.8       # chi2(1) at p = 0.001: a smaller likelihood-ratio gap between X and Y is "ambiguous"
+  min_library_share: 0.7   # below this share of the structured residual explained, "not explained by the library"
+  prior_margin: 1.0        # fitted values more than one prior width outside the prior are not credible
+  refit_max_nfev: 4        # scipy least_squares evaluations in the nonlinear refit (each one batched simulator pass)
+  holdout_fraction: 0.4    # default share of the span held out when --train/--holdout are not given
+  n_boot: 400              # arc (block) bootstrap resamples for the shrinkage confidence intervals
+  ci_level: 0.9            # confidence level of the intervals
+
+# `magsat flight`: how the synthetic flight data are made from the truth model (nominal physics + named effects).
+flight:
+  record_every: 10            # definitive attitude, tachometer and coil flags every 10 s (0.1 Hz)
+  dynamics_substeps: 4        # truth at finer numerical resolution: 4 RK4 substeps per 1 s control period
+  magnetic_table_step_s: 10.0 # finer IGRF tabulation along the orbit in the truth (when IGRF is on)
+  gaps_per_day: 3.0           # *assumed*: tape-recorder / ground-pass dropouts, Poisson in time
+  gap_min_s: 300.0            # gap durations uniform in [min, max]
+  gap_max_s: 2400.0
+  rollyaw_error_bound_deg: 10.0   # ground command at t = 0: roll-yaw coil corrections only beyond 10 deg
+  boom: model_trim            # ground command at t = 0: the nominal model's zero-bias trim length (trim.py)

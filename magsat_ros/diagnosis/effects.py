@@ -17,7 +17,7 @@ from ..core.errors import ParameterError
 from ..core.params import Params, config_dir, load_params, validate_value
 
 __all__ = ["Effect", "ParamKey", "load_effects", "nominal_params", "effects_config_path",
-           "nominal_config_path", "apply_effects", "parse_effects_arg", "MODEL_FORM_PRIOR"]
+           "nominal_config_path", "load_settings", "apply_effects", "parse_effects_arg", "MODEL_FORM_PRIOR"]
 
 #: prior range of the amplitude of a model-form switch (1 = the full switch; 0 = nominal)
 MODEL_FORM_PRIOR = (0.0, 1.5)
@@ -45,6 +45,7 @@ class Effect:
     source: str = ""
     separate_with: str = ""
     report: str = ""
+    batch_override: Mapping[str, float] = field(default_factory=dict)
 
     @property
     def n_params(self) -> int:
@@ -80,6 +81,14 @@ def nominal_config_path() -> Path:
 def nominal_params(path: str | Path | None = None, overrides: Mapping[str, Any] | None = None) -> Params:
     """The nominal ("prelaunch") model: config/nominal_model.yaml over magsat.yaml (or ``path``)."""
     return load_params(path if path is not None else nominal_config_path(), overrides)
+
+
+def load_settings(path: str | Path | None = None) -> dict[str, Any]:
+    """The diagnoser's own settings (``diagnosis:`` block of config/effects.yaml)."""
+    p = Path(path) if path is not None else effects_config_path()
+    with open(p, encoding="utf-8") as f:
+        doc = yaml.safe_load(f)
+    return dict(doc.get("diagnosis") or {})
 
 
 def load_effects(path: str | Path | None = None) -> dict[str, Effect]:
@@ -121,7 +130,8 @@ def load_effects(path: str | Path | None = None) -> dict[str, Effect]:
             for key, v in switch.items():
                 validate_value(key, v)
             eff = Effect(name, str(spec.get("title", name)), kind, (), switch, str(spec.get("source", "")),
-                         str(spec.get("separate_with", "")), str(spec.get("report", "")))
+                         str(spec.get("separate_with", "")), str(spec.get("report", "")),
+                         {str(k): float(v) for k, v in (spec.get("batch_override") or {}).items()})
         else:
             raise ParameterError(f"{where}: kind must be 'parameter' or 'model_form', got {kind!r}")
         out[name] = eff

@@ -1,0 +1,123 @@
+"""Synthetic flight data with withheld effects (`magsat flight`).
+
+Truth model = the nominal ("prelaunch") model of config/nominal_model.yaml with the named effects switched on, run
+by the batched simulator at a finer numerical resolution (``flight.dynamics_substeps`` RK4 substeps per control
+period, finer IGRF tabulation), with the sensors' noise, biases and quantization on (they feed the flight logic as
+in flight). From the truth the telemetry is made as a spacecraft would deliver it: the definitive attitude (star
+cameras) with ``attitude_definitive_noise_arcsec`` (1 sigma per axis, body frame), the quantized wheel
+tachometer, coil on/off flags, boom length, and data gaps (``flight.gaps_per_day``). With no effect named the
+truth differs from the nominal model only by numerical resolution and noise: a true null.
+
+The labels (effects, values, seed) go to a separate manifest (JSON), never into the telemetry.
+"""
+from __future__ import annotations
+
+import json
+import math
+from pathlib import Path
+from typing import Any, Mapping
+
+import numpy as np
+from scipy.spatial.transform import Rotation
+
+from ..core.errors import MagsatError
+from ..core.params import Params, parse_utc
+from .effects import effects_config_path, nominal_params
+from .flightdata import FlightData
+from .trim import zero_bias_boom_length_m
+
+__all__ = ["flight_settings", "default_commands", "generate_flight", "write_manifest", "read_manifest"]
+
+
+def flight_settings(path: str | Path | None = None) -> dict[str, Any]:
+    import yaml
+    with open(path or effects_config_path(), encoding="utf-8") as f:
+        return dict(yaml.safe_load(f).get("flight") or {})
+
+
+def default_commands(model: Params, settings: Mapping[str, Any]) -> list[tuple[float, str, Any]]:
+    """The flight's ground commands at t = 0 (boom at the model's trim length, the roll-yaw bound)."""
+    cmds: list[tuple[float, str, Any]] = []
+    if settings.get("boom") == "model_trim":
+        L = zero_bias_boom_length_m(model)
+        if math.isfinite(L):
+            cmds.append((0.0, "boom_length_m", round(L, 3)))
+    elif isinstance(settings.get("boom"), (int, float)):
+        cmds.append((0.0, "boom_length_m", float(settings["boom"])))
+    if "rollyaw_error_bound_deg" in settings:
+        cmds.append((0.0, "rollyaw_error_bound_deg", float(settings["rollyaw_error_bound_deg"])))
+    return cmds
+
+
+def generate_flight(effects: Mapping[str, Any], days: float, epoch_utc: str | None = None, seed: int = 0,
+                    model: Params | None = None, commands: list[tuple[float, str, Any]] | None = None,
+                    settings: Mapping[str, Any] | None = None, simulate: Any = None,
+                    progress: Any = None) -> tuple[FlightData, dict[str, Any]]:
+    """Simulate the truth and make its telemetry. Returns (flight data, manifest dict)."""
+    if simulate is None:
+        from ..sim import simulate as _sim
+        simulate = _sim
+    st = dict(flight_settings()) if settings is None else dict(settings)
+    base = model if model is not None else nominal_params()
+    if epoch_utc:
+        try:
+            parse_utc(epoch_utc)
+        except ValueError:
+            raise MagsatError(f"--epoch: {epoch_utc!r} is not an ISO-8601 UTC time (e.g. 1979-11-15T00:00:00)") from None
+        base = base.replace(epoch_utc=epoch_utc)
+    if not (0.0 < float(days) <= 60.0):
+        raise MagsatError(f"--days: {days!r} is out of range (0, 60]")
+    cmds = default_commands(base, st) if commands is None else list(commands)
+    # the power-on boom length is the first boom command's (no deploy transient at t = 0)
+    power_on: dict[str, Any] = {}
+    for t, name, value in cmds:
+        if t == 0.0 and name == "boom_length_m":
+            power_on["trim_boom_length_initial_m"] = float(value)
+    truth = base.replace(**power_on, **dict(effects))
+    truth = truth.replace(dynamics_substeps=int(st.get("dynamics_substeps", 4)),
+                          magnetic_table_step_s=float(st.get("magnetic_table_step_s", truth["magnetic_table_step_s"])))
+    rec = int(st.get("record_every", 10))
+    res = simulate(truth, float(days), seeds=[int(seed)], record_every=rec, commands=cmds, progress=progress)
+    rng = np.random.default_rng([int(seed), 0x6D61_6773])   # telemetry noise stream, separate from the sensors'
+    t = np.asarray(res.t_s, dtype=float)
+    q = np.asarray(res.q_BN[0], dtype=float)
+    sig = math.radians(float(truth["attitude_definitive_noise_arcsec"]) / 3600.0)
+    rot = Rotation.from_quat(q) * Rotation.from_rotvec(rng.normal(0.0, sig, size=(t.size, 3)))
+    q_def = rot.as_quat()
+    q_def *= np.sign(q_def[:, 3:4] + 1e-300)
+    tach = np.asarray(res.meas[0, :, 3], dtype=float)
+    coil = np.asarray(res.coil_firing[0], dtype=float)
+    boom = np.asarray(res.boom_length_m[0], dtype=float)
+    keep = _gap_mask(t, rng, float(st.get("gaps_per_day", 0.0)), float(st.get("gap_min_s", 300.0)),
+                     float(st.get("gap_max_s", 2400.0)))
+    ok_t = keep & np.isfinite(tach)
+    fd = FlightData(base.epoch, t[keep], q_def[keep], t[ok_t], tach[ok_t], t, coil, t, boom,
+                    [(float(a), str(b), c) for a, b, c in cmds], "magsat flight")
+    manifest = {"effects": {k: (v if not isinstance(v, (np.floating,)) else float(v)) for k, v in effects.items()},
+                "days": float(days), "epoch_utc": base["epoch_utc"], "seed": int(seed), "commands": cmds,
+                "truth_resolution": {"dynamics_substeps": truth["dynamics_substeps"],
+                                     "magnetic_table_step_s": truth["magnetic_table_step_s"]},
+                "gaps": int(np.count_nonzero(np.diff(keep.astype(int)) == -1)),
+                "model": str(base.source)}
+    return fd, manifest
+
+
+def _gap_mask(t: np.ndarray, rng: np.random.Generator, per_day: float, lo: float, hi: float) -> np.ndarray:
+    keep = np.ones(t.size, dtype=bool)
+    if per_day <= 0 or t.size == 0:
+        return keep
+    span = float(t[-1] - t[0])
+    n = rng.poisson(per_day * span / 86400.0)
+    for start in rng.uniform(t[0], t[-1], size=n):
+        dur = rng.uniform(lo, hi)
+        keep &= ~((t >= start) & (t < start + dur))
+    keep[0] = True     # the first sample (initial state) is always there
+    return keep
+
+
+def write_manifest(manifest: Mapping[str, Any], path: str | Path) -> None:
+    Path(path).write_text(json.dumps(manifest, indent=2, default=str) + "\n", encoding="utf-8")
+
+
+def read_manifest(path: str | Path) -> dict[str, Any]:
+    return json.loads(Path(path).read_text(encoding="utf-8"))

@@ -1,0 +1,163 @@
+"""Flight data as the diagnoser sees it, and its documented CSV form.
+
+``FlightData`` holds what a spacecraft's telemetry and ground records give: the definitive attitude (star-camera
+solution) as ``q_BN`` samples, the wheel tachometer, the coil on/off flags, the trim-boom length and the ground
+command history, all on times in seconds since ``epoch``. It is read from a bag (``bagio.read_flight_bag``, which
+goes through ``magsat_ros.bag.load_bag``) or from CSV (this module).
+
+CSV form (for flight data from elsewhere), one file, comma separated, ``#`` lines are metadata:
+
+    # epoch_utc: 1979-10-30T14:16:00
+    # command: <t_s>,<name>,<value>          (zero or more; names as the flight logic's ground commands)
+    t_s,q_x,q_y,q_z,q_w,wheel_speed_rpm,coil_x,coil_y,coil_z,boom_length_m
+    0.0,0.0012,...
+
+``q_*`` is the definitive attitude quaternion q_BN (scalar last, docs/INTERFACES.md), ``coil_*`` 0/1 flags.
+A missing value is an empty field (a gap).
+"""
+from __future__ import annotations
+
+import csv
+from dataclasses import dataclass, field
+from datetime import datetime
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from ..core.errors import MagsatError
+from ..core.params import parse_utc
+
+__all__ = ["FlightData", "read_flight_csv", "write_flight_csv", "CSV_COLUMNS", "FlightDataError"]
+
+CSV_COLUMNS = ("t_s", "q_x", "q_y", "q_z", "q_w", "wheel_speed_rpm", "coil_x", "coil_y", "coil_z", "boom_length_m")
+
+
+class FlightDataError(MagsatError):
+    """Flight data missing, malformed or inconsistent."""
+
+
+@dataclass
+class FlightData:
+    epoch: datetime
+    t_s: np.ndarray                    # (N,) definitive-attitude times, s since epoch
+    q_BN: np.ndarray                   # (N, 4) definitive attitude, scalar last
+    tach_t_s: np.ndarray
+    wheel_speed_rpm: np.ndarray
+    coil_t_s: np.ndarray
+    coil_on: np.ndarray                # (M, 3) 0/1
+    boom_t_s: np.ndarray
+    boom_length_m: np.ndarray
+    commands: list[tuple[float, str, Any]] = field(default_factory=list)
+    source: str = ""
+
+    @property
+    def t_end_s(self) -> float:
+        return float(self.t_s[-1]) if self.t_s.size else 0.0
+
+    def boom_at(self, t_s: float) -> float:
+        if self.boom_t_s.size == 0:
+            return float("nan")
+        i = int(np.clip(np.searchsorted(self.boom_t_s, t_s, side="right") - 1, 0, self.boom_t_s.size - 1))
+        return float(self.boom_length_m[i])
+
+    def wheel_at(self, t_s: float, window_s: float = 60.0) -> float:
+        sel = (self.tach_t_s >= t_s) & (self.tach_t_s < t_s + window_s) & np.isfinite(self.wheel_speed_rpm)
+        if not np.any(sel):
+            i = int(np.clip(np.searchsorted(self.tach_t_s, t_s), 0, max(self.tach_t_s.size - 1, 0)))
+            return float(self.wheel_speed_rpm[i]) if self.tach_t_s.size else float("nan")
+        return float(np.mean(self.wheel_speed_rpm[sel]))
+
+    def check(self) -> None:
+        if self.t_s.size < 10:
+            raise FlightDataError(f"{self.source}: only {self.t_s.size} definitive-attitude samples (need >= 10)")
+        if np.any(np.diff(self.t_s) <= 0):
+            raise FlightDataError(f"{self.source}: definitive-attitude times are not increasing")
+        n = np.linalg.norm(self.q_BN, axis=1)
+        if np.any(np.abs(n[np.isfinite(n)] - 1.0) > 1e-3):
+            raise FlightDataError(f"{self.source}: definitive attitude quaternions are not unit (|q| - 1 > 1e-3)")
+
+
+def write_flight_csv(fd: FlightData, path: str | Path) -> None:
+    """Write the CSV form (all series resampled onto the definitive-attitude times, nearest earlier sample)."""
+    def at(t_src: np.ndarray, x: np.ndarray) -> np.ndarray:
+        if t_src.size == 0:
+            return np.full((fd.t_s.size,) + x.shape[1:], np.nan)
+        i = np.clip(np.searchsorted(t_src, fd.t_s, side="right") - 1, 0, t_src.size - 1)
+        return x[i]
+    wheel = at(fd.tach_t_s, fd.wheel_speed_rpm)
+    coil = at(fd.coil_t_s, fd.coil_on.astype(float))
+    boom = at(fd.boom_t_s, fd.boom_length_m)
+    with open(path, "w", newline="", encoding="utf-8") as f:
+        f.write(f"# epoch_utc: {fd.epoch.strftime('%Y-%m-%dT%H:%M:%S.%f')}\n")
+        for t, name, value in fd.commands:
+            f.write(f"# command: {t!r},{name},{value}\n")
+        w = csv.writer(f)
+        w.writerow(CSV_COLUMNS)
+        for k in range(fd.t_s.size):
+            w.writerow([repr(float(fd.t_s[k]))] + [repr(float(v)) for v in fd.q_BN[k]] +
+                       [repr(float(wheel[k]))] + [int(c) for c in coil[k]] + [repr(float(boom[k]))])
+
+
+def read_flight_csv(path: str | Path) -> FlightData:
+    """Read the CSV form documented in the module docstring."""
+    p = Path(path)
+    epoch = None
+    commands: list[tuple[float, str, Any]] = []
+    rows: list[list[str]] = []
+    header: list[str] | None = None
+    try:
+        with open(p, encoding="utf-8") as f:
+            for line in f:
+                s = line.strip()
+                if not s:
+                    continue
+                if s.startswith("#"):
+                    body = s[1:].strip()
+                    if body.startswith("epoch_utc:"):
+                        epoch = parse_utc(body.split(":", 1)[1].strip())
+                    elif body.startswith("command:"):
+                        t, name, value = body.split(":", 1)[1].strip().split(",", 2)
+                        commands.append((float(t), name.strip(), _value(value.strip())))
+                    continue
+                cells = next(csv.reader([s]))
+                if header is None:
+                    header = [c.strip() for c in cells]
+                    continue
+                rows.append(cells)
+    except FileNotFoundError:
+        raise FlightDataError(f"{p}: no such flight-data file") from None
+    except ValueError as exc:
+        raise FlightDataError(f"{p}: malformed metadata line ({exc})") from None
+    if epoch is None:
+        raise FlightDataError(f"{p}: missing '# epoch_utc: <ISO-8601 UTC>' line")
+    if header is None or any(c not in header for c in CSV_COLUMNS):
+        raise FlightDataError(f"{p}: header must name the columns {', '.join(CSV_COLUMNS)}")
+    col = {c: header.index(c) for c in CSV_COLUMNS}
+
+    def num(cells: list[str], c: str) -> float:
+        v = cells[col[c]].strip() if col[c] < len(cells) else ""
+        return float(v) if v else float("nan")
+    try:
+        data = np.array([[num(r, c) for c in CSV_COLUMNS] for r in rows], dtype=float)
+    except ValueError as exc:
+        raise FlightDataError(f"{p}: non-numeric value ({exc})") from None
+    t = data[:, 0]
+    okq = np.all(np.isfinite(data[:, 1:5]), axis=1)
+    okw = np.isfinite(data[:, 5])
+    okc = np.all(np.isfinite(data[:, 6:9]), axis=1)
+    okb = np.isfinite(data[:, 9])
+    fd = FlightData(epoch, t[okq], data[okq, 1:5], t[okw], data[okw, 5], t[okc], data[okc, 6:9],
+                    t[okb], data[okb, 9], sorted(commands, key=lambda c: c[0]), str(p))
+    fd.check()
+    return fd
+
+
+def _value(text: str) -> Any:
+    low = text.lower()
+    if low in ("true", "false"):
+        return low == "true"
+    try:
+        return float(text)
+    except ValueError:
+        return text

@@ -1,0 +1,803 @@
+"""``diagnose``: where the sim-to-real gap lies, which library effect causes it, how far it shrinks.
+
+Steps (issue "Diagnose the sim-to-real gap", section 3):
+
+1. Flight channels (``channels``) on a bin grid; the span split into training and held-out days.
+2. Baseline: the nominal model restarted per arc from the flight's own state (``baseline``), every variant of one
+   arc in one batched simulator call: nominal, nuisance (initial attitude) and one member per effect parameter.
+3. Where: per channel, the residual's structure by band (secular, 1/rev, 2/rev, multi-day) and by orbital phase
+   (argument of latitude, true anomaly), each tested against AR-prewhitened noise and with arcs as clusters.
+4. Which: effects ranked by explained residual, selected with Holm control (``attribution``), refitted
+   nonlinearly with ``scipy.optimize.least_squares`` (each residual evaluation one batched pass over the arcs),
+   uncertainties from the whitened / cluster-robust covariance at the solution.
+5. How far it shrinks: held-out arcs simulated nominal vs corrected; RMS per channel with arc-bootstrap intervals
+   and the share of the gap closed relative to the noise floor.
+"""
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field
+from typing import Any, Callable, Mapping, Sequence
+
+import numpy as np
+from scipy.optimize import least_squares
+
+from ..core.environment import build_environment
+from ..core.errors import MagsatError
+from ..core.params import Params, validate_value
+from . import stats
+from .attribution import Settings, select_effects, structure_tests, verdict
+from .baseline import (NUISANCE_KEYS, ArcPlan, baseline_params, orbit_period_s, plan_arcs, run_arc_members)
+from .channels import CHANNELS, FIT_CHANNELS, attitude_channels, bin_average, bin_edges
+from .effects import Effect
+from .flightdata import FlightData
+from .linear import (BANDS, N_PHASE_BINS, Arc, build_system, band_columns, fit_noise_models, general_residuals,
+                     phase_columns)
+
+__all__ = ["DiagnosisConfig", "Theta", "diagnose", "flight_binned"]
+
+CH = {c: i for i, c in enumerate(CHANNELS)}
+FIT_IDX = [CH[c] for c in FIT_CHANNELS]
+
+
+@dataclass(frozen=True)
+class DiagnosisConfig:
+    bin_s: float = 60.0
+    arc_orbits: float = 1.5
+    settle_s: float = 600.0
+    record_every: int = 10
+    refit_max_nfev: int = 4
+    holdout_fraction: float = 0.4
+    n_boot: int = 400
+    ci_level: float = 0.9
+    train_days: float | None = None
+    holdout_days: float | None = None
+    settings: Settings = Settings()
+    effects: tuple[str, ...] | None = None     # restrict the library (None = all)
+
+    @classmethod
+    def from_mapping(cls, m: Mapping[str, Any], **kw: Any) -> "DiagnosisConfig":
+        fields = {k: m[k] for k in ("bin_s", "arc_orbits", "settle_s", "record_every", "refit_max_nfev",
+                                    "holdout_fraction", "n_boot", "ci_level") if k in m}
+        for k in ("record_every", "refit_max_nfev", "n_boot"):
+            if k in fields:
+                fields[k] = int(fields[k])
+        fields.update(kw)
+        return cls(settings=Settings.from_mapping(m), **fields)
+
+
+@dataclass
+class Theta:
+    """Current values of the effect parameters (config keys) and which model-form switches are on."""
+
+    values: dict[str, float] = field(default_factory=dict)
+    switches: set[str] = field(default_factory=set)
+
+    def copy(self) -> "Theta":
+        return Theta(dict(self.values), set(self.switches))
+
+
+# ---------------------------------------------------------------------------------------------- flight channels
+def flight_binned(flight: FlightData, model: Params, edges: np.ndarray) -> dict[str, np.ndarray]:
+    """The flight's channels averaged on the bin grid, plus the orbit angles at bin centres."""
+    env = build_environment(model, flight.t_s)
+    att = attitude_channels(flight.q_BN, env.r_N_m, env.v_N_m_s)
+    out: dict[str, np.ndarray] = {}
+    for name in ("ra_deg", "dec_deg", "roll_deg", "pitch_deg", "yaw_deg"):
+        out[name], _ = bin_average(flight.t_s, att[name], edges)
+    out["wheel_rpm"], _ = bin_average(flight.tach_t_s, flight.wheel_speed_rpm, edges)
+    duty = np.any(flight.coil_on > 0.5, axis=1).astype(float) if flight.coil_on.size else np.zeros(0)
+    out["coil_duty"], _ = bin_average(flight.coil_t_s, duty, edges)
+    tc = 0.5 * (edges[:-1] + edges[1:])
+    env_c = build_environment(model, tc)
+    out["u_rad"] = np.mod(env_c.arg_latitude_rad, 2 * np.pi)
+    out["f_rad"] = np.mod(env_c.true_anomaly_rad, 2 * np.pi)
+    out["t_s"] = edges[:-1].copy()
+    # raw white-noise level per channel (definitive attitude / tach samples), for scaling
+    raw = {k: stats.robust_sigma(v) for k, v in att.items()}
+    raw["wheel_rpm"] = stats.robust_sigma(flight.wheel_speed_rpm)
+    out["_raw_sigma"] = raw  # type: ignore[assignment]
+    return out
+
+
+# ---------------------------------------------------------------------------------------------- the passes
+@dataclass
+class ArcRun:
+    nominal: np.ndarray                  # (n_bins, C)
+    nuisance: np.ndarray                 # (n_bins, C, q)
+    columns: dict[str, np.ndarray]       # column id -> (n_bins, C) per unit parameter
+
+
+class Diagnoser:
+    """Holds one flight, the model, the library and the simulator; runs the passes."""
+
+    def __init__(self, flight: FlightData, model: Params, library: Mapping[str, Effect], cfg: DiagnosisConfig,
+                 simulate: Callable[..., Any] | None = None, progress: Callable[[str], None] | None = None) -> None:
+        if simulate is None:
+            from ..sim import simulate as _sim
+            simulate = _sim
+        self.simulate = simulate
+        self.progress = progress or (lambda s: None)
+        flight.check()
+        self.flight = flight
+        self.model = model.replace(epoch_utc=flight.epoch.strftime("%Y-%m-%dT%H:%M:%S.%f"))
+        self.sim_model = baseline_params(self.model)
+        names = cfg.effects if cfg.effects is not None else tuple(library)
+        unknown = [n for n in names if n not in library]
+        if unknown:
+            raise MagsatError(f"unknown effect(s) {unknown}; the library has {', '.join(library)}")
+        self.library = {n: library[n] for n in names}
+        self.cfg = cfg
+        self.sims = 0
+        self.member_steps = 0
+        span = flight.t_end_s
+        self.edges = bin_edges(0.0, span, cfg.bin_s)
+        self.fb = flight_binned(flight, self.model, self.edges)
+        self.period_s = orbit_period_s(self.model)
+        arc_s = cfg.arc_orbits * self.period_s
+        if cfg.train_days is not None:
+            t_train = cfg.train_days * 86400.0
+        else:
+            t_train = span * (1.0 - cfg.holdout_fraction)
+        t_hold_end = span if cfg.holdout_days is None else min(span, t_train + cfg.holdout_days * 86400.0)
+        tb = self.fb["t_s"]
+        self.train = plan_arcs(flight, self.fb, tb, self.model, arc_s, cfg.bin_s, 0.0, t_train)
+        self.holdout = plan_arcs(flight, self.fb, tb, self.model, arc_s, cfg.bin_s, t_train, t_hold_end)
+        if len(self.train) < 2:
+            raise MagsatError(f"training span {t_train / 86400:.2f} d holds {len(self.train)} arc(s) of "
+                              f"{arc_s / 3600:.2f} h; need >= 2 (give more --train days)")
+        self.t_train_s = t_train
+        self.t_hold_end_s = t_hold_end
+        rs = self.fb["_raw_sigma"]
+        n_per_bin = max(cfg.bin_s / max(np.median(np.diff(flight.t_s)), 1e-3), 1.0)
+        self.scale = np.ones(len(CHANNELS))
+        for c, name in enumerate(CHANNELS):
+            s = rs.get(name, float("nan")) if isinstance(rs, dict) else float("nan")
+            if name == "wheel_rpm":
+                s = max(s if np.isfinite(s) else 0.0, float(self.model["tach_quantization_rpm"]) / math.sqrt(12.0),
+                        1e-3)
+                s /= math.sqrt(max(cfg.bin_s / max(np.median(np.diff(flight.tach_t_s)), 1e-3), 1.0)) \
+                    if flight.tach_t_s.size > 1 else 1.0
+            elif name == "coil_duty":
+                s = 0.05
+            else:
+                s = (s if np.isfinite(s) and s > 0 else 1e-3) / math.sqrt(n_per_bin)
+            self.scale[c] = s
+
+    # ------------------------------------------------------------------ params of the library
+    def param_ids(self) -> list[tuple[str, str]]:
+        """(effect, param id) for every fitted parameter: a config key, or the effect name for model-form."""
+        out = []
+        for n, e in self.library.items():
+            if e.kind == "parameter":
+                out += [(n, k.key) for k in e.keys]
+            else:
+                out.append((n, n))
+        return out
+
+    def _theta_members(self, theta: Theta) -> dict[str, float]:
+        ov = dict(theta.values)
+        for n in theta.switches:
+            ov.update(self.library[n].batch_override)
+        return ov
+
+    def _global(self, theta: Theta) -> dict[str, Any]:
+        g: dict[str, Any] = {}
+        for n in theta.switches:
+            e = self.library[n]
+            if not e.batch_override:
+                g.update(e.switch)
+        return g
+
+    def _step(self, key: str, value: float, step: float) -> float:
+        try:
+            validate_value(key, value + step)
+            return step
+        except MagsatError:
+            return -step
+
+    def run_arc(self, arc: ArcPlan, theta: Theta, params: Sequence[str] | None, nuisance: bool = True) -> ArcRun:
+        """One arc: nominal at theta (+ nuisance members, + one member per requested parameter)."""
+        base = self._theta_members(theta)
+        members: list[dict[str, float]] = [dict(base)]
+        labels: list[tuple[str, float]] = []
+        if nuisance:
+            for key, d in NUISANCE_KEYS:
+                m = dict(base)
+                m[key] = d
+                members.append(m)
+        sep_calls: list[str] = []
+        for pid in (params if params is not None else [p for _, p in self.param_ids()]):
+            if pid in self.library:                        # model-form effect
+                e = self.library[pid]
+                if e.batch_override:
+                    m = dict(base)
+                    for k, v in e.batch_override.items():
+                        m[k] = 0.0 if pid in theta.switches else v
+                    members.append(m)
+                    labels.append((pid, -1.0 if pid in theta.switches else 1.0))
+                else:
+                    sep_calls.append(pid)
+                continue
+            eff = next(e for e in self.library.values() if any(k.key == pid for k in e.keys))
+            pk = next(k for k in eff.keys if k.key == pid)
+            v = theta.values.get(pid, pk.nominal)
+            s = self._step(pid, v, pk.step)
+            m = dict(base)
+            m[pid] = v + s
+            members.append(m)
+            labels.append((pid, s))
+        g = self._global(theta)
+        out = run_arc_members(self.simulate, self.sim_model, arc, members, self.cfg.record_every, g)
+        self.sims += 1
+        self.member_steps += len(members) * int(round((arc.t1_s - arc.t0_s) / float(self.model["control_period_s"])))
+        nom = out[0]
+        q = len(NUISANCE_KEYS) if nuisance else 0
+        nuis = np.stack([(out[1 + j] - nom) / NUISANCE_KEYS[j][1] for j in range(q)], axis=2) if q else \
+            np.zeros(nom.shape + (0,))
+        cols = {}
+        for j, (pid, s) in enumerate(labels):
+            cols[pid] = (out[1 + q + j] - nom) / s
+        for pid in sep_calls:
+            e = self.library[pid]
+            on = pid in theta.switches
+            g2 = dict(g)
+            if on:
+                for k in e.switch:
+                    g2[k] = self.sim_model[k] if self.sim_model[k] != e.switch[k] else _off_value(self.sim_model, k,
+                                                                                                  e.switch[k])
+            else:
+                g2.update(e.switch)
+            o2 = run_arc_members(self.simulate, self.sim_model, arc, [dict(base)], self.cfg.record_every, g2)
+            self.sims += 1
+            self.member_steps += int(round((arc.t1_s - arc.t0_s) / float(self.model["control_period_s"])))
+            cols[pid] = (o2[0] - nom) * (-1.0 if on else 1.0)
+        return ArcRun(nom, nuis, cols)
+
+    # ------------------------------------------------------------------ arcs for the regression
+    def flight_arc(self, arc: ArcPlan) -> dict[str, np.ndarray]:
+        a = int(round(arc.t0_s / self.cfg.bin_s))
+        b = a + arc.edges.size - 1
+        return {k: v[a:b] for k, v in self.fb.items() if isinstance(v, np.ndarray)}
+
+    def make_arcs(self, plans: Sequence[ArcPlan], runs: Sequence[ArcRun], chan_idx: Sequence[int],
+                  col_ids: Sequence[str], struct: bool) -> tuple[list[Arc], list[str], dict[str, list[int]],
+                                                                 dict[str, list[int]]]:
+        """Arc objects on channels chan_idx: effect columns col_ids (+ band/phase columns if struct)."""
+        arcs: list[Arc] = []
+        labels: list[str] = list(col_ids)
+        groups: dict[str, list[int]] = {}
+        for i, cid in enumerate(col_ids):
+            groups.setdefault(self._effect_of(cid), []).append(i)
+        sgroups: dict[str, list[int]] = {}
+        C = len(chan_idx)
+        span = self.t_train_s
+        if struct:
+            pos = len(col_ids)
+            for ci, c in enumerate(chan_idx):
+                names = ["secular"] * 2 + ["1/rev"] * 2 + ["2/rev"] * 2 + ["multi-day"] * 3
+                for j, bname in enumerate(names):
+                    sgroups.setdefault(f"{CHANNELS[c]} {bname}", []).append(pos + j)
+                    labels.append(f"{CHANNELS[c]} {bname} {j}")
+                pos += len(names)
+                for ang in ("u", "f"):
+                    for j in range(N_PHASE_BINS):
+                        sgroups.setdefault(f"{CHANNELS[c]} phase-{ang}", []).append(pos + j)
+                        labels.append(f"{CHANNELS[c]} {ang}-bin {j}")
+                    pos += N_PHASE_BINS
+        for plan, run in zip(plans, runs):
+            fa = self.flight_arc(plan)
+            n = run.nominal.shape[0]
+            sc = self.scale[list(chan_idx)]
+            y = np.stack([fa[CHANNELS[c]] for c in chan_idx], axis=1)[:n]
+            resid = (y - run.nominal[:, chan_idx]) / sc
+            if "ra_deg" in [CHANNELS[c] for c in chan_idx]:
+                j = [CHANNELS[c] for c in chan_idx].index("ra_deg")
+                resid[:, j] = ((resid[:, j] * sc[j] + 180.0) % 360.0 - 180.0) / sc[j]
+            nuis = run.nuisance[:, chan_idx, :] / sc[None, :, None]
+            extra = []
+            if "wheel_rpm" in [CHANNELS[c] for c in chan_idx]:
+                w = np.zeros((n, C, 1))
+                w[:, [CHANNELS[c] for c in chan_idx].index("wheel_rpm"), 0] = 1.0
+                extra.append(w)
+            nuis = np.concatenate([nuis] + extra, axis=2) if extra else nuis
+            cols = [run.columns[cid][:, chan_idx] / sc[None, :] for cid in col_ids]
+            colarr = np.stack(cols, axis=2) if cols else np.zeros((n, C, 0))
+            if struct:
+                tt = fa["t_s"][:n] + 0.5 * self.cfg.bin_s
+                bc, _ = band_columns(tt, fa["u_rad"][:n], 0.0, span)
+                pu = phase_columns(fa["u_rad"][:n])
+                pf = phase_columns(fa["f_rad"][:n])
+                blocks = []
+                for ci in range(C):
+                    for M in (bc, pu, pf):
+                        blk = np.zeros((n, C, M.shape[1]))
+                        blk[:, ci, :] = M
+                        blocks.append(blk)
+                colarr = np.concatenate([colarr] + blocks, axis=2)
+            use = (fa["t_s"][:n] - plan.t0_s) >= self.cfg.settle_s
+            arcs.append(Arc(fa["t_s"][:n], fa["u_rad"][:n], fa["f_rad"][:n], resid, nuis, colarr, use))
+        return arcs, labels, groups, sgroups
+
+    def _effect_of(self, cid: str) -> str:
+        if cid in self.library:
+            return cid
+        for n, e in self.library.items():
+            if any(k.key == cid for k in e.keys):
+                return n
+        raise KeyError(cid)
+
+    def run_all(self, plans: Sequence[ArcPlan], theta: Theta, params: Sequence[str] | None, what: str) -> list[ArcRun]:
+        out = []
+        for i, a in enumerate(plans):
+            out.append(self.run_arc(a, theta, params))
+            self.progress(f"{what}: arc {i + 1}/{len(plans)}")
+        return out
+
+
+def _off_value(p: Params, key: str, on_value: Any) -> Any:
+    """The nominal value of a switch key (used when the base has the switch on)."""
+    return p[key]
+
+
+# ---------------------------------------------------------------------------------------------- the diagnosis
+def _theta_after(d: Diagnoser, theta: Theta, selected: Sequence[str], beta: Mapping[str, np.ndarray]) -> Theta:
+    t = theta.copy()
+    for n in selected:
+        e = d.library[n]
+        if e.kind == "parameter":
+            for k, b in zip(e.keys, beta[n]):
+                v = t.values.get(k.key, k.nominal) + float(b)
+                lim = _limits(k.key)
+                t.values[k.key] = float(np.clip(v, lim[0], lim[1]))
+        else:
+            a = (1.0 if n in t.switches else 0.0) + float(beta[n][0])
+            if a > 0.5:
+                t.switches.add(n)
+            else:
+                t.switches.discard(n)
+    return t
+
+
+def _limits(key: str) -> tuple[float, float]:
+    from ..core.params import load_limits
+    lim = load_limits()["numbers"].get(key, [-np.inf, np.inf])
+    return float(lim[0]), float(lim[1])
+
+
+def _whitened_vector(arcs: Sequence[Arc], models: Sequence[stats.ArModel]) -> tuple[np.ndarray, list[np.ndarray]]:
+    """Stacked whitened, nuisance-projected residual and the matching projected columns per arc."""
+    from .linear import _project, _stack_whitened
+    rs, Ss = [], []
+    for a in arcs:
+        r, N, S = _stack_whitened(a, models)
+        r, S, _ = _project(r, N, S)
+        rs.append(r)
+        Ss.append(S)
+    return np.concatenate(rs), Ss
+
+
+def diagnose(flight: FlightData, model: Params, library: Mapping[str, Effect], cfg: DiagnosisConfig,
+             simulate: Callable[..., Any] | None = None, progress: Callable[[str], None] | None = None,
+             oracle: Mapping[str, Any] | None = None, keep_traces: bool = False) -> dict[str, Any]:
+    """Run the whole diagnosis; returns the report dict (see docs/DIAGNOSIS.md for its fields)."""
+    t_wall = time.perf_counter()
+    d = Diagnoser(flight, model, library, cfg, simulate, progress)
+    st = cfg.settings
+    pids = [p for _, p in d.param_ids()]
+    theta0 = Theta()
+    # ---- pass 0: nominal, every signature, on the training arcs
+    runs0 = d.run_all(d.train, theta0, pids, "signatures")
+    arcs0, labels0, groups0, sgroups0 = d.make_arcs(d.train, runs0, FIT_IDX, pids, struct=True)
+    n_eff_cols = len(pids)
+    ar = fit_noise_models(general_residuals(arcs0))
+    sys0 = build_system(arcs0, ar, labels0)
+    eff_idx = {n: g for n, g in groups0.items()}
+    struct_idx = sgroups0
+    all_struct = [i for g in struct_idx.values() for i in g]
+    all_eff = list(range(n_eff_cols))
+    ss_struct_nom = sys0.fit(all_eff + all_struct).ss_explained - len(all_eff + all_struct)
+    ss_struct_only_nom = sys0.fit(all_struct).ss_explained - len(all_struct)
+    # "where" before any fit
+    where_before = where_report(d, d.train, runs0)
+    # which
+    sys0e = _subsystem(sys0, all_eff)
+    att0 = select_effects(sys0e, {n: list(range(len(g))) if False else g for n, g in eff_idx.items()}, d.library,
+                          {}, st)
+    theta = _theta_after(d, theta0, att0.selected, att0.beta)
+    refit: dict[str, Any] = {}
+    att = att0
+    sysF = sys0
+    runsF = runs0
+    arF = ar
+    if att0.selected:
+        theta, refit = nonlinear_refit(d, theta, att0.selected, ar)
+        # final pass at the refitted point: every signature again (second effect, ambiguity, uncertainties)
+        runsF = d.run_all(d.train, theta, pids, "signatures at the fit")
+        arcsF, labelsF, groupsF, sgroupsF = d.make_arcs(d.train, runsF, FIT_IDX, pids, struct=True)
+        arF = fit_noise_models(general_residuals(arcsF))
+        sysF = build_system(arcsF, arF, labelsF)
+        sysFe = _subsystem(sysF, all_eff)
+        att = select_effects(sysFe, eff_idx, d.library, _current(d, theta), st)
+        # keep the first selection's effects in the verdict; add a second one if the refit point reveals it
+        sel = list(att0.selected)
+        for n in att.selected:
+            if n not in sel and len(sel) < st.max_effects:
+                sel.append(n)
+        if sel != list(att0.selected):
+            theta2, refit2 = nonlinear_refit(d, theta, sel, arF)
+            theta, refit = theta2, refit2
+            runsF = d.run_all(d.train, theta, pids, "signatures at the fit")
+            arcsF, labelsF, groupsF, sgroupsF = d.make_arcs(d.train, runsF, FIT_IDX, pids, struct=True)
+            arF = fit_noise_models(general_residuals(arcsF))
+            sysF = build_system(arcsF, arF, labelsF)
+            sysFe = _subsystem(sysF, all_eff)
+        att = select_effects(sysFe, eff_idx, d.library, _current(d, theta), st)
+        att.selected = sel
+        # uncertainties of the selected parameters at the solution
+        idx = [i for n in sel for i in eff_idx[n]]
+        joint = sysFe.fit(idx)
+        pos = 0
+        for n in sel:
+            k = len(eff_idx[n])
+            att.beta[n] = joint.beta[pos:pos + k]
+            att.sigma[n] = joint.sigma[pos:pos + k]
+            pos += k
+        # ambiguity: compare the best with every other effect fitted alone at the nominal
+        att.ambiguous_with = list(att0.ambiguous_with)
+        att.collinearity = att0.collinearity
+    base_cols = [i for n in att.selected for i in eff_idx[n]]
+    remaining = structure_tests(sysF, struct_idx, base_cols, st.alpha)
+    ss_struct_left = sysF.fit(all_struct, base_cols).ss_explained - len(all_struct)
+    denom = max(ss_struct_nom, ss_struct_only_nom, 1e-9)
+    library_share = float(np.clip(1.0 - max(ss_struct_left, 0.0) / denom, 0.0, 1.0)) if att.selected else 0.0
+    v = verdict(att, remaining, library_share, d.library, st)
+    # ---- how far it shrinks (held-out)
+    shrink = holdout_shrinkage(d, theta, arF) if d.holdout else None
+    oracle_shrink = None
+    if oracle is not None and d.holdout:
+        oracle_shrink = holdout_shrinkage(d, _oracle_theta(d, oracle), arF)
+    report = {
+        "flight": {"source": flight.source, "epoch_utc": d.model["epoch_utc"], "span_days": flight.t_end_s / 86400,
+                   "train_days": d.t_train_s / 86400, "holdout_days": (d.t_hold_end_s - d.t_train_s) / 86400,
+                   "arcs_train": len(d.train), "arcs_holdout": len(d.holdout), "arc_orbits": cfg.arc_orbits,
+                   "bin_s": cfg.bin_s, "orbit_period_min": d.period_s / 60},
+        "noise": {"ar_order": {FIT_CHANNELS[i]: m.order for i, m in enumerate(ar)},
+                  "scale": {c: float(d.scale[CH[c]]) for c in CHANNELS}},
+        "where": where_before,
+        "which": {
+            "ranking": [{"effect": r.name, "explained_share": r.share, "p": r.p_value, "p_holm": r.p_holm,
+                         "linear_value": _value_list(d, r.name, r.beta), "linear_sigma": list(map(float, r.sigma))}
+                        for r in att0.ranking],
+            "selected": list(att.selected),
+            "fit": {n: _fit_entry(d, n, theta, att.sigma.get(n)) for n in att.selected},
+            "refit": refit,
+            "collinearity_with_best": att.collinearity,
+            "library_share": library_share,
+            "remaining_structure": [x for x in remaining if x["significant"]][:8],
+        },
+        "verdict": v,
+        "shrinkage": shrink,
+        "oracle_shrinkage": oracle_shrink,
+        "cost": {"wall_s": time.perf_counter() - t_wall, "simulator_calls": d.sims, "member_steps": d.member_steps},
+    }
+    if keep_traces:
+        report["_traces"] = traces(d, theta)
+    return report
+
+
+def _subsystem(sysA: Any, idx: Sequence[int]) -> Any:
+    from .linear import ArcSystem
+    idx = list(idx)
+    return ArcSystem(sysA.G[:, idx][:, :, idx], sysA.h[:, idx], sysA.rr, sysA.rows, sysA.nuis_rank,
+                     [sysA.labels[i] for i in idx])
+
+
+def _current(d: Diagnoser, theta: Theta) -> dict[str, np.ndarray]:
+    out = {}
+    for n, e in d.library.items():
+        if e.kind == "parameter":
+            out[n] = np.array([theta.values.get(k.key, k.nominal) for k in e.keys])
+        else:
+            out[n] = np.array([1.0 if n in theta.switches else 0.0])
+    return out
+
+
+def _value_list(d: Diagnoser, name: str, beta: np.ndarray) -> list[float]:
+    e = d.library[name]
+    if e.kind == "parameter":
+        return [k.nominal + float(b) for k, b in zip(e.keys, beta)]
+    return [float(beta[0])]
+
+
+def _fit_entry(d: Diagnoser, name: str, theta: Theta, sigma: np.ndarray | None) -> dict[str, Any]:
+    e = d.library[name]
+    cur = _current(d, theta)[name]
+    sig = [float(s) for s in (sigma if sigma is not None else np.full(e.n_params, np.nan))]
+    z = 1.6448536269514722  # two-sided 90%
+    entry: dict[str, Any] = {"params": e.param_names, "value": [float(x) for x in cur], "sigma": sig,
+                             "ci90": [[float(c - z * s), float(c + z * s)] for c, s in zip(cur, sig)],
+                             "prior": [list(p) for p in e.priors], "title": e.title}
+    if e.report == "lambda_at_perigee":
+        from ..core.atmosphere import rotation_lambda
+        h_p = float(d.model["orbit_perigee_altitude_km"])
+        s = float(cur[0])
+        lam1 = float(np.asarray(rotation_lambda(np.array([h_p]), d.model, 1.0))[0])
+        entry["lambda_at_perigee"] = float(np.asarray(rotation_lambda(np.array([h_p]), d.model, s))[0])
+        entry["lambda_at_perigee_sigma"] = abs(lam1 - 1.0) * sig[0]
+        entry["perigee_altitude_km"] = h_p
+    return entry
+
+
+def _earth_rev_day(p: Params) -> float:
+    return float(p["earth_rate_rad_s"]) * 86400.0 / (2.0 * math.pi)
+
+
+def _oracle_theta(d: Diagnoser, truth: Mapping[str, Any]) -> Theta:
+    t = Theta()
+    for n, e in d.library.items():
+        if e.kind == "parameter":
+            for k in e.keys:
+                if k.key in truth:
+                    t.values[k.key] = float(truth[k.key])
+        elif all(truth.get(k) == v for k, v in e.switch.items()):
+            t.switches.add(n)
+    return t
+
+
+# ---------------------------------------------------------------------------------------------- nonlinear refit
+def nonlinear_refit(d: Diagnoser, theta: Theta, selected: Sequence[str],
+                    ar: Sequence[stats.ArModel]) -> tuple[Theta, dict[str, Any]]:
+    """scipy least_squares on the selected parameter effects; model-form amplitudes stay linear.
+
+    Each residual evaluation simulates every training arc once, with the Jacobian's finite-difference members in
+    the same batch (cached for the ``jac`` call at the same point).
+    """
+    keys: list[str] = []
+    for n in selected:
+        e = d.library[n]
+        if e.kind == "parameter":
+            keys += [k.key for k in e.keys]
+    if not keys:
+        return theta, {"method": "linear (model-form amplitude)", "nfev": 0}
+    lo = np.array([_limits(k)[0] for k in keys])
+    hi = np.array([_limits(k)[1] for k in keys])
+    x0 = np.clip(np.array([theta.values.get(k, 0.0) for k in keys]), lo, hi)
+    cache: dict[bytes, tuple[np.ndarray, np.ndarray]] = {}
+
+    def evaluate(x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        key = np.asarray(x, dtype=float).tobytes()
+        if key in cache:
+            return cache[key]
+        t = theta.copy()
+        for k, v in zip(keys, x):
+            t.values[k] = float(v)
+        runs = d.run_all(d.train, t, keys, "refit")
+        arcs, _, _, _ = d.make_arcs(d.train, runs, FIT_IDX, keys, struct=False)
+        r, Ss = _whitened_vector(arcs, ar)
+        J = -np.concatenate(Ss, axis=0)
+        cache[key] = (r, J)
+        return r, J
+
+    res = least_squares(lambda x: evaluate(x)[0], x0, jac=lambda x: evaluate(x)[1], bounds=(lo, hi),
+                        method="trf", x_scale="jac", max_nfev=d.cfg.refit_max_nfev)
+    out = theta.copy()
+    for k, v in zip(keys, res.x):
+        out.values[k] = float(v)
+    return out, {"method": "scipy.optimize.least_squares (trf), batched finite-difference Jacobian",
+                 "nfev": int(res.nfev), "cost_start": float(0.5 * np.sum(evaluate(x0)[0] ** 2)),
+                 "cost_end": float(res.cost), "x": {k: float(v) for k, v in zip(keys, res.x)},
+                 "status": int(res.status)}
+
+
+# ---------------------------------------------------------------------------------------------- where
+def where_report(d: Diagnoser, plans: Sequence[ArcPlan], runs: Sequence[ArcRun]) -> dict[str, Any]:
+    """Per channel: RMS, structure test, band tests, phase-bin means (argument of latitude, true anomaly)."""
+    alpha = d.cfg.settings.alpha
+    chans: dict[str, Any] = {}
+    pvals: list[float] = []
+    for c, name in enumerate(CHANNELS):
+        arcs, labels, _, sg = d.make_arcs(plans, runs, [c], [], struct=True)
+        try:
+            ar = fit_noise_models(general_residuals(arcs))
+            sysc = build_system(arcs, ar, labels)
+        except (np.linalg.LinAlgError, ValueError):
+            continue
+        allc = [i for g in sg.values() for i in g]
+        tot = sysc.fit(allc)
+        bands = {}
+        for b in BANDS:
+            g = sg.get(f"{name} {b}", [])
+            others = [i for i in allc if i not in g and i not in sg.get(f"{name} phase-u", [])
+                      and i not in sg.get(f"{name} phase-f", [])]
+            f = sysc.fit(g, others)
+            bands[b] = {"p": f.p_value, "share": f.ss_explained / max(sysc.ss_total, 1e-300)}
+        # phase bins: cluster-robust means of the nuisance-fitted residual (physical units)
+        series = general_residuals(arcs, beta=np.zeros(len(labels)))
+        e = np.concatenate([s[0] for s in series]) * d.scale[c]
+        u = np.concatenate([a.u_rad for a in arcs])
+        fa = np.concatenate([a.f_rad for a in arcs])
+        arc_id = np.concatenate([np.full(a.t_s.size, k) for k, a in enumerate(arcs)])
+        rms = float(np.sqrt(np.nanmean(e ** 2))) if np.any(np.isfinite(e)) else float("nan")
+        phase = {"arg_latitude": _phase_means(e, u, arc_id), "true_anomaly": _phase_means(e, fa, arc_id)}
+        chans[name] = {"rms": rms, "structure_p": tot.p_value, "structure_share": tot.ss_explained /
+                       max(sysc.ss_total, 1e-300), "bands": bands, "phase": phase}
+        pvals.append(tot.p_value)
+    names = list(chans)
+    ph = stats.holm(pvals)
+    for n, p in zip(names, ph):
+        chans[n]["structure_p_holm"] = float(p)
+        chans[n]["significant"] = bool(p < alpha)
+    # Holm over the band tests and over the phase bins of every channel together
+    allb = [(n, b) for n in names for b in BANDS]
+    pb = stats.holm([chans[n]["bands"][b]["p"] for n, b in allb])
+    for (n, b), p in zip(allb, pb):
+        chans[n]["bands"][b]["p_holm"] = float(p)
+        chans[n]["bands"][b]["significant"] = bool(p < alpha)
+    allp = [(n, k, i) for n in names for k in ("arg_latitude", "true_anomaly")
+            for i in range(len(chans[n]["phase"][k]["mean"]))]
+    pp = stats.holm([chans[n]["phase"][k]["p"][i] for n, k, i in allp])
+    for n in names:
+        for k in ("arg_latitude", "true_anomaly"):
+            chans[n]["phase"][k]["p_holm"] = [1.0] * len(chans[n]["phase"][k]["mean"])
+    for (n, k, i), p in zip(allp, pp):
+        chans[n]["phase"][k]["p_holm"][i] = float(p)
+    return {"channels": chans, "summary": _where_summary(chans, alpha)}
+
+
+def _phase_means(e: np.ndarray, ang: np.ndarray, arc_id: np.ndarray) -> dict[str, Any]:
+    """Bin means with cluster-robust (arc) standard errors, t test on K - 1 degrees of freedom."""
+    from scipy import stats as sst
+    nb = N_PHASE_BINS
+    w = 2 * np.pi / nb
+    b = np.floor(np.mod(ang + w / 2, 2 * np.pi) / w).astype(int) % nb
+    ok = np.isfinite(e)
+    means, ses, ps = [], [], []
+    K = int(arc_id.max()) + 1 if arc_id.size else 0
+    for j in range(nb):
+        sel = ok & (b == j)
+        n = int(sel.sum())
+        if n < 3 or K < 3:
+            means.append(float("nan")); ses.append(float("nan")); ps.append(1.0)
+            continue
+        m = float(e[sel].mean())
+        s_k = np.bincount(arc_id[sel], weights=e[sel] - m, minlength=K)
+        var = float(np.sum(s_k ** 2)) / n ** 2 * K / max(K - 1, 1)
+        se = math.sqrt(max(var, 1e-300))
+        k_used = int(np.count_nonzero(np.bincount(arc_id[sel], minlength=K)))
+        p = float(2 * sst.t.sf(abs(m) / se, max(k_used - 1, 1)))
+        means.append(m); ses.append(se); ps.append(p)
+    centres = [float(np.degrees(j * w)) for j in range(nb)]
+    return {"bin_centre_deg": centres, "mean": means, "se": ses, "p": ps}
+
+
+def _where_summary(chans: Mapping[str, Any], alpha: float) -> list[str]:
+    lines = []
+    for n, c in chans.items():
+        if not c.get("significant"):
+            continue
+        bands = [b for b, v in c["bands"].items() if v.get("significant")]
+        parts = [f"{n}: structured residual (p_holm={c['structure_p_holm']:.1e}, RMS {c['rms']:.4g})"]
+        if bands:
+            parts.append("bands " + ", ".join(bands))
+        for k, label in (("arg_latitude", "argument of latitude"), ("true_anomaly", "true anomaly")):
+            ph = c["phase"][k]
+            sig = [i for i, p in enumerate(ph["p_holm"]) if p < alpha]
+            if sig:
+                i = max(sig, key=lambda i: abs(ph["mean"][i]))
+                parts.append(f"largest at {label} {ph['bin_centre_deg'][i]:.0f} deg ({_phase_name(k, ph['bin_centre_deg'][i])})")
+        lines.append("; ".join(parts))
+    return lines
+
+
+def _phase_name(kind: str, deg: float) -> str:
+    if kind == "arg_latitude":
+        d = deg % 360
+        if min(abs(d - 0), abs(d - 360)) <= 30:
+            return "near the ascending node"
+        if abs(d - 180) <= 30:
+            return "near the descending node"
+        if abs(d - 90) <= 30:
+            return "near the northern pole crossing"
+        if abs(d - 270) <= 30:
+            return "near the southern pole crossing"
+        return "between node and pole"
+    d = deg % 360
+    if min(d, 360 - d) <= 45:
+        return "near perigee"
+    if abs(d - 180) <= 45:
+        return "near apogee"
+    return "between perigee and apogee"
+
+
+# ---------------------------------------------------------------------------------------------- held-out shrinkage
+def holdout_shrinkage(d: Diagnoser, theta: Theta, ar: Sequence[stats.ArModel]) -> dict[str, Any]:
+    """RMS per channel on the held-out arcs, nominal vs corrected, nuisance re-estimated per arc."""
+    before = d.run_all(d.holdout, Theta(), [], "held-out nominal")
+    after = d.run_all(d.holdout, theta, [], "held-out corrected")
+    ab, _, _, _ = d.make_arcs(d.holdout, before, FIT_IDX, [], struct=False)
+    aa, _, _, _ = d.make_arcs(d.holdout, after, FIT_IDX, [], struct=False)
+    sb = general_residuals(ab, beta=np.zeros(0))
+    sa = general_residuals(aa, beta=np.zeros(0))
+    K = len(ab)
+    C = len(FIT_IDX)
+    # per arc, per channel: sum of squares and counts (physical units)
+    ssb = np.zeros((K, C)); ssa = np.zeros((K, C)); cnt = np.zeros((K, C))
+    for k in range(K):
+        for c in range(C):
+            xb = sb[k][c] * d.scale[FIT_IDX[c]]
+            xa = sa[k][c] * d.scale[FIT_IDX[c]]
+            ok = np.isfinite(xb) & np.isfinite(xa)
+            ssb[k, c] = float(np.sum(xb[ok] ** 2)); ssa[k, c] = float(np.sum(xa[ok] ** 2)); cnt[k, c] = ok.sum()
+    # noise floor: the AR model's stationary variance of the general (fully explained) residual, per channel
+    floor = np.array([_stationary_sd(m) * d.scale[FIT_IDX[c]] for c, m in enumerate(ar)])
+    rng = np.random.default_rng(12345)
+    idx = stats.block_bootstrap_indices(K, d.cfg.n_boot, rng)
+    out: dict[str, Any] = {"channels": {}, "noise_floor": {}, "ci_level": d.cfg.ci_level}
+    shares_total_b = []
+    for c in range(C):
+        name = FIT_CHANNELS[c]
+        def rms(ss: np.ndarray, ix: Any = slice(None)) -> Any:
+            return np.sqrt(ss[ix].sum(axis=-1) / np.maximum(cnt[ix, c].sum(axis=-1), 1))
+        rb = float(np.sqrt(ssb[:, c].sum() / max(cnt[:, c].sum(), 1)))
+        ra = float(np.sqrt(ssa[:, c].sum() / max(cnt[:, c].sum(), 1)))
+        bb = np.sqrt(ssb[idx, c].sum(axis=1) / np.maximum(cnt[idx, c].sum(axis=1), 1))
+        ba = np.sqrt(ssa[idx, c].sum(axis=1) / np.maximum(cnt[idx, c].sum(axis=1), 1))
+        fl = floor[c]
+        share = _closed(rb, ra, fl)
+        bs = np.array([_closed(x, y, fl) for x, y in zip(bb, ba)])
+        out["channels"][name] = {"rms_before": rb, "rms_after": ra,
+                                 "rms_before_ci": stats.percentile_ci(bb, d.cfg.ci_level),
+                                 "rms_after_ci": stats.percentile_ci(ba, d.cfg.ci_level),
+                                 "gap_closed_share": share, "gap_closed_ci": stats.percentile_ci(bs, d.cfg.ci_level)}
+        out["noise_floor"][name] = float(fl)
+    # all fit channels together, in noise-floor units
+    wb = (ssb / np.maximum(floor, 1e-300) ** 2).sum(axis=1)
+    wa = (ssa / np.maximum(floor, 1e-300) ** 2).sum(axis=1)
+    n_all = cnt.sum(axis=1)
+    rb = math.sqrt(wb.sum() / max(n_all.sum(), 1)); ra = math.sqrt(wa.sum() / max(n_all.sum(), 1))
+    bsb = np.sqrt(wb[idx].sum(axis=1) / np.maximum(n_all[idx].sum(axis=1), 1))
+    bsa = np.sqrt(wa[idx].sum(axis=1) / np.maximum(n_all[idx].sum(axis=1), 1))
+    bs = np.array([_closed(x, y, 1.0) for x, y in zip(bsb, bsa)])
+    out["all"] = {"rms_before_noise_units": rb, "rms_after_noise_units": ra, "gap_closed_share": _closed(rb, ra, 1.0),
+                  "gap_closed_ci": stats.percentile_ci(bs, d.cfg.ci_level)}
+    return out
+
+
+def _closed(rb: float, ra: float, floor: float) -> float:
+    """Share of the gap above the noise floor that the correction closes: (b^2 - a^2) / (b^2 - floor^2)."""
+    den = rb * rb - floor * floor
+    if den <= 0.0:
+        return float("nan")
+    return float((rb * rb - ra * ra) / den)
+
+
+def _stationary_sd(m: stats.ArModel) -> float:
+    """Standard deviation of the stationary AR process from its innovation variance (via the MA(inf) weights)."""
+    p = m.order
+    if p == 0:
+        return math.sqrt(m.innovation_var)
+    psi = np.zeros(2000)
+    psi[0] = 1.0
+    for j in range(1, psi.size):
+        psi[j] = sum(m.phi[k] * psi[j - 1 - k] for k in range(min(p, j)))
+    return math.sqrt(m.innovation_var * float(np.sum(psi ** 2)))
+
+
+# ---------------------------------------------------------------------------------------------- traces for figures
+def traces(d: Diagnoser, theta: Theta) -> dict[str, np.ndarray]:
+    """Flight, nominal and corrected channels on the held-out (else training) arcs, for the figures."""
+    plans = d.holdout or d.train
+    nom = d.run_all(plans, Theta(), [], "trace nominal")
+    cor = d.run_all(plans, theta, [], "trace corrected")
+    t, fl, a, b = [], [], [], []
+    for p, rn, rc in zip(plans, nom, cor):
+        fa = d.flight_arc(p)
+        n = rn.nominal.shape[0]
+        t.append(fa["t_s"][:n])
+        fl.append(np.stack([fa[c][:n] for c in CHANNELS], axis=1))
+        a.append(rn.nominal)
+        b.append(rc.nominal)
+    return {"t_s": np.concatenate(t), "flight": np.concatenate(fl), "nominal": np.concatenate(a),
+            "corrected": np.concatenate(b), "channels": np.array(CHANNELS)}
