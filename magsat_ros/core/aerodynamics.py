@@ -363,4 +363,9 @@ def panel_fit_report(params: Any) -> dict[str, Any]:
             "NJ_m3_rad": fl["NJ_m3_rad"].tolist(), "rms_residual_m3": fl["rms_residual_m3"].tolist(),
             "zero_yaw_boom_length_m": zero_yaw_L(fl["N0_m3"][2], fl["NL_m"][2], fl["NL_linear_m2"][2])},
         "n_samples": f["n_samples"],
+        # N_J fitted at each boom length alone: shows the L-dependence (cross terms L^2 Phi) that the seed's
+        # structure (Eq. 7) leaves out and the joint fit averages
+        "NJ_by_boom_length_m3_rad": {
+            f"{L:g}": fit_coefficients(params.replace(aero_fit_boom_lengths_m=[float(L)] * 5))["NJ_m3_rad"].tolist()
+            for L in params["aero_fit_boom_lengths_m"]},
     }
