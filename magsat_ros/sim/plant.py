@@ -32,7 +32,7 @@ __all__ = ["Plant", "CHUNK_STEPS", "EnvironmentChunks", "pack_environment", "ini
 
 CHUNK_STEPS = NOISE_CHUNK          # control steps per environment chunk (and per noise chunk)
 # member_overrides keys that are not config keys
-SPECIAL_OVERRIDES = ("boom_length_cmd_m", "srp_scale")
+SPECIAL_OVERRIDES = ("boom_length_cmd_m", "srp_scale", "wheel_speed_initial_rpm")
 
 
 def pack_environment(env: Any) -> np.ndarray:
@@ -78,8 +78,9 @@ class EnvironmentChunks:
             del self._cache[k]
 
 
-def initial_state(params: Any) -> np.ndarray:
-    """State x (9,) at t = 0: attitude from initial_{yaw,roll,pitch}_deg vs O, rate of O, nominal wheel."""
+def initial_state(params: Any, wheel_speed_rpm: float | None = None) -> np.ndarray:
+    """State x (9,) at t = 0: attitude from initial_{yaw,roll,pitch}_deg vs O, rate of O, wheel at
+    ``wheel_speed_rpm`` relative to the body (default wheel_speed_nominal_rpm)."""
     from ..core.environment import build_environment
 
     e = build_environment(params, np.array([0.0]))
@@ -95,7 +96,8 @@ def initial_state(params: Any) -> np.ndarray:
     h = np.cross(r, v)
     w_on_n = h / float(r @ r)
     x[IW:IW + 3] = c_bn @ w_on_n
-    omega_rel = params["wheel_speed_nominal_rpm"] / RPM_PER_RAD_S
+    rpm = params["wheel_speed_nominal_rpm"] if wheel_speed_rpm is None else float(wheel_speed_rpm)
+    omega_rel = rpm / RPM_PER_RAD_S
     x[IH] = params["wheel_inertia_kg_m2"] * (omega_rel - x[IW + 1])    # h = J_w (Omega_rel + a.omega)
     x[IL] = params["trim_boom_length_initial_m"]
     return x
@@ -146,7 +148,7 @@ class Plant:
         self.geom = panel_geometry(p)
         self.sp = sensor_vector(p)
         self.noise = NoiseStream(seed)
-        self.x = initial_state(p)
+        self.x = initial_state(p, special.get("wheel_speed_initial_rpm"))
         self.hold = np.zeros(NM)
         self.k = 0
         self._meas_k = -1
