@@ -509,7 +509,9 @@ def rollyaw_closed_form_seed(t_s: np.ndarray, c: RollYawCoefficients, phi0: floa
     solution is approximate: it writes the constant parts as G/omega_3 and A/omega_3 (exact: G/(w0 + eps1)
     and -A/(w0 - eps2)), keeps only the (omega_3 - w0) beat of the homogeneous motion, and splits the
     super-rotation response symmetrically ((eps1 - eps2)/4 where the exact particular solution has
-    eps1/2). See ``rollyaw_linear_exact`` for the exact solution of Eqs. 29-30.
+    eps1/2), and writes the forced terms without the damping a (valid for a << |omega_3 - w0|). Its error
+    is of order (|eps1| + |eps2|) / w0 + a / |omega_3 - w0| of the amplitude (test/test_paper.py). See
+    ``rollyaw_linear_exact`` for the exact solution of Eqs. 29-30.
     """
     t = np.asarray(t_s, dtype=float)
     w0, w3, P, G, A = c.w0, c.omega3, c.P, c.G, c.A

@@ -133,13 +133,13 @@ def fig8_11_pitch_axis_traces(cmp: dict[str, Any], out_dir: Path) -> Path:
             j = int(np.searchsorted(t_days, day))
             if j < t_days.size:
                 ax.annotate(str(day), (math.degrees(tr["alpha_sim"][j]), math.degrees(tr["delta_sim"][j])),
-                            fontsize=8, color="C3")
+                            fontsize=11, color="C3", fontweight="bold")
         ax.plot([0], [0], "k+", ms=10)
         ax.plot([0], [tr["delta_f_deg"]], "kx", ms=7, label=f"delta_f = {tr['delta_f_deg']:.2f} deg (Eq. 36)")
         ax.set_xlabel("right ascension relative to NON (deg)")
         ax.set_ylabel("declination relative to NON (deg)")
-        ax.set_title(f"boom {key}; RMS difference {cmp['rms_first_orbit_deg'][key]:.2f} deg (first orbit), "
-                     f"{cmp['rms_deg'][key]:.2f} deg ({cmp['days']:g} d)", fontsize=9)
+        ax.set_title(f"boom {key}\nRMS sim - closed form: {cmp['rms_first_orbit_deg'][key]:.2f} deg first orbit, "
+                     f"{cmp['rms_deg'][key]:.2f} deg over {cmp['days']:g} d", fontsize=9)
         ax.set_aspect("equal", adjustable="datalim")
         ax.grid(alpha=0.3)
         ax.legend(fontsize=7, loc="best")
