@@ -47,7 +47,7 @@ def _recorder_cmd() -> list[str]:
     return [sys.executable, "-m", "magsat_ros.nodes.recorder"]
 
 
-def run_trial(rate_msg_s: float, seconds: float, topics: int, workdir: Path) -> dict[str, Any]:
+def run_trial(rate_msg_s: float, seconds: float, topics: int, workdir: Path, qos: str = "reliable") -> dict[str, Any]:
     """One recorder + flood publisher trial at ``rate_msg_s`` (total over ``topics``)."""
     bag = workdir / f"bench_{int(rate_msg_s)}"
     env = _env()
@@ -64,7 +64,7 @@ def run_trial(rate_msg_s: float, seconds: float, topics: int, workdir: Path) -> 
         if "recorder ready" not in line:
             raise RuntimeError(f"recorder did not start: {''.join(lines)[-300:]!r}")
         pub = subprocess.run([sys.executable, "-m", "magsat_ros.bag.bench", "--flood", str(rate_msg_s),
-                              str(seconds), str(topics)], capture_output=True, text=True, env=env,
+                              str(seconds), str(topics), qos], capture_output=True, text=True, env=env,
                              timeout=seconds + 60)
         if pub.returncode != 0:
             raise RuntimeError(f"flood publisher failed: {pub.stderr.strip()[-300:]}")
@@ -100,6 +100,7 @@ def bench_bag(args: argparse.Namespace) -> tuple[dict[str, Any], str]:
     max_trials = 3 if quick else 8
     trials: list[dict[str, Any]] = []
     best: dict[str, Any] | None = None
+    load_before = os.getloadavg()[0]
     with tempfile.TemporaryDirectory(prefix="magsat_bench_bag_") as tmp:
         for _ in range(max_trials):
             tr = run_trial(rate, seconds, topics, Path(tmp))
@@ -119,17 +120,20 @@ def bench_bag(args: argparse.Namespace) -> tuple[dict[str, Any], str]:
               "qos": f"reliable, keep_last {DEPTH} (publisher and recorder)", "trials": trials,
               "limited_by": ("loss" if trials and trials[-1]["lost"] > 0 else "publisher rate"
                              if trials and trials[-1]["achieved_msg_s"] < 0.95 * trials[-1]["target_msg_s"]
-                             else "trial count")}
+                             else "trial count"),
+              "cpus": os.cpu_count(), "load_average_1min_before": load_before,
+              "load_average_1min_after": os.getloadavg()[0]}
     lines = [f"recorder sustained {figure:,.0f} msg/s with zero loss (target {TARGET_MSG_S:,.0f}; "
              f"{'met' if report['meets_target'] else 'NOT met'}), "
-             f"{report['bytes_per_message'] or 0:.1f} bytes/message on disk, limited by {report['limited_by']}"]
+             f"{report['bytes_per_message'] or 0:.1f} bytes/message on disk, limited by {report['limited_by']}; "
+             f"machine load {load_before:.1f} on {os.cpu_count()} CPUs (the recorder shares them with the publisher)"]
     for t in trials:
         lines.append(f"  target {t['target_msg_s']:>8,.0f}  achieved {t['achieved_msg_s']:>8,.0f} msg/s  "
                      f"sent {t['sent']:>7}  in bag {t['in_bag']:>7}  lost {t['lost']}")
     return report, "\n".join(lines)
 
 
-def _flood(rate_msg_s: float, seconds: float, ntopics: int) -> None:
+def _flood(rate_msg_s: float, seconds: float, ntopics: int, qos_mode: str = "reliable") -> None:
     """Publisher process: paced round-robin publishing; prints {"sent": {...}, "rate_msg_s": ...} as JSON."""
     import rclpy
     from rclpy.qos import QoSProfile, ReliabilityPolicy
@@ -138,7 +142,8 @@ def _flood(rate_msg_s: float, seconds: float, ntopics: int) -> None:
 
     rclpy.init()
     node = rclpy.create_node("bag_bench_flood")
-    qos = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
+    qos = QoSProfile(depth=DEPTH, reliability=ReliabilityPolicy.RELIABLE if qos_mode == "reliable"
+                     else ReliabilityPolicy.BEST_EFFORT)
     names = [f"/bench/t{i}" for i in range(ntopics)]
     pubs = [node.create_publisher(Float64, n, qos) for n in names]
     deadline = time.monotonic() + 30.0
@@ -170,8 +175,8 @@ def _flood(rate_msg_s: float, seconds: float, ntopics: int) -> None:
 
 
 if __name__ == "__main__":
-    if len(sys.argv) == 5 and sys.argv[1] == "--flood":
-        _flood(float(sys.argv[2]), float(sys.argv[3]), int(sys.argv[4]))
+    if len(sys.argv) in (5, 6) and sys.argv[1] == "--flood":
+        _flood(float(sys.argv[2]), float(sys.argv[3]), int(sys.argv[4]), sys.argv[5] if len(sys.argv) == 6 else "reliable")
     else:
         sys.stderr.write("usage: python -m magsat_ros.bag.bench --flood RATE SECONDS TOPICS\n")
         raise SystemExit(2)
