@@ -13,7 +13,10 @@ Inputs per control step (per member):
 Output: actuator vector ``[wheel_torque_cmd_Nm, m_x, m_y, m_z (A m^2), boom_length_cmd_m]``.
 
 Laws (ref sheet "pitch loop", "roll-yaw correction"; numbers from config):
-- Pitch loop (overdamped PD on IR pitch and gyro): the pitch rate relative to O is gyro + orbit rate; the
+- Pitch loop (overdamped PD on IR pitch and gyro): for the 3-1-2 sequence the pitch rate relative to O is
+  theta' = omega_y + w0 cos(phi) cos(psi) - sin(phi) psi', estimated as gyro + w0 cos(phi_IR) (yaw and its
+  rate are not sensed; at 20 deg roll dropping cos(phi) would bias the rate by 6 % of w0 and the pitch by
+  ~0.6 deg). The
   wheel motor torque accelerates the body about +y (dynamics.py) by the same amount, so
   ``T_w = I_yy (-w_n^2 (theta - theta_bias) - 2 zeta w_n theta_dot)`` places the closed-loop poles at
   ``w_n`` with damping ``zeta`` (the gravity-gradient pitch stiffness 3 w0^2 (Izz - Ixx) ~ 1e-3 N m/rad is
@@ -142,7 +145,7 @@ def fsw_step_member(meas: np.ndarray, ephem: np.ndarray, st: np.ndarray, fp: np.
         return
     # pitch loop
     wn, zeta = fp[P_WN], fp[P_ZETA]
-    rate = gyro + w0
+    rate = gyro + w0 * math.cos(roll)     # theta' = w_y + w0 cos(phi) cos(psi) - sin(phi) psi'; yaw unknown -> 0
     act[0] = fp[P_IYY] * (-wn * wn * (pitch - st[F_BIAS]) - 2.0 * zeta * wn * rate)
     # estimated field in B: b_B = R_y(pitch) R_x(roll) b_O (yaw unknown, taken 0)
     bo0, bo1, bo2 = ephem[2], ephem[3], ephem[4]
