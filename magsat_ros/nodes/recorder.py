@@ -56,7 +56,7 @@ from ..bag.writer import BagWriter, TopicInfo
 from ..core.errors import MagsatError
 from ..core.params import Params, load_params
 
-__all__ = ["Recorder", "TopicCounters", "main", "build_parser", "qos_to_dict", "message_class", "parse_overrides",
+__all__ = ["Recorder", "TopicCounters", "main", "build_parser", "qos_to_dict", "message_class", "parse_overrides", "parse_expect",
            "start_recorder", "stop_recorder"]
 
 STATS_KEY = "magsat_recorder"
@@ -171,27 +171,50 @@ class Recorder(Node):
                 self.get_logger().warning(f"not recording {name}: {exc}")
         return new
 
-    def _subscribe(self, name: str, type_name: str, infos: Sequence[Any]) -> None:
-        cls = message_class(type_name)
-        offered = [i.qos_profile for i in infos if i.topic_type == type_name] or [infos[0].qos_profile]
-        reliable = all(q.reliability == ReliabilityPolicy.RELIABLE for q in offered)
-        transient = all(q.durability == DurabilityPolicy.TRANSIENT_LOCAL for q in offered)
+    def expect(self, spec: str) -> None:
+        """Subscribe now to a topic expected later: ``NAME:TYPE[:reliable|best_effort][:transient_local]``.
+
+        For graphs that publish from their first step (lockstep): the subscription exists before the publisher,
+        so nothing is missed to discovery. Choose the QoS the publisher will offer (a reliable subscription does
+        not match a best-effort publisher). The bag's offered QoS is taken from the publishers at the first message.
+        """
+        name, type_name, flags = parse_expect(spec)
         qos = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=self.depth,
-                         reliability=ReliabilityPolicy.RELIABLE if reliable else ReliabilityPolicy.BEST_EFFORT,
-                         durability=DurabilityPolicy.TRANSIENT_LOCAL if transient else DurabilityPolicy.VOLATILE)
+                         reliability=ReliabilityPolicy.BEST_EFFORT if "best_effort" in flags
+                         else ReliabilityPolicy.RELIABLE,
+                         durability=DurabilityPolicy.TRANSIENT_LOCAL if "transient_local" in flags
+                         else DurabilityPolicy.VOLATILE)
+        if name not in self._subs:
+            self._subscribe(name, type_name, [], qos)
+
+    def _register(self, name: str, type_name: str) -> TopicInfo:
+        """Add the topic to the bag with the QoS its publishers offer (at the first message at the latest)."""
+        infos = [i for i in self.get_publishers_info_by_topic(name) if i.topic_type == type_name]
+        offered = [i.qos_profile for i in infos]
         type_hash = ""
-        try:
-            th = infos[0].topic_type_hash
-            type_hash = th if isinstance(th, str) else str(th)
-            if not type_hash.startswith("RIHS01_"):
-                type_hash = ""
-        except AttributeError:
-            pass
+        for i in infos:
+            th = getattr(i, "topic_type_hash", "")
+            th = th if isinstance(th, str) else str(th)
+            if th.startswith("RIHS01_"):
+                type_hash = th
+                break
         info = self.writer.add_topic(name, type_name, qos_profiles=[qos_to_dict(q) for q in offered],
                                      type_hash=type_hash)
-        counters = TopicCounters(type=type_name, publishers=len(infos), seq_checked=len(infos) == 1)
-        self.counters[name] = counters
         self._topics[name] = info
+        return info
+
+    def _subscribe(self, name: str, type_name: str, infos: Sequence[Any], qos: QoSProfile | None = None) -> None:
+        cls = message_class(type_name)
+        if qos is None:
+            offered = [i.qos_profile for i in infos if i.topic_type == type_name] or [infos[0].qos_profile]
+            reliable = all(q.reliability == ReliabilityPolicy.RELIABLE for q in offered)
+            transient = all(q.durability == DurabilityPolicy.TRANSIENT_LOCAL for q in offered)
+            qos = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=self.depth,
+                             reliability=ReliabilityPolicy.RELIABLE if reliable else ReliabilityPolicy.BEST_EFFORT,
+                             durability=DurabilityPolicy.TRANSIENT_LOCAL if transient else DurabilityPolicy.VOLATILE)
+        cell: list[TopicInfo | None] = [self._register(name, type_name) if infos else None]
+        counters = TopicCounters(type=type_name, publishers=len(infos), seq_checked=len(infos) <= 1)
+        self.counters[name] = counters
         is_clock = name == "/clock" and type_name == "rosgraph_msgs/msg/Clock"
         from rclpy.event_handler import SubscriptionEventCallbacks
 
@@ -199,7 +222,7 @@ class Recorder(Node):
             c.lost_rmw_events += int(ev.total_count_change)
 
         holder: dict[str, Any] = {}
-        cb = self._make_callback(name, info, counters, cls, is_clock, holder)
+        cb = self._make_callback(name, type_name, cell, counters, cls, is_clock, holder)
         try:
             sub = self.create_subscription(cls, name, cb, qos, raw=True,
                                            event_callbacks=SubscriptionEventCallbacks(message_lost=lost))
@@ -209,11 +232,12 @@ class Recorder(Node):
         if is_clock:
             self._clock_holder = holder
         self._subs[name] = sub
-        self.get_logger().info(f"recording {name} [{type_name}] "
-                               f"{'reliable' if reliable else 'best_effort'}{' transient_local' if transient else ''}")
+        rel = "reliable" if qos.reliability == ReliabilityPolicy.RELIABLE else "best_effort"
+        tl = " transient_local" if qos.durability == DurabilityPolicy.TRANSIENT_LOCAL else ""
+        self.get_logger().info(f"recording {name} [{type_name}] {rel}{tl}{'' if infos else ' (expected)'}")
 
-    def _make_callback(self, name: str, info: TopicInfo, c: TopicCounters, cls: Any, is_clock: bool,
-                       holder: dict[str, Any]) -> Any:
+    def _make_callback(self, name: str, type_name: str, cell: list[TopicInfo | None], c: TopicCounters, cls: Any,
+                       is_clock: bool, holder: dict[str, Any]) -> Any:
         write = self.writer.write
         sim = self.clock_mode == "sim"
         clock_recv, clock_sim = self._clock_recv, self._clock_sim
@@ -243,6 +267,9 @@ class Recorder(Node):
                 log_ns = clock_sim[i] if i >= 0 else 0
             else:
                 log_ns = recv
+            info = cell[0]
+            if info is None:   # an expected topic's first message: now the publishers' QoS is known
+                info = cell[0] = self._register(name, type_name)
             write(info, log_ns, data, recv, seq)
             c.written += 1
 
@@ -301,6 +328,20 @@ class Recorder(Node):
         return st
 
 
+def parse_expect(spec: str) -> tuple[str, str, set[str]]:
+    """'/topic:pkg/msg/Type[:best_effort][:transient_local]' -> (topic, type, QoS words)."""
+    parts = spec.split(":")
+    if len(parts) < 2 or not parts[0].startswith("/") or parts[1].count("/") != 2:
+        raise MagsatError(f"--expect {spec!r}: expected /topic:pkg/msg/Type[:reliable|best_effort][:transient_local]")
+    flags = set(parts[2:])
+    bad = flags - {"reliable", "best_effort", "transient_local", "volatile"}
+    if bad:
+        raise MagsatError(f"--expect {spec!r}: unknown QoS word(s) {sorted(bad)}; use reliable, best_effort, "
+                          "transient_local")
+    message_class(parts[1])
+    return parts[0], parts[1], flags
+
+
 def parse_overrides(items: Sequence[str]) -> dict[str, Any]:
     """['key=value', ...] -> {key: YAML-parsed value} (for --param)."""
     import yaml
@@ -324,6 +365,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--params", default=None, help="parameter file (default config/magsat.yaml)")
     p.add_argument("--param", action="append", default=[], metavar="KEY=VALUE",
                    help="override one parameter (YAML value), e.g. bag_flush_period_s=0.2")
+    p.add_argument("--expect", action="append", default=[], metavar="/TOPIC:pkg/msg/Type[:best_effort]",
+                   help="subscribe at start to a topic that will appear (nothing lost to discovery)")
     p.add_argument("--duration", type=float, default=0.0, help="stop after this many wall seconds (0 = until signal)")
     p.add_argument("--max-messages", type=int, default=0, help="stop after this many messages (0 = no limit)")
     p.add_argument("--stats-json", action="store_true", help="print the final counters as JSON on stdout")
@@ -335,6 +378,8 @@ def run(argv: Sequence[str] | None = None) -> int:
     params = load_params(args.params, overrides=parse_overrides(args.param))
     if Path(args.bag).exists():
         raise BagExistsError(f"{args.bag} exists already, not overwriting")
+    for spec in args.expect:
+        parse_expect(spec)   # bad specs fail before the bag is created
     stop = {"flag": False}
 
     def on_signal(signum: int, _frame: Any) -> None:
@@ -346,6 +391,8 @@ def run(argv: Sequence[str] | None = None) -> int:
     node = Recorder(args.bag, params, include=args.topics, exclude=args.exclude, clock=args.clock)
     executor = SingleThreadedExecutor()
     executor.add_node(node)
+    for spec in args.expect:
+        node.expect(spec)
     t_end = time.monotonic() + args.duration if args.duration > 0 else float("inf")
     try:
         node.discover()

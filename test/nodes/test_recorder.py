@@ -43,7 +43,7 @@ def runs(tmp_path_factory):
     """Run 1: recorder stopped by SIGTERM. Run 2: the same sequence, recorder SIGKILLed after a flush."""
     tmp = tmp_path_factory.mktemp("rec")
     env = _env(44)
-    p1 = start_recorder(tmp / "run1", env=env)
+    p1 = start_recorder(tmp / "run1", env=env, extra_args=["--expect", "/gen/imu:sensor_msgs/msg/Imu:best_effort"])
     try:
         sent1 = _publish(env)
     finally:
@@ -70,8 +70,11 @@ def test_every_published_message_is_in_the_bag(runs) -> None:
 
 
 def test_schema_names_and_qos_follow_the_publishers(runs) -> None:
+    """/gen/imu was pre-subscribed (--expect) before its publisher existed; its offered QoS still comes from
+    the publisher (sensor data: best effort, depth 5)."""
     tmp = runs[0]
     r = BagReader(tmp / "run1")
+    assert "depth: 5" in r.topics["/gen/imu"].offered_qos_profiles
     assert r.topics["/gen/imu"].type == "sensor_msgs/msg/Imu"
     assert r.topics["/gen/diag"].type == "diagnostic_msgs/msg/DiagnosticArray"
     assert r.topics["/clock"].type == "rosgraph_msgs/msg/Clock"
