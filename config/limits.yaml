@@ -111,6 +111,9 @@ numbers:
   paper_jacobian_step: [1.0e-9, 1.0e-3]
   paper_Ixz_figures_kg_m2: [-10.0, 10.0]
   rollyaw_min_authority_ratio: [0.0, 100.0]   # engine
+  # campaign engineer
+  campaign_probe_duration_s: [1.0, 86400.0]
+  campaign_probe_range_fraction: [1.0e-6, 0.5]
 integers:
   seed: [0, 4294967295]
   dynamics_substeps: [1, 1000]
@@ -145,3 +148,8 @@ booleans: [orbit_j2_enabled, orbit_drag_decay_enabled, coils_enabled, gravity_gr
 strings:
   epoch_utc: iso8601_utc
   paper_reentry_utc: iso8601_utc
+# campaign engineer: valid ranges of simulate()'s non-config member overrides (dispersions may draw them)
+campaign_member_overrides:
+  boom_length_cmd_m: [0.0, 12.0]          # trim boom length command (capped at trim_boom_length_max_m)
+  srp_scale: [0.0, 10.0]                  # multiplier on the SRP torque
+  wheel_speed_initial_rpm: [0.0, 10000.0] # wheel speed relative to the body at t = 0

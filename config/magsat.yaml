@@ -167,3 +167,6 @@
     # ---------------------------------------------------------------- engine (owner: engine): flight-logic detail
     rollyaw_min_authority_ratio: 0.5        # *assumed* (best of 0, 0.5, 1, 2 in a 1-day sweep): the Y coil fires for an error only if it moves that error at
                                             # least this many times faster than the other one (flight_logic.py)
+    # ---------------------------------------------------------------- campaign (owner: campaign): Monte Carlo dispersions
+    campaign_probe_duration_s: 600.0        # *assumed*: each dispersed key is checked to change a run this long (bitwise)
+    campaign_probe_range_fraction: 0.01     # *assumed*: probe step = this fraction of the key's limits.yaml range
