@@ -3,6 +3,9 @@
 # every key against this file and names the bad key, its unit and the range. Ground commands use the same
 # ranges (the flight logic refuses anything outside them).
 numbers:
+  # ros engineer: graph timing
+  lockstep_retry_s: [0.01, 60.0]
+  graph_wait_s: [1.0, 600.0]
   mass_kg: [50.0, 500.0]
   body_height_m: [0.1, 10.0]
   panel_tip_to_tip_m: [0.1, 20.0]
@@ -115,6 +118,9 @@ numbers:
   campaign_probe_duration_s: [1.0, 86400.0]
   campaign_probe_range_fraction: [1.0e-6, 0.5]
 integers:
+  # ros engineer: telemetry decimation
+  telemetry_every_n_steps: [1, 100000]
+  fsw_status_every_n_steps: [1, 100000]
   seed: [0, 4294967295]
   dynamics_substeps: [1, 1000]
   # bags (issue 4)

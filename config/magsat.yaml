@@ -170,3 +170,8 @@
     # ---------------------------------------------------------------- campaign (owner: campaign): Monte Carlo dispersions
     campaign_probe_duration_s: 600.0        # *assumed*: each dispersed key is checked to change a run this long (bitwise)
     campaign_probe_range_fraction: 0.01     # *assumed*: probe step = this fraction of the key's limits.yaml range
+    # ---------------------------------------------------------------- ROS graph (ros engineer): node timing knobs
+    lockstep_retry_s: 0.25                  # *assumed*: plant re-publishes the awaited step's truth this often (wall s)
+    graph_wait_s: 60.0                      # *assumed*: how long the plant waits for ir_scanner, gyro, fsw at start
+    telemetry_every_n_steps: 1              # plant environment/Euler/torque telemetry decimation (1 = every step)
+    fsw_status_every_n_steps: 10            # fsw DiagnosticArray status decimation (also sent at once after a command)
