@@ -71,10 +71,11 @@ def test_every_published_message_is_in_the_bag(runs) -> None:
 
 def test_schema_names_and_qos_follow_the_publishers(runs) -> None:
     """/gen/imu was pre-subscribed (--expect) before its publisher existed; its offered QoS still comes from
-    the publisher (sensor data: best effort, depth 5)."""
+    the publisher's discovery data (best effort; DDS discovery does not carry history/depth: 'unknown')."""
     tmp = runs[0]
     r = BagReader(tmp / "run1")
-    assert "depth: 5" in r.topics["/gen/imu"].offered_qos_profiles
+    offered = r.topics["/gen/imu"].offered_qos_profiles
+    assert "history: unknown" in offered and "reliability: best_effort" in offered
     assert r.topics["/gen/imu"].type == "sensor_msgs/msg/Imu"
     assert r.topics["/gen/diag"].type == "diagnostic_msgs/msg/DiagnosticArray"
     assert r.topics["/clock"].type == "rosgraph_msgs/msg/Clock"
