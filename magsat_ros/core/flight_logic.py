@@ -249,10 +249,13 @@ class FlightLogic:
             if name not in COMMANDS:
                 raise ParameterError(f"unknown command {name!r} (valid: {', '.join(COMMANDS)})")
             if name == "boom_length_m":
-                v = validate_value("trim_boom_length_initial_m", value)
                 bmax = min(self._boom_max[m] for m in members)
-                if v > bmax:
-                    raise ParameterError(f"boom_length_m: {value!r} is out of range [0.0, {bmax}]")
+                try:
+                    v = validate_value("trim_boom_length_initial_m", value)
+                except ParameterError:
+                    v = math.inf
+                if not v <= bmax:
+                    raise ParameterError(f"boom_length_m: {value!r} m is out of range [0.0, {bmax}]")
                 col, new = F_BOOM, v
             elif name == "pitch_bias_deg":
                 col, new = F_BIAS, math.radians(validate_value("pitch_bias_deg", value))
