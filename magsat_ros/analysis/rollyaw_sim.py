@@ -8,6 +8,7 @@ pitch loop holds pitch, roll and yaw are free). One batch member per boom length
 """
 from __future__ import annotations
 
+import dataclasses
 import math
 from typing import Any
 
@@ -74,6 +75,14 @@ def compare_closed_form(params: Params, quick: bool = False, days: float | None 
     out: dict[str, Any] = {"days": n_days, "pitch_bias_deg": float(p["pitch_bias_deg"]), "trim_length_m": trim, "lengths_m": lengths.tolist(),
                            "offsets_m": offsets, "t_s": t, "traces": {}, "rms_deg": {}, "rms_exact_deg": {},
                            "altitude_km": a_m / 1e3 - float(p["earth_radius_km"])}
+    # the run's own V_d^2 / V_sc^2 (relative wind incl. super-rotation, from the simulated environment)
+    env = res.env
+    lam = 1.0 + float(p["atmosphere_superrotation_scale"]) * (np.asarray(env["lambda_kh"]) - 1.0)
+    v_rel = np.asarray(env["v_N_m_s"]) - lam[:, None] * np.asarray(env["omega_cross_r_N_m_s"])
+    wind_factor = float(np.mean(np.sum(v_rel ** 2, axis=1)) / np.mean(np.sum(np.asarray(env["v_N_m_s"]) ** 2, axis=1)))
+    out["wind_factor_Vd2_over_Vsc2"] = wind_factor
+    out["beat_period_sim_inputs_days"] = {}
+    out["mean_h_wheel_Nms"] = {}
     for k, L in enumerate(lengths):
         c = S.rollyaw_conditions(p, a_m, 0.0, float(L))
         psi0, phi0 = float(res.euler_BO_rad[k, 0, 0]), float(res.euler_BO_rad[k, 0, 1])
@@ -93,5 +102,12 @@ def compare_closed_form(params: Params, quick: bool = False, days: float | None 
         out.setdefault("rms_first_orbit_deg", {})[key] = arc_rms_deg((al_cf - al_s)[first], (de_cf - de_s)[first], incl)
         out.setdefault("beat_period_days", {})[key] = {"closed_form": c.long_period_s / 86400.0,
                                                        "simulation": _beat_period_days(t_rel, al_s, de_s, c, incl)}
+        # Eq. 37 again with the run's inputs: V_d^2 instead of V_sc^2 and the run's mean wheel momentum
+        h_mean = float(np.mean(res.h_wheel_Nms[k]))
+        H0 = paper.wheel_momentum_Nms(p) + float(p["inertia_Iyy_kg_m2"]) * c.w0
+        H1 = h_mean + float(p["inertia_Iyy_kg_m2"]) * c.w0
+        c_run = dataclasses.replace(c, eps2=c.eps2 * wind_factor * H0 / H1, eps1=c.eps1 * H0 / H1)
+        out["beat_period_sim_inputs_days"][key] = c_run.long_period_s / 86400.0
+        out["mean_h_wheel_Nms"][key] = h_mean
     out["rms_deg_max"] = max(out["rms_deg"].values())
     return out

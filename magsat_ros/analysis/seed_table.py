@@ -405,7 +405,11 @@ def _row_closed_form_beat_period_percent(ctx: Context) -> tuple[Any, str, str]:
     return (worst, "(closed-form 2 pi / (omega_3 - w0)) / (slope of the simulated polar angle about (0, delta_f)) - 1, "
             "worst boom length",
             "; ".join(f"L = {k}: {r['beat_period_days'][k]['closed_form']:.3f} d vs {r['beat_period_days'][k]['simulation']:.3f} d"
-                      for k in diffs))
+                      for k in diffs)
+            + f". With the run's own inputs — V_d^2 = {r['wind_factor_Vd2_over_Vsc2']:.4f} V_sc^2 (the seed sets V_d = V_sc) "
+            "and the run's mean wheel momentum (" + ", ".join(f"{h:.3f}" for h in r["mean_h_wheel_Nms"].values())
+            + " N m s; no dumps in this setting, so it drifts) — Eq. 37 gives "
+            + ", ".join(f"{v:.3f}" for v in r["beat_period_sim_inputs_days"].values()) + " d")
 
 
 _ROWS: dict[str, Callable[[Context], tuple[Any, str, str]]] = {

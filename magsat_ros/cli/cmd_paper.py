@@ -59,7 +59,8 @@ def run_paper(out: str | None, quick: bool = False, params_path: str | None = No
         report["closed_form_vs_nonlinear"] = {k: cmp[k] for k in ("days", "trim_length_m", "lengths_m", "rms_deg",
                                                                   "rms_exact_deg", "rms_deg_max", "altitude_km",
                                                                   "rms_first_orbit_deg", "beat_period_days",
-                                                                  "pitch_bias_deg")}
+                                                                  "pitch_bias_deg", "wind_factor_Vd2_over_Vsc2",
+                                                                  "beat_period_sim_inputs_days", "mean_h_wheel_Nms")}
     except (ImportError, AttributeError, RuntimeError) as exc:
         cmp = None
         report["closed_form_vs_nonlinear"] = {"error": f"{type(exc).__name__}: {exc}"}
