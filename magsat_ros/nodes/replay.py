@@ -13,7 +13,7 @@
 * ``--start-offset S`` skips the first S seconds (log time), ``--duration S`` stops S seconds after the start,
   ``--loop`` repeats until SIGINT/SIGTERM.
 * ``--substitute fsw`` replays the sensor and ground-command streams into a live fsw node and compares its
-  actuator outputs with the recorded ones (see nodes/substitute.py).
+  actuator outputs with the recorded ones (see bag/substitute.py).
 """
 from __future__ import annotations
 
@@ -214,7 +214,7 @@ def run(argv: Sequence[str]) -> int:
     args, _ros = build_parser().parse_known_args(argv)
     params = load_params(args.params, overrides=parse_overrides(args.param))
     if args.substitute:
-        from .substitute import run_substitution
+        from ..bag.substitute import run_substitution
 
         return run_substitution(args, params)
     opts = ReplayOptions(rate=args.rate, topics=args.topics, exclude=args.exclude, remap=parse_remaps(args.remap),
