@@ -152,8 +152,16 @@ class Context:
     @cached_property
     def singularity(self) -> tuple[datetime, float, float] | None:
         """(date, a_m, e) where Eq. 23's denominator crosses zero on the mission replay, or None."""
-        h = self.history
-        d = np.array([paper.eq23_denominator(a, e, self.mission_params) for a, e in zip(h.a_m, h.e)])
+        return self._singularity(self.history, self.mission_params)
+
+    @cached_property
+    def singularity_uncalibrated(self) -> tuple[datetime, float, float] | None:
+        """The same on the replay with the configured (uncalibrated) Cd A/m."""
+        return self._singularity(S.mission_history(self.params), self.params)
+
+    @staticmethod
+    def _singularity(h: S.MissionHistory, params: Params) -> tuple[datetime, float, float] | None:
+        d = np.array([paper.eq23_denominator(a, e, params) for a, e in zip(h.a_m, h.e)])
         idx = np.nonzero(np.diff(np.sign(d)))[0]
         if not idx.size:
             return None
@@ -314,8 +322,9 @@ def _row_singularity_date(ctx: Context) -> tuple[Any, str, str]:
     when, a, e = ctx.singularity
     return (when, "zero of Eq. 23's denominator 6 (Ixx - Izz)/(a(1-e^2))^2 - Q rho0 N_J22 on the mission replay",
             f"mean altitude {a / 1e3 - float(ctx.params['earth_radius_km']):.1f} km, e = {e:.4f}; "
-            f"with the ref's uncalibrated Cd A/m = {ctx.params['orbit_cd_area_over_mass_m2_kg']} the replay re-enters "
-            f"early and the zero moves ~3 weeks earlier")
+            f"with the configured Cd A/m = {ctx.params['orbit_cd_area_over_mass_m2_kg']} m^2/kg (ref) the replay "
+            f"re-enters on {_date(S.mission_history(ctx.params).reentry_utc)} and the zero falls on "
+            + (_date(ctx.singularity_uncalibrated[0]) if ctx.singularity_uncalibrated else "no date"))
 
 
 def _row_singularity_density_kg_m3(ctx: Context) -> tuple[Any, str, str]:
@@ -368,8 +377,8 @@ def _row_sensitivity_density_vs_bias(ctx: Context) -> tuple[Any, str, str]:
     return (ordering, "relative change of Eq. 23's theta_e for +10% density, +10% |N_J22|, +10% bias torques "
             f"(N_02 and Ixz), Ixz = {p['inertia_Ixz_kg_m2']:g}",
             "; ".join(f"{d}: density {a_:.2f}, stiffness {b_:.2f}, bias {c_:.2f}" for d, a_, b_, c_ in out)
-            + ". Early in the mission the bias dominates (elasticity 1); density and stiffness take over as the "
-            "singularity nears, which is when the seed made the statement")
+            + ". Early in the mission the bias dominates (elasticity 1); density and stiffness take over only as the "
+            "singularity nears (judged here on 1980-05-04)")
 
 
 def _row_eq23_series_vs_quad_deg(ctx: Context) -> tuple[Any, str, str]:
