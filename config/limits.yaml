@@ -116,7 +116,6 @@ numbers:
   rollyaw_min_authority_ratio: [0.0, 100.0]   # engine
   # campaign engineer
   campaign_probe_duration_s: [1.0, 86400.0]
-  campaign_probe_range_fraction: [1.0e-6, 0.5]
 integers:
   # ros engineer: telemetry decimation
   telemetry_every_n_steps: [1, 100000]

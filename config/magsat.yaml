@@ -168,8 +168,7 @@
     rollyaw_min_authority_ratio: 0.5        # *assumed* (best of 0, 0.5, 1, 2 in a 1-day sweep): the Y coil fires for an error only if it moves that error at
                                             # least this many times faster than the other one (flight_logic.py)
     # ---------------------------------------------------------------- campaign (owner: campaign): Monte Carlo dispersions
-    campaign_probe_duration_s: 600.0        # *assumed*: each dispersed key is checked to change a run this long (bitwise)
-    campaign_probe_range_fraction: 0.01     # *assumed*: probe step = this fraction of the key's limits.yaml range
+    campaign_probe_duration_s: 600.0        # *assumed*: a run this long must change (bitwise) between the smallest and largest draw of each dispersed key
     # ---------------------------------------------------------------- ROS graph (ros engineer): node timing knobs
     lockstep_retry_s: 0.25                  # *assumed*: plant re-publishes the awaited step's truth this often (wall s)
     graph_wait_s: 60.0                      # *assumed*: how long the plant waits for ir_scanner, gyro, fsw at start
