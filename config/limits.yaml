@@ -107,6 +107,7 @@ numbers:
   bag_discovery_period_s: [0.01, 60.0]
   bag_replay_match_timeout_s: [0.1, 600.0]
   bag_substitute_tolerance: [0.0, 1.0e+6]
+  bag_substitute_command_settle_s: [0.0, 10.0]
   # paper engineer
   paper_rollyaw_orbit_period_min: [80.0, 120.0]
   paper_wheel_momentum_ref_Nms: [0.1, 20.0]

@@ -134,6 +134,7 @@
     bag_subscription_depth: 10000           # KEEP_LAST depth of each recording subscription (absorbs stalls of ~0.5 s at 20k msg/s)
     bag_replay_match_timeout_s: 5.0         # replay waits this long for subscribers/fsw before giving up
     bag_substitute_tolerance: 1.0e-9        # |live - recorded| above this (in the channel's unit) is a divergence
+    bag_substitute_command_settle_s: 0.1    # wall time the substitution lets pass after replaying a ground command
     # ---------------------------------------------------------------- env engineer: orbit, atmosphere, panel aerodynamics
     # (owner: env). Panel geometry for the free-molecular model (seed Eq. 3); the seed gives only the height
     # 1.55 m and the 3.4 m panel tip-to-tip span, everything else is *assumed*.
