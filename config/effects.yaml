@@ -141,6 +141,8 @@ diagnosis:
   prior_margin: 1.0        # fitted values more than one prior width outside the prior are not credible
   refit_max_nfev: 4        # scipy least_squares evaluations in the nonlinear refit (each one batched simulator pass)
   holdout_fraction: 0.4    # default share of the span held out when --train/--holdout are not given
+  max_fit_arcs: 16         # at most this many training arcs, evenly spaced, enter the batched passes (run time)
+  max_holdout_arcs: 8      # at most this many held-out arcs
   n_boot: 400              # arc (block) bootstrap resamples for the shrinkage confidence intervals
   ci_level: 0.9            # confidence level of the intervals
 

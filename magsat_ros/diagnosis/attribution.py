@@ -102,13 +102,18 @@ def _credible(beta: np.ndarray, eff: Effect, current: np.ndarray, margin: float)
 
 
 def select_effects(system: ArcSystem, groups: Mapping[str, Sequence[int]], library: Mapping[str, Effect],
-                   current: Mapping[str, np.ndarray], settings: Settings) -> Attribution:
-    """Forward stepwise selection with Holm control at each step, credibility against the physical prior."""
+                   current: Mapping[str, np.ndarray], settings: Settings, base: Sequence[int] = ()) -> Attribution:
+    """Forward stepwise selection with Holm control at each step, credibility against the physical prior.
+
+    ``base``: columns always in the model (effects already fitted), never selected themselves.
+    """
     selected: list[str] = []
-    ranking = rank_effects(system, groups)
+    fixed = list(base)
+    skip = {n for n, g in groups.items() if set(g) & set(fixed)}
+    ranking = rank_effects(system, {n: g for n, g in groups.items() if n not in skip}, fixed)
     while len(selected) < settings.max_effects:
-        base = [i for n in selected for i in groups[n]]
-        cand = [n for n in groups if n not in selected]
+        base = fixed + [i for n in selected for i in groups[n]]
+        cand = [n for n in groups if n not in selected and n not in skip]
         if not cand:
             break
         fits = {n: system.fit(groups[n], base) for n in cand}
@@ -124,17 +129,17 @@ def select_effects(system: ArcSystem, groups: Mapping[str, Sequence[int]], libra
     psel: dict[str, float] = {}
     if selected:
         idx = [i for n in selected for i in groups[n]]
-        joint = system.fit(idx)
+        joint = system.fit(idx, fixed)
         pos = 0
         for n in selected:
             k = len(groups[n])
             beta[n] = joint.beta[pos : pos + k]
             sigma[n] = joint.sigma[pos : pos + k]
-            others = [i for m in selected if m != n for i in groups[m]]
+            others = fixed + [i for m in selected if m != n for i in groups[m]]
             psel[n] = system.fit(groups[n], others).p_value
             pos += k
     att = Attribution(ranking, selected, beta, sigma, psel)
-    if selected:
+    if selected and not fixed:
         best = selected[0]
         f_best = system.fit(groups[best]).ss_explained
         for r in ranking:

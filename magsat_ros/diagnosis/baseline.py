@@ -195,7 +195,7 @@ class _InitialStates:
         self.states = list(states)
         self.i = 0
 
-    def __call__(self, params: Any) -> np.ndarray:
+    def __call__(self, params: Any, *args: Any, **kwargs: Any) -> np.ndarray:
         x = self.states[self.i % len(self.states)]
         self.i += 1
         return x.copy()

@@ -27,7 +27,7 @@ from ..core.environment import build_environment
 from ..core.errors import MagsatError
 from ..core.params import Params, validate_value
 from . import stats
-from .attribution import Settings, select_effects, structure_tests, verdict
+from .attribution import Attribution, Settings, select_effects, structure_tests, verdict
 from .baseline import (NUISANCE_KEYS, ArcPlan, baseline_params, orbit_period_s, plan_arcs, run_arc_members)
 from .channels import CHANNELS, FIT_CHANNELS, attitude_channels, bin_average, bin_edges
 from .effects import Effect
@@ -38,6 +38,8 @@ from .linear import (BANDS, N_PHASE_BINS, Arc, build_system, band_columns, fit_n
 __all__ = ["DiagnosisConfig", "Theta", "diagnose", "flight_binned"]
 
 CH = {c: i for i, c in enumerate(CHANNELS)}
+#: a channel's gap counts as "above the noise floor" when RMS_before^2 exceeds the floor^2 by this fraction
+GAP_ABOVE_FLOOR = 0.25
 FIT_IDX = [CH[c] for c in FIT_CHANNELS]
 
 
@@ -51,6 +53,8 @@ class DiagnosisConfig:
     holdout_fraction: float = 0.4
     n_boot: int = 400
     ci_level: float = 0.9
+    max_fit_arcs: int = 16
+    max_holdout_arcs: int = 8
     train_days: float | None = None
     holdout_days: float | None = None
     settings: Settings = Settings()
@@ -59,8 +63,8 @@ class DiagnosisConfig:
     @classmethod
     def from_mapping(cls, m: Mapping[str, Any], **kw: Any) -> "DiagnosisConfig":
         fields = {k: m[k] for k in ("bin_s", "arc_orbits", "settle_s", "record_every", "refit_max_nfev",
-                                    "holdout_fraction", "n_boot", "ci_level") if k in m}
-        for k in ("record_every", "refit_max_nfev", "n_boot"):
+                                    "holdout_fraction", "n_boot", "ci_level", "max_fit_arcs", "max_holdout_arcs") if k in m}
+        for k in ("record_every", "refit_max_nfev", "n_boot", "max_fit_arcs", "max_holdout_arcs"):
             if k in fields:
                 fields[k] = int(fields[k])
         fields.update(kw)
@@ -144,6 +148,9 @@ class Diagnoser:
         tb = self.fb["t_s"]
         self.train = plan_arcs(flight, self.fb, tb, self.model, arc_s, cfg.bin_s, 0.0, t_train)
         self.holdout = plan_arcs(flight, self.fb, tb, self.model, arc_s, cfg.bin_s, t_train, t_hold_end)
+        self.arcs_available = (len(self.train), len(self.holdout))
+        self.train = _thin(self.train, cfg.max_fit_arcs)
+        self.holdout = _thin(self.holdout, cfg.max_holdout_arcs)
         if len(self.train) < 2:
             raise MagsatError(f"training span {t_train / 86400:.2f} d holds {len(self.train)} arc(s) of "
                               f"{arc_s / 3600:.2f} h; need >= 2 (give more --train days)")
@@ -336,6 +343,14 @@ class Diagnoser:
         return out
 
 
+def _thin(plans: list[ArcPlan], n_max: int) -> list[ArcPlan]:
+    """At most n_max arcs, evenly spaced over the span (the batched passes cost grows with the arcs used)."""
+    if n_max <= 0 or len(plans) <= n_max:
+        return plans
+    idx = np.unique(np.round(np.linspace(0, len(plans) - 1, n_max)).astype(int))
+    return [plans[i] for i in idx]
+
+
 def _off_value(p: Params, key: str, on_value: Any) -> Any:
     """The nominal value of a switch key (used when the base has the switch on)."""
     return p[key]
@@ -412,30 +427,22 @@ def diagnose(flight: FlightData, model: Params, library: Mapping[str, Effect], c
     runsF = runs0
     arF = ar
     if att0.selected:
-        theta, refit = nonlinear_refit(d, theta, att0.selected, ar)
-        # final pass at the refitted point: every signature again (second effect, ambiguity, uncertainties)
-        runsF = d.run_all(d.train, theta, pids, "signatures at the fit")
-        arcsF, labelsF, groupsF, sgroupsF = d.make_arcs(d.train, runsF, FIT_IDX, pids, struct=True)
-        arF = fit_noise_models(general_residuals(arcsF))
-        sysF = build_system(arcsF, arF, labelsF)
-        sysFe = _subsystem(sysF, all_eff)
-        att = select_effects(sysFe, eff_idx, d.library, _current(d, theta), st)
-        # keep the first selection's effects in the verdict; add a second one if the refit point reveals it
         sel = list(att0.selected)
-        for n in att.selected:
-            if n not in sel and len(sel) < st.max_effects:
-                sel.append(n)
-        if sel != list(att0.selected):
-            theta2, refit2 = nonlinear_refit(d, theta, sel, arF)
-            theta, refit = theta2, refit2
-            runsF = d.run_all(d.train, theta, pids, "signatures at the fit")
-            arcsF, labelsF, groupsF, sgroupsF = d.make_arcs(d.train, runsF, FIT_IDX, pids, struct=True)
-            arF = fit_noise_models(general_residuals(arcsF))
-            sysF = build_system(arcsF, arF, labelsF)
-            sysFe = _subsystem(sysF, all_eff)
-        att = select_effects(sysFe, eff_idx, d.library, _current(d, theta), st)
-        att.selected = sel
-        # uncertainties of the selected parameters at the solution
+        theta, refit, runs_fit = nonlinear_refit(d, theta, sel, ar)
+        sysF, arF = _system_at(d, runs_fit, runs0, pids)
+        # a second effect: tested on the residual at the refitted point, given the first (signatures of the others
+        # from the nominal pass: first order in the fitted parameters)
+        if len(sel) < st.max_effects:
+            attF = select_effects(_subsystem(sysF, all_eff), eff_idx, d.library, _current(d, theta),
+                                  Settings(**{**st.__dict__, "max_effects": 1}), base=[i for n in sel for i in eff_idx[n]])
+            extra = [n for n in attF.selected if n not in sel]
+            if extra:
+                sel.append(extra[0])
+                theta = _theta_after(d, theta, extra[:1], attF.beta)
+                theta, refit, runs_fit = nonlinear_refit(d, theta, sel, arF)
+                sysF, arF = _system_at(d, runs_fit, runs0, pids)
+        sysFe = _subsystem(sysF, all_eff)
+        att = Attribution(att0.ranking, sel, {}, {}, {}, list(att0.ambiguous_with), att0.collinearity)
         idx = [i for n in sel for i in eff_idx[n]]
         joint = sysFe.fit(idx)
         pos = 0
@@ -443,10 +450,10 @@ def diagnose(flight: FlightData, model: Params, library: Mapping[str, Effect], c
             k = len(eff_idx[n])
             att.beta[n] = joint.beta[pos:pos + k]
             att.sigma[n] = joint.sigma[pos:pos + k]
+            others = [i for m in sel if m != n for i in eff_idx[m]]
+            att.p_selected[n] = sysFe.fit(eff_idx[n], others).p_value if len(sel) > 1 else \
+                next(r.p_holm for r in att0.ranking if r.name == n)
             pos += k
-        # ambiguity: compare the best with every other effect fitted alone at the nominal
-        att.ambiguous_with = list(att0.ambiguous_with)
-        att.collinearity = att0.collinearity
     base_cols = [i for n in att.selected for i in eff_idx[n]]
     remaining = structure_tests(sysF, struct_idx, base_cols, st.alpha)
     ss_struct_left = sysF.fit(all_struct, base_cols).ss_explained - len(all_struct)
@@ -461,7 +468,8 @@ def diagnose(flight: FlightData, model: Params, library: Mapping[str, Effect], c
     report = {
         "flight": {"source": flight.source, "epoch_utc": d.model["epoch_utc"], "span_days": flight.t_end_s / 86400,
                    "train_days": d.t_train_s / 86400, "holdout_days": (d.t_hold_end_s - d.t_train_s) / 86400,
-                   "arcs_train": len(d.train), "arcs_holdout": len(d.holdout), "arc_orbits": cfg.arc_orbits,
+                   "arcs_train": len(d.train), "arcs_holdout": len(d.holdout),
+                   "arcs_available": list(d.arcs_available), "arc_orbits": cfg.arc_orbits,
                    "bin_s": cfg.bin_s, "orbit_period_min": d.period_s / 60},
         "noise": {"ar_order": {FIT_CHANNELS[i]: m.order for i, m in enumerate(ar)},
                   "scale": {c: float(d.scale[CH[c]]) for c in CHANNELS}},
@@ -485,6 +493,16 @@ def diagnose(flight: FlightData, model: Params, library: Mapping[str, Effect], c
     if keep_traces:
         report["_traces"] = traces(d, theta)
     return report
+
+
+def _system_at(d: "Diagnoser", runs_fit: Sequence["ArcRun"], runs0: Sequence["ArcRun"], pids: Sequence[str]
+               ) -> tuple[Any, list[stats.ArModel]]:
+    """The regression at the refitted point: its nominal and nuisance, the refitted parameters' own signatures, the
+    other effects' signatures from the nominal pass; noise models refitted on its general residual."""
+    merged = [ArcRun(rf.nominal, rf.nuisance, {**r0.columns, **rf.columns}) for rf, r0 in zip(runs_fit, runs0)]
+    arcs, labels, _, _ = d.make_arcs(d.train, merged, FIT_IDX, pids, struct=True)
+    ar = fit_noise_models(general_residuals(arcs))
+    return build_system(arcs, ar, labels), ar
 
 
 def _subsystem(sysA: Any, idx: Sequence[int]) -> Any:
@@ -548,7 +566,7 @@ def _oracle_theta(d: Diagnoser, truth: Mapping[str, Any]) -> Theta:
 
 # ---------------------------------------------------------------------------------------------- nonlinear refit
 def nonlinear_refit(d: Diagnoser, theta: Theta, selected: Sequence[str],
-                    ar: Sequence[stats.ArModel]) -> tuple[Theta, dict[str, Any]]:
+                    ar: Sequence[stats.ArModel]) -> tuple[Theta, dict[str, Any], list[ArcRun]]:
     """scipy least_squares on the selected parameter effects; model-form amplitudes stay linear.
 
     Each residual evaluation simulates every training arc once, with the Jacobian's finite-difference members in
@@ -559,36 +577,39 @@ def nonlinear_refit(d: Diagnoser, theta: Theta, selected: Sequence[str],
         e = d.library[n]
         if e.kind == "parameter":
             keys += [k.key for k in e.keys]
+    mf = [n for n in selected if d.library[n].kind == "model_form"]
     if not keys:
-        return theta, {"method": "linear (model-form amplitude)", "nfev": 0}
+        runs = d.run_all(d.train, theta, mf, "at the fit")
+        return theta, {"method": "linear (model-form amplitude)", "nfev": 0}, runs
     lo = np.array([_limits(k)[0] for k in keys])
     hi = np.array([_limits(k)[1] for k in keys])
     x0 = np.clip(np.array([theta.values.get(k, 0.0) for k in keys]), lo, hi)
-    cache: dict[bytes, tuple[np.ndarray, np.ndarray]] = {}
+    cache: dict[bytes, tuple[np.ndarray, np.ndarray, list[ArcRun]]] = {}
 
-    def evaluate(x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    def evaluate(x: np.ndarray) -> tuple[np.ndarray, np.ndarray, list[ArcRun]]:
         key = np.asarray(x, dtype=float).tobytes()
         if key in cache:
             return cache[key]
         t = theta.copy()
         for k, v in zip(keys, x):
             t.values[k] = float(v)
-        runs = d.run_all(d.train, t, keys, "refit")
+        runs = d.run_all(d.train, t, keys + mf, "refit")
         arcs, _, _, _ = d.make_arcs(d.train, runs, FIT_IDX, keys, struct=False)
         r, Ss = _whitened_vector(arcs, ar)
         J = -np.concatenate(Ss, axis=0)
-        cache[key] = (r, J)
-        return r, J
+        cache[key] = (r, J, runs)
+        return r, J, runs
 
     res = least_squares(lambda x: evaluate(x)[0], x0, jac=lambda x: evaluate(x)[1], bounds=(lo, hi),
                         method="trf", x_scale="jac", max_nfev=d.cfg.refit_max_nfev)
     out = theta.copy()
     for k, v in zip(keys, res.x):
         out.values[k] = float(v)
+    runs_at = evaluate(res.x)[2]
     return out, {"method": "scipy.optimize.least_squares (trf), batched finite-difference Jacobian",
                  "nfev": int(res.nfev), "cost_start": float(0.5 * np.sum(evaluate(x0)[0] ** 2)),
                  "cost_end": float(res.cost), "x": {k: float(v) for k, v in zip(keys, res.x)},
-                 "status": int(res.status)}
+                 "status": int(res.status)}, runs_at
 
 
 # ---------------------------------------------------------------------------------------------- where
@@ -768,8 +789,8 @@ def holdout_shrinkage(d: Diagnoser, theta: Theta, ar: Sequence[stats.ArModel]) -
 def _closed(rb: float, ra: float, floor: float) -> float:
     """Share of the gap above the noise floor that the correction closes: (b^2 - a^2) / (b^2 - floor^2)."""
     den = rb * rb - floor * floor
-    if den <= 0.0:
-        return float("nan")
+    if den <= GAP_ABOVE_FLOOR * floor * floor:
+        return float("nan")        # no gap above the noise floor: nothing to close
     return float((rb * rb - ra * ra) / den)
 
 

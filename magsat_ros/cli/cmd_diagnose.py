@@ -1,0 +1,33 @@
+"""`magsat diagnose BAG [--model CONFIG] [--train DAYS] [--holdout DAYS] [--json] [--figures DIR]`."""
+from __future__ import annotations
+
+import argparse
+import sys
+
+from .main import emit
+
+
+def run(args: argparse.Namespace) -> int:
+    from ..diagnosis.api import progress_printer, run_diagnose
+    rep, text = run_diagnose(args.bag, args.model, args.train, args.holdout, args.figures, args.effects,
+                             progress_printer(not args.json))
+    if not args.json and sys.stderr.isatty():
+        sys.stderr.write("\n")
+    emit(rep, args.json, text)
+    return 0
+
+
+def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
+    p = sub.add_parser("diagnose", help="where the sim-to-real gap lies, which effect, how far it shrinks",
+                       description="Compare flight data (a bag, or the documented CSV) with the nominal model "
+                                   "restarted per arc from the flight's own state; rank the effect library, refit, "
+                                   "give one verdict and the held-out shrinkage. See docs/DIAGNOSIS.md.")
+    p.add_argument("bag", metavar="BAG", help="flight bag directory (or .csv)")
+    p.add_argument("--model", default=None, metavar="CONFIG",
+                   help="nominal model parameter file (default config/nominal_model.yaml)")
+    p.add_argument("--train", type=float, default=None, metavar="DAYS", help="days used for fitting (from the start)")
+    p.add_argument("--holdout", type=float, default=None, metavar="DAYS", help="held-out days after the training span")
+    p.add_argument("--effects", default=None, metavar="NAME,...", help="restrict the library to these effects")
+    p.add_argument("--figures", default=None, metavar="DIR", help="write the figures (PNG) into DIR")
+    p.add_argument("--json", action="store_true", help="print the report as JSON")
+    p.set_defaults(func=run)

@@ -1,0 +1,34 @@
+"""`magsat flight --effects NAME=VALUE,... --days D --epoch UTC --seed S -o BAG`: synthetic flight data."""
+from __future__ import annotations
+
+import argparse
+
+from .main import emit
+
+
+def run(args: argparse.Namespace) -> int:
+    from ..diagnosis.api import progress_printer, run_flight
+    rep = run_flight(args.effects, args.days, args.epoch, args.seed, args.output, args.manifest, args.model,
+                     args.csv, progress_printer(not args.json))
+    text = (f"wrote {rep['output']} ({rep['definitive_samples']} definitive-attitude samples, {rep['gaps']} gaps, "
+            f"epoch {rep['epoch_utc']}); labels in {rep['manifest']}")
+    emit(rep, args.json, text)
+    return 0
+
+
+def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
+    p = sub.add_parser("flight", help="synthetic flight data with withheld effects (bag + separate manifest)",
+                       description="Truth = the nominal model (config/nominal_model.yaml) + the named effects at a "
+                                   "finer numerical resolution, with sensor noise, quantization, data gaps and "
+                                   "20 arcsec definitive attitude. NAME is a library effect of config/effects.yaml "
+                                   "(model-form ones take 1 = on) or any key of config/magsat.yaml.")
+    p.add_argument("--effects", default="", metavar="NAME=VALUE,...", help="effects in the truth (default: none)")
+    p.add_argument("--days", type=float, default=1.0, help="flight span in days (default 1)")
+    p.add_argument("--epoch", default=None, metavar="UTC", help="UTC epoch (default: the model's epoch_utc)")
+    p.add_argument("--seed", type=int, default=0, help="random seed (sensors, telemetry noise, gaps)")
+    p.add_argument("-o", "--output", required=True, metavar="BAG", help="output bag directory (or .csv)")
+    p.add_argument("--manifest", default=None, help="label file (default: BAG.manifest.json)")
+    p.add_argument("--model", default=None, metavar="CONFIG", help="nominal model (default config/nominal_model.yaml)")
+    p.add_argument("--csv", action="store_true", help="write the documented CSV instead of a bag")
+    p.add_argument("--json", action="store_true", help="print the result as JSON")
+    p.set_defaults(func=run)

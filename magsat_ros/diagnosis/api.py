@@ -1,0 +1,98 @@
+"""Command-level functions (the CLI's logic, callable from tests): flight, diagnose, and their reports."""
+from __future__ import annotations
+
+import sys
+import time
+from pathlib import Path
+from typing import Any, Mapping
+
+from ..core.errors import MagsatError
+from ..core.params import Params
+from .bagio import read_flight, write_flight_bag
+from .effects import load_effects, load_settings, nominal_config_path, nominal_params, parse_effects_arg
+from .flight import generate_flight, write_manifest
+from .pipeline import DiagnosisConfig, diagnose
+from .report import format_report, write_figures
+from .trim import zero_bias_boom_length_m
+
+__all__ = ["run_flight", "run_diagnose", "progress_printer", "add_trim_lengths"]
+
+
+def progress_printer(enabled: bool = True) -> Any:
+    """A one-line progress callback on stderr (silent when not a terminal or disabled)."""
+    if not enabled or not sys.stderr.isatty():
+        return None
+    t0 = time.perf_counter()
+
+    def cb(msg: Any) -> None:
+        text = f"{msg * 100:.0f}%" if isinstance(msg, float) else str(msg)
+        sys.stderr.write(f"\r  [{time.perf_counter() - t0:6.1f} s] {text:<60}")
+        sys.stderr.flush()
+    return cb
+
+
+def run_flight(effects: str | None, days: float, epoch: str | None, seed: int, out: str,
+               manifest: str | None = None, model: str | None = None, csv: bool = False,
+               progress: Any = None) -> dict[str, Any]:
+    """`magsat flight`: truth -> telemetry -> bag (or CSV); the labels go to the manifest file only."""
+    lib = load_effects()
+    ov = parse_effects_arg(effects, lib)
+    base = nominal_params(model)
+    out_p = Path(out)
+    if out_p.exists():
+        raise MagsatError(f"{out_p} exists already, not overwriting")
+    fd, man = generate_flight(ov, days, epoch, seed, base, progress=progress)
+    if csv or out_p.suffix.lower() == ".csv":
+        from .flightdata import write_flight_csv
+        write_flight_csv(fd, out_p)
+        counts = {"csv_rows": int(fd.t_s.size)}
+    else:
+        counts = write_flight_bag(fd, out_p)
+    man_path = Path(manifest) if manifest else out_p.with_name(out_p.name.rstrip("/") + ".manifest.json")
+    man["output"] = str(out_p)
+    write_manifest(man, man_path)
+    return {"output": str(out_p), "manifest": str(man_path), "messages": counts, "days": days, "seed": seed,
+            "epoch_utc": man["epoch_utc"], "gaps": man["gaps"],
+            "definitive_samples": int(fd.t_s.size)}
+
+
+def add_trim_lengths(rep: dict[str, Any], model: Params) -> None:
+    """For every fitted effect that moves the yaw bias torque, the zero-bias boom length before and after."""
+    lib = load_effects()
+    L0 = zero_bias_boom_length_m(model)
+    for name, fit in rep["which"]["fit"].items():
+        eff = lib.get(name)
+        if eff is None or eff.kind != "parameter":
+            continue
+        ov = {p: v for p, v in zip(fit["params"], fit["value"])}
+        try:
+            L1 = zero_bias_boom_length_m(model.replace(**ov))
+        except MagsatError:
+            continue
+        if abs(L1 - L0) > 1e-6:
+            fit["nominal_zero_bias_boom_length_m"] = L0
+            fit["zero_bias_boom_length_m"] = L1
+
+
+def run_diagnose(bag: str, model: str | None = None, train_days: float | None = None,
+                 holdout_days: float | None = None, figures: str | None = None, effects: str | None = None,
+                 progress: Any = None, oracle: Mapping[str, Any] | None = None) -> tuple[dict[str, Any], str]:
+    """`magsat diagnose`: returns (report, text)."""
+    lib = load_effects()
+    m = nominal_params(model) if model else nominal_params()
+    fd = read_flight(bag, m["epoch_utc"])
+    names = tuple(s.strip() for s in effects.split(",") if s.strip()) if effects else None
+    for v, label in ((train_days, "--train"), (holdout_days, "--holdout")):
+        if v is not None and not (0.0 < v <= 60.0):
+            raise MagsatError(f"{label}: {v} days is out of range (0, 60]")
+    if train_days is not None and train_days * 86400.0 >= fd.t_end_s:
+        raise MagsatError(f"--train: {train_days} d is not shorter than the flight ({fd.t_end_s / 86400:.3f} d)")
+    cfg = DiagnosisConfig.from_mapping(load_settings(), train_days=train_days, holdout_days=holdout_days,
+                                       effects=names)
+    rep = diagnose(fd, m, lib, cfg, progress=progress, oracle=oracle, keep_traces=figures is not None)
+    rep["model"] = str(model or nominal_config_path())
+    add_trim_lengths(rep, m)
+    if figures is not None:
+        rep["figures"] = write_figures(rep, figures)
+    rep.pop("_traces", None)
+    return rep, format_report(rep)

@@ -1,0 +1,194 @@
+"""Flight data <-> rosbag2 bag, through the bag layer (``magsat_ros.bag.BagWriter`` and ``load_bag``).
+
+Topics of a flight bag (standard message types, SI units, frame ids of docs/INTERFACES.md; header stamps and log
+times are seconds since the flight's epoch, like the graph's sim time t_k = k * control_period_s):
+
+| topic | type | content |
+|---|---|---|
+| ``/magsat/attitude/definitive`` | geometry_msgs/msg/QuaternionStamped | definitive attitude q_BN (frame_id N) |
+| ``/magsat/sensors/tach`` | sensor_msgs/msg/JointState | joint ``wheel``: velocity = wheel speed relative to the body, rad/s |
+| ``/magsat/actuators/coil_firing`` | geometry_msgs/msg/Vector3Stamped | coil on/off flag per body axis x, y, z (1 = firing) |
+| ``/magsat/trim_boom`` | sensor_msgs/msg/JointState | joint ``trim_boom``: position = boom length, m |
+| ``/magsat/ground/<command>`` | std_msgs Float64 / Bool / String | ground commands, SI (the graph's command topics) |
+
+The flight's UTC epoch is stored in the bag's rosbag2 ``custom_data`` as ``epoch_utc`` (no label of any effect
+is ever written to a bag). A bag recorded from the ROS graph carries the same topic names when the graph publishes
+them; a bag without ``epoch_utc`` takes the epoch of the model config.
+"""
+from __future__ import annotations
+
+import math
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from ..core.errors import MagsatError
+from ..core.params import parse_utc
+from .flightdata import FlightData, FlightDataError
+
+__all__ = ["TOPICS", "GROUND_TOPICS", "write_flight_bag", "read_flight_bag", "read_flight"]
+
+RPM_PER_RAD_S = 60.0 / (2.0 * math.pi)
+TOPICS = {
+    "attitude": ("/magsat/attitude/definitive", "geometry_msgs/msg/QuaternionStamped"),
+    "tach": ("/magsat/sensors/tach", "sensor_msgs/msg/JointState"),
+    "coil": ("/magsat/actuators/coil_firing", "geometry_msgs/msg/Vector3Stamped"),
+    "boom": ("/magsat/trim_boom", "sensor_msgs/msg/JointState"),
+}
+# ground command name (operator units) -> (topic, type, operator -> SI factor or None for non-numeric)
+GROUND_TOPICS = {
+    "boom_length_m": ("/magsat/ground/boom_length", "std_msgs/msg/Float64", 1.0),
+    "pitch_bias_deg": ("/magsat/ground/pitch_bias", "std_msgs/msg/Float64", math.pi / 180.0),
+    "rollyaw_error_bound_deg": ("/magsat/ground/rollyaw_error_bound", "std_msgs/msg/Float64", math.pi / 180.0),
+    "dump_band_rpm": ("/magsat/ground/dump_band", "std_msgs/msg/Float64", 1.0 / RPM_PER_RAD_S),
+    "coils_enabled": ("/magsat/ground/coils_enabled", "std_msgs/msg/Bool", None),
+    "fsw_mode": ("/magsat/ground/fsw_mode", "std_msgs/msg/String", None),
+}
+
+
+def _store() -> Any:
+    from rosbags.typesys import Stores, get_typestore
+    return get_typestore(Stores.ROS2_JAZZY)
+
+
+def write_flight_bag(fd: FlightData, path: str | Path) -> dict[str, int]:
+    """Write ``fd`` as a rosbag2 MCAP bag at ``path`` (refuses an existing path). Returns message counts."""
+    from ..bag import BagWriter
+    from ..bag.errors import BagExistsError
+
+    st = _store()
+    T = st.types
+    Header, Time = T["std_msgs/msg/Header"], T["builtin_interfaces/msg/Time"]
+    Quat, QuatS = T["geometry_msgs/msg/Quaternion"], T["geometry_msgs/msg/QuaternionStamped"]
+    Vec, VecS = T["geometry_msgs/msg/Vector3"], T["geometry_msgs/msg/Vector3Stamped"]
+    Joint = T["sensor_msgs/msg/JointState"]
+
+    def hdr(t_s: float, frame: str) -> tuple[Any, int]:
+        ns = int(round(t_s * 1e9))
+        return Header(stamp=Time(sec=ns // 1_000_000_000, nanosec=ns % 1_000_000_000), frame_id=frame), ns
+
+    counts: dict[str, int] = {}
+    try:
+        w = BagWriter(path, custom_data={"epoch_utc": fd.epoch.strftime("%Y-%m-%dT%H:%M:%S.%f"),
+                                         "producer": "magsat flight"})
+    except BagExistsError as exc:
+        raise MagsatError(str(exc)) from None
+    with w:
+        tp = {k: w.add_topic(name, typ) for k, (name, typ) in TOPICS.items()}
+        for t, q in zip(fd.t_s, fd.q_BN):
+            h, ns = hdr(float(t), "N")
+            msg = QuatS(header=h, quaternion=Quat(x=float(q[0]), y=float(q[1]), z=float(q[2]), w=float(q[3])))
+            w.write(tp["attitude"], ns, st.serialize_cdr(msg, TOPICS["attitude"][1]))
+        for t, rpm in zip(fd.tach_t_s, fd.wheel_speed_rpm):
+            h, ns = hdr(float(t), "B")
+            msg = Joint(header=h, name=["wheel"], position=np.zeros(1), velocity=np.array([rpm / RPM_PER_RAD_S]),
+                        effort=np.zeros(0))
+            w.write(tp["tach"], ns, st.serialize_cdr(msg, TOPICS["tach"][1]))
+        for t, on in zip(fd.coil_t_s, fd.coil_on):
+            h, ns = hdr(float(t), "B")
+            msg = VecS(header=h, vector=Vec(x=float(on[0]), y=float(on[1]), z=float(on[2])))
+            w.write(tp["coil"], ns, st.serialize_cdr(msg, TOPICS["coil"][1]))
+        for t, L in zip(fd.boom_t_s, fd.boom_length_m):
+            h, ns = hdr(float(t), "B")
+            msg = Joint(header=h, name=["trim_boom"], position=np.array([float(L)]), velocity=np.zeros(0),
+                        effort=np.zeros(0))
+            w.write(tp["boom"], ns, st.serialize_cdr(msg, TOPICS["boom"][1]))
+        gtp: dict[str, Any] = {}
+        for t, name, value in fd.commands:
+            if name not in GROUND_TOPICS:
+                raise MagsatError(f"ground command {name!r} unknown; known: {', '.join(GROUND_TOPICS)}")
+            topic, typ, k = GROUND_TOPICS[name]
+            if name not in gtp:
+                gtp[name] = w.add_topic(topic, typ)
+            ns = int(round(float(t) * 1e9))
+            if typ.endswith("Float64"):
+                msg = T[typ](data=float(value) * float(k))
+            elif typ.endswith("Bool"):
+                msg = T[typ](data=bool(value))
+            else:
+                msg = T[typ](data=str(value))
+            w.write(gtp[name], ns, st.serialize_cdr(msg, typ))
+        counts = {t.name: t.count for t in w.topics.values()}
+    return counts
+
+
+def read_flight_bag(path: str | Path, default_epoch_utc: str | None = None) -> FlightData:
+    """Read a flight bag (topics above) through ``magsat_ros.bag.load_bag``."""
+    from ..bag import BagReader, load_bag
+    from ..bag.errors import BagError
+
+    try:
+        reader = BagReader(path)
+    except BagError as exc:
+        raise FlightDataError(f"{path}: {exc}") from None
+    cd = reader.custom_data()
+    epoch_text = cd.get("epoch_utc") or default_epoch_utc
+    if not epoch_text:
+        raise FlightDataError(f"{path}: no epoch_utc in the bag's custom_data; give a model config with epoch_utc")
+    epoch = parse_utc(epoch_text)
+    names = {v[0] for v in TOPICS.values()}
+    need = TOPICS["attitude"][0]
+    if need not in reader.topics:
+        raise FlightDataError(f"{path}: no definitive attitude topic {need} (topics: {', '.join(sorted(reader.topics))})")
+    ground = {v[0]: k for k, v in GROUND_TOPICS.items()}
+    wanted = [n for n in reader.topics if n in names or n in ground]
+    data = load_bag(reader, wanted)
+
+    def stamp_s(d: dict[str, np.ndarray]) -> np.ndarray:
+        if "header.stamp.sec" in d and d["header.stamp.sec"].size:
+            return d["header.stamp.sec"].astype(float) + d["header.stamp.nanosec"].astype(float) * 1e-9
+        return d["t_s"].astype(float)
+
+    a = data[need]
+    t = stamp_s(a)
+    q = np.stack([a["quaternion.x"], a["quaternion.y"], a["quaternion.z"], a["quaternion.w"]], axis=1).astype(float)
+    order = np.argsort(t, kind="stable")
+    t, q = t[order], q[order]
+    keep = np.concatenate([[True], np.diff(t) > 0])
+    t, q = t[keep], q[keep]
+
+    def joint(topic: str, field: str) -> tuple[np.ndarray, np.ndarray]:
+        if topic not in data or data[topic]["t_s"].size == 0:
+            return np.zeros(0), np.zeros(0)
+        d = data[topic]
+        col = d[field]
+        vals = np.array([float(np.asarray(v).ravel()[0]) if np.size(v) else np.nan for v in col]) \
+            if col.dtype == object else np.asarray(col, dtype=float).reshape(col.shape[0], -1)[:, 0]
+        return stamp_s(d), vals
+
+    tt, w = joint(TOPICS["tach"][0], "velocity")
+    tb, L = joint(TOPICS["boom"][0], "position")
+    ctopic = TOPICS["coil"][0]
+    if ctopic in data and data[ctopic]["t_s"].size:
+        c = data[ctopic]
+        tc = stamp_s(c)
+        coil = (np.abs(np.stack([c["vector.x"], c["vector.y"], c["vector.z"]], axis=1).astype(float)) > 0).astype(float)
+    else:
+        tc, coil = np.zeros(0), np.zeros((0, 3))
+    commands: list[tuple[float, str, Any]] = []
+    for topic, name in ground.items():
+        if topic not in data:
+            continue
+        d = data[topic]
+        k = GROUND_TOPICS[name][2]
+        for ts, v in zip(stamp_s(d), d["data"]):
+            value: Any = float(v) / k if k is not None else (bool(v) if name == "coils_enabled" else str(v))
+            if k is not None and name != "boom_length_m":
+                value = round(value, 9)
+            commands.append((float(ts), name, value))
+    commands.sort(key=lambda c: c[0])
+    fd = FlightData(epoch, t, q, tt, w * RPM_PER_RAD_S, tc, coil, tb, L, commands, str(path))
+    fd.check()
+    return fd
+
+
+def read_flight(path: str | Path, default_epoch_utc: str | None = None) -> FlightData:
+    """A bag directory / .mcap, or the documented CSV (``*.csv``)."""
+    from .flightdata import read_flight_csv
+    p = Path(path)
+    if p.suffix.lower() == ".csv":
+        return read_flight_csv(p)
+    if not p.exists():
+        raise FlightDataError(f"{p}: no such bag or CSV file")
+    return read_flight_bag(p, default_epoch_utc)
