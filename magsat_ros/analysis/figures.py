@@ -142,12 +142,13 @@ def fig8_11_pitch_axis_traces(cmp: dict[str, Any], out_dir: Path) -> Path:
                      f"{cmp['rms_deg'][key]:.2f} deg over {cmp['days']:g} d", fontsize=9)
         ax.set_aspect("equal", adjustable="datalim")
         ax.grid(alpha=0.3)
-        ax.legend(fontsize=7, loc="best")
     for ax in axes[n:]:
         ax.set_visible(False)
+    handles, labels = axes[0].get_legend_handles_labels()
+    fig.legend(handles, labels, loc="upper center", ncol=3, fontsize=9, bbox_to_anchor=(0.5, 0.965))
     fig.suptitle(f"Pitch-axis motion relative to NON, {cmp['days']:g} days, circular "
                  f"{cmp['altitude_km']:.0f}-km orbit, coils off (cf. seed Figs. 8-11; red numbers = day)")
-    fig.tight_layout()
+    fig.tight_layout(rect=(0, 0, 1, 0.95))
     path = Path(out_dir) / "fig8_11_pitch_axis_traces.png"
     fig.savefig(path, dpi=110)
     plt.close(fig)
