@@ -1,0 +1,38 @@
+"""`magsat launch [--days D] [--lockstep | --rate RTF] [--record BAG] [--config FILE] [--script FILE]`."""
+from __future__ import annotations
+
+import argparse
+
+from .main import emit
+
+__all__ = ["register", "run"]
+
+
+def run(args: argparse.Namespace) -> int:
+    from ..launcher import LaunchOptions, launch
+
+    opt = LaunchOptions(days=args.days, lockstep=args.rate is None, rate=args.rate or 1.0, record=args.record,
+                        config=args.config, domain=args.domain, script=args.script, progress=not args.json)
+    res = launch(opt)
+    if args.json:
+        emit(res.as_dict(), True)
+    return res.code
+
+
+def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
+    p = sub.add_parser("launch", help="run the ROS 2 graph (plant, ir_scanner, gyro, fsw; recorder, ground)",
+                       description="Start every node as its own process on its own ROS domain (localhost "
+                                   "discovery), show progress, stop cleanly at the end or on Ctrl-C, exit "
+                                   "non-zero naming a node that dies.")
+    p.add_argument("--days", type=float, default=1.0, help="simulated days (default 1)")
+    mode = p.add_mutually_exclusive_group()
+    mode.add_argument("--lockstep", action="store_true", help="deterministic lockstep clock (default)")
+    mode.add_argument("--rate", type=float, default=None, metavar="RTF",
+                      help="free-running at RTF x real time (1 for an operator at the console)")
+    p.add_argument("--record", default=None, metavar="BAG", help="record every topic to this bag directory")
+    p.add_argument("--config", default=None, metavar="FILE", help="parameter file (default config/magsat.yaml)")
+    p.add_argument("--script", default=None, metavar="FILE",
+                   help="ground command script ('at <sim time s> <command>' lines) run by the ground console")
+    p.add_argument("--domain", type=int, default=None, help="ROS_DOMAIN_ID (default $ROS_DOMAIN_ID or 100 + pid %% 100)")
+    p.add_argument("--json", action="store_true", help="print the run's summary as JSON")
+    p.set_defaults(func=run)

@@ -1,0 +1,298 @@
+"""Machinery shared by every magsat node: parameters from the config file, the fast loop, process entry.
+
+Parameters: each node is started with ``--ros-args --params-file config/magsat.yaml`` (the very file the core
+reads). The node declares every key found there automatically, and ``params_from_node`` turns them back
+into a validated core ``Params`` (keys absent from the file take the default file's value). ``use_sim_time`` is
+forced on in every node.
+
+Fast loop (why not ``rclpy.spin``): one lockstep control cycle is three sequential hops
+(plant -> sensors -> fsw -> plant); with rclpy's executors each hop costs ~0.5 ms of Python task machinery,
+which caps the graph near 600 cycles/s on this machine, and rclpy's experimental EventsExecutor moved no
+messages between processes here and ignored SIGTERM. ``FastLoop`` therefore waits on the lockstep
+subscriptions with a persistent rcl wait set and takes messages straight from their handles; those
+subscriptions sit in ``HotPathGroup``, a callback group the executor may never run, so nothing is taken twice.
+Everything else (services, parameter services, the ``/clock`` time source, slow subscriptions) stays with a
+``SingleThreadedExecutor`` that the loop gives ``spin_once(0)`` turns every ``service_period_s`` and whenever
+the hot path is idle. SIGINT/SIGTERM go through rclpy's own handlers, which shut the context down; the loop
+sees that within one wait (``wait_s``) and returns.
+
+Progress lines: every node prints ``MAGSAT_STAT {json}`` on stdout about once a wall second (node name, sim
+time, messages published and received); the launcher aggregates them for its progress display.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+from typing import Any, Callable, Sequence
+
+import numpy as np
+import rclpy
+from rclpy.callback_groups import CallbackGroup
+from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
+from rclpy.node import Node
+from rclpy.parameter import Parameter
+from rclpy.utilities import remove_ros_args
+
+from ..core.errors import MagsatError, ParameterError
+from ..core.params import Params, load_params
+
+__all__ = ["HotPathGroup", "MagsatNode", "FastLoop", "params_from_node", "run_node", "STAT_PREFIX",
+           "step_from_stamp", "NodeFailure", "SensorNode"]
+
+STAT_PREFIX = "MAGSAT_STAT "
+
+
+class NodeFailure(MagsatError):
+    """A node cannot go on (e.g. a lockstep partner fell silent); the message names who and why."""
+
+
+class HotPathGroup(CallbackGroup):
+    """Callback group for subscriptions served by ``FastLoop`` only (the executor never runs them)."""
+
+    def can_execute(self, entity: Any) -> bool:
+        return False
+
+    def beginning_execution(self, entity: Any) -> bool:
+        return False
+
+    def ending_execution(self, entity: Any) -> None:
+        return None
+
+
+def params_from_node(node: Node) -> Params:
+    """The core Params from the node's ROS parameters (declared from --params-file); validated."""
+    base = load_params()
+    overrides: dict[str, Any] = {}
+    for key in base:
+        if node.has_parameter(key):
+            value = node.get_parameter(key).value
+            if isinstance(value, (list, tuple)) or type(value).__name__ == "array":
+                value = [float(v) for v in value]
+            overrides[key] = value
+    return load_params(overrides=overrides)
+
+
+def step_from_stamp(sec: int, nanosec: int, dt_s: float) -> int:
+    """Control step index k of a header stamp t = k * dt (the stamp carries the step's sim time)."""
+    return int(round((sec + nanosec * 1e-9) / dt_s))
+
+
+class MagsatNode(Node):
+    """A Node with the config declared, sim time on, message counters and a FastLoop."""
+
+    def __init__(self, name: str, extra: dict[str, Any] | None = None) -> None:
+        super().__init__(name, automatically_declare_parameters_from_overrides=True,
+                         parameter_overrides=[Parameter("use_sim_time", value=True)])
+        for key, default in (extra or {}).items():
+            if not self.has_parameter(key):
+                self.declare_parameter(key, default)
+        self.params = params_from_node(self)
+        self.hot = HotPathGroup()
+        self.hot_subs: list[Any] = []
+        self.n_pub = 0
+        self.n_sub = 0
+        self.sim_time_s = 0.0
+        self._stat_next = time.monotonic() + 1.0
+
+    def param(self, key: str) -> Any:
+        return self.get_parameter(key).value
+
+    def hot_subscription(self, msg_type: Any, topic: str, callback: Callable[[Any], None], qos: Any) -> Any:
+        """A subscription taken by the FastLoop (lockstep path)."""
+        sub = self.create_subscription(msg_type, topic, callback, qos, callback_group=self.hot)
+        self.hot_subs.append(sub)
+        return sub
+
+    def print_stat(self, now: float, force: bool = False, **extra: Any) -> None:
+        if force or now >= self._stat_next:
+            self._stat_next = now + 1.0
+            rec = {"node": self.get_name(), "t_s": self.sim_time_s, "pub": self.n_pub, "sub": self.n_sub}
+            rec.update(self.stat_fields())
+            rec.update(extra)
+            sys.stdout.write(STAT_PREFIX + json.dumps(rec) + "\n")
+            sys.stdout.flush()
+
+    def stat_fields(self) -> dict[str, Any]:
+        """Node-specific fields of the MAGSAT_STAT line."""
+        return {}
+
+    def tick(self, now: float) -> float:
+        """Called every loop turn; returns the longest the loop may wait for hot messages (s)."""
+        self.print_stat(now)
+        return 0.02
+
+    def finished(self) -> bool:
+        return False
+
+
+class FastLoop:
+    """Serve a node's hot subscriptions from a persistent wait set; the rest through an executor."""
+
+    def __init__(self, node: MagsatNode, service_period_s: float = 0.02) -> None:
+        self.node = node
+        self.service_period_s = service_period_s
+        self.executor = SingleThreadedExecutor(context=node.context)
+        self.executor.add_node(node)
+
+    def service(self, turns: int = 3) -> None:
+        for _ in range(turns):
+            self.executor.spin_once(timeout_sec=0.0)
+
+    def run(self) -> None:
+        node = self.node
+        ctx = node.context
+        subs = list(node.hot_subs)
+        ws = _rclpy.WaitSet(len(subs), 0, 0, 0, 0, 0, ctx.handle) if subs else None
+        next_service = 0.0
+        wait_s = 0.0
+        try:
+            while ctx.ok() and not node.finished():
+                ready: Any = ()
+                if ws is not None:
+                    ws.clear_entities()
+                    for s in subs:
+                        ws.add_subscription(s.handle)
+                    ws.wait(int(max(0.0, wait_s) * 1e9))
+                    ready = ws.get_ready_entities("subscription")
+                    for s in subs:
+                        if s.handle.pointer in ready:
+                            while True:
+                                got = s.handle.take_message(s.msg_type, False)
+                                if got is None:
+                                    break
+                                node.n_sub += 1
+                                s.callback(got[0])
+                elif wait_s > 0.0:
+                    self.executor.spin_once(timeout_sec=min(wait_s, 0.02))
+                now = time.monotonic()
+                if now >= next_service or not ready:
+                    next_service = now + self.service_period_s
+                    self.service(3 if ready else 6)
+                wait_s = node.tick(time.monotonic())
+        except ExternalShutdownException:
+            pass
+        except _rclpy.RCLError:
+            if ctx.ok():
+                raise
+
+
+def run_node(factory: Callable[[], MagsatNode], description: str, args: Sequence[str] | None = None) -> int:
+    """Process entry for a node: ``--help`` without ROS; otherwise init, FastLoop, clean shutdown.
+
+    Exit status: 0 on a normal end or SIGINT/SIGTERM, 2 on a configuration error, 3 on a NodeFailure
+    (its message, naming the silent partner, goes to stderr as one line).
+    """
+    argv = list(sys.argv if args is None else args)
+    ap = argparse.ArgumentParser(prog=argv[0].rsplit("/", 1)[-1], description=description,
+                                 epilog="ROS arguments follow --ros-args, e.g. --ros-args --params-file "
+                                        "config/magsat.yaml -p lockstep:=true")
+    ap.parse_args(remove_ros_args(argv)[1:])
+    rclpy.init(args=argv)
+    node = None
+    code = 0
+    try:
+        node = factory()
+        FastLoop(node).run()
+        code = int(getattr(node, "exit_code", 0))
+    except NodeFailure as exc:
+        sys.stderr.write(f"{argv[0].rsplit('/', 1)[-1]}: {exc}\n")
+        code = 3
+    except (ParameterError, MagsatError) as exc:
+        sys.stderr.write(f"{argv[0].rsplit('/', 1)[-1]}: {exc}\n")
+        code = 2
+    except (KeyboardInterrupt, ExternalShutdownException):
+        code = 0
+    finally:
+        if node is not None:
+            try:
+                node.print_stat(time.monotonic(), force=True, final=True)
+                node.destroy_node()
+            except Exception:  # noqa: BLE001 - shutting down; the context may already be gone
+                pass
+        rclpy.try_shutdown()
+    return code
+
+
+class SensorNode(MagsatNode):
+    """Base of the sensor nodes: rebuild the true state of step k from the truth topics, run the core's
+    ``sensors.measure`` with this node's own noise stream (``NoiseStream(seed)``, the same stream the
+    headless simulator draws), publish this sensor's part. A repeated step is answered from the cache, so a
+    re-sent truth never advances the sample-and-hold or the noise stream twice.
+    """
+
+    needs_joints = True
+
+    def __init__(self, name: str) -> None:
+        super().__init__(name)
+        from ..core.sensors import NoiseStream, sensor_vector
+        from ..sim.plant import CHUNK_STEPS
+
+        self.dt = float(self.params["control_period_s"])
+        self.jw = float(self.params["wheel_inertia_kg_m2"])
+        self.sp = sensor_vector(self.params)
+        self.noise = NoiseStream(int(self.params["seed"]))
+        self.chunk_steps = CHUNK_STEPS
+        from ..core.dynamics import NE
+
+        self.hold = np.zeros(4)
+        self._env_row = np.zeros(NE)
+        self.last_k = -1
+        self._odom: dict[int, Any] = {}
+        self._joints: dict[int, Any] = {}
+
+    def subscribe_truth(self) -> None:
+        from nav_msgs.msg import Odometry
+        from sensor_msgs.msg import JointState
+
+        from .qos import TELEMETRY
+
+        self.hot_subscription(Odometry, "/magsat/truth/odom", self._on_odom, TELEMETRY)
+        if self.needs_joints:
+            self.hot_subscription(JointState, "/magsat/truth/joints", self._on_joints, TELEMETRY)
+
+    def _on_odom(self, msg: Any) -> None:
+        from .conversions import step_of
+
+        k = step_of(msg.header.stamp, self.dt)
+        self._odom = {k: msg}
+        self._try(k)
+
+    def _on_joints(self, msg: Any) -> None:
+        from .conversions import step_of
+
+        k = step_of(msg.header.stamp, self.dt)
+        self._joints = {k: msg}
+        self._try(k)
+
+    def _try(self, k: int) -> None:
+        if k not in self._odom or (self.needs_joints and k not in self._joints):
+            return
+        if k == self.last_k:
+            self.republish()
+            return
+        if k < self.last_k:
+            return
+        from ..core.dynamics import E_R, E_V
+        from ..core.sensors import measure_row
+        from .conversions import state_from_truth
+
+        x, r, v = state_from_truth(self._odom[k], self._joints.get(k), self.jw)
+        self._env_row[E_R:E_R + 3] = r          # the simulator's path: orbit frame from a packed env row
+        self._env_row[E_V:E_V + 3] = v
+        c, j = divmod(k, self.chunk_steps)
+        row = self.noise.chunk(c)[j]
+        if c > 0:
+            self.noise.drop_before(c)
+        measure_row(x, self._env_row, row, self.sp, k, self.hold)
+        self.last_k = k
+        self.sim_time_s = k * self.dt
+        self.publish_measurement(k)
+
+    def publish_measurement(self, k: int) -> None:
+        raise NotImplementedError
+
+    def republish(self) -> None:
+        raise NotImplementedError

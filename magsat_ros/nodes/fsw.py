@@ -1,0 +1,142 @@
+"""``fsw`` node: the flight logic, a thin adapter around ``core.flight_logic.FlightLogic`` (batch 1).
+
+Inputs: /magsat/sensors/ir, /magsat/sensors/wheel_tach, /magsat/sensors/gyro (the three samples of step k,
+matched by header stamp) and the ground-command topics /magsat/ground/* (reliable). The on-board ephemeris
+(argument of latitude, orbit rate, model field in O) comes from this node's own copy of the environment
+tables (``sim.plant.EnvironmentChunks`` + ``ephemeris_from_row``), as Magsat's logic used a field model and
+not a magnetometer: the fsw listens to nothing but sensors and ground.
+
+Outputs: /magsat/cmd/joints (wheel motor torque, boom length) and /magsat/cmd/coil_dipole, stamped k, and
+/magsat/fsw/status (diagnostic_msgs/DiagnosticArray: ``FlightLogic.status()`` flattened, plus
+``command_count``, ``last_command_step`` and ``last_command_t_s``), every ``fsw_status_every_n_steps`` steps,
+every wall second, and at once after each ground command (the console's acknowledgement).
+
+A ground command is applied between control steps, before the step the fsw computes next
+(``last_command_step``); a refused command changes nothing (FlightLogic guarantees it).
+"""
+from __future__ import annotations
+
+import time
+from typing import Any
+
+import numpy as np
+from diagnostic_msgs.msg import DiagnosticArray
+from geometry_msgs.msg import Vector3Stamped
+from sensor_msgs.msg import Imu, JointState
+
+from ..core.flight_logic import FlightLogic
+from ..sim.plant import CHUNK_STEPS, EnvironmentChunks, ephemeris_from_row
+from . import conversions as cv
+from .common import MagsatNode, run_node
+from .qos import COMMAND, TELEMETRY
+
+__all__ = ["FswNode", "main", "STATUS_TOPIC"]
+
+STATUS_TOPIC = "/magsat/fsw/status"
+
+
+class FswNode(MagsatNode):
+    def __init__(self) -> None:
+        super().__init__("fsw")
+        p = self.params
+        self.dt = float(p["control_period_s"])
+        self.substeps = int(p["dynamics_substeps"])
+        self.logic = FlightLogic(p, batch=1)
+        self.env = EnvironmentChunks(p)
+        self.status_every = int(p["fsw_status_every_n_steps"])
+        self.eph = np.zeros(5)
+        self.last_k = -1
+        self.command_count = 0
+        self.last_command_step = -1
+        self._in: dict[str, dict[int, Any]] = {"ir": {}, "tach": {}, "gyro": {}}
+        self.pub_j = self.create_publisher(JointState, "/magsat/cmd/joints", COMMAND)
+        self.pub_c = self.create_publisher(Vector3Stamped, "/magsat/cmd/coil_dipole", COMMAND)
+        self.pub_status = self.create_publisher(DiagnosticArray, STATUS_TOPIC, TELEMETRY)
+        self.m_j, self.m_c = JointState(), Vector3Stamped()
+        self.hot_subscription(Vector3Stamped, "/magsat/sensors/ir", lambda m: self._on("ir", m), TELEMETRY)
+        self.hot_subscription(JointState, "/magsat/sensors/wheel_tach", lambda m: self._on("tach", m), TELEMETRY)
+        self.hot_subscription(Imu, "/magsat/sensors/gyro", lambda m: self._on("gyro", m), TELEMETRY)
+        for name, (topic, mtype, *_rest) in cv.GROUND_COMMANDS.items():
+            self.create_subscription(mtype, topic, lambda m, n=name: self._on_ground(n, m), COMMAND)
+        self._status_next = 0.0
+
+    # ---------------------------------------------------------------- control steps
+    def _on(self, which: str, msg: Any) -> None:
+        k = cv.step_of(msg.header.stamp, self.dt)
+        self._in[which] = {k: msg}
+        if all(k in d for d in self._in.values()):
+            self._control(k)
+
+    def ephemeris(self, k: int) -> np.ndarray:
+        """On-board ephemeris of step k from this node's environment tables (the plant's very rows)."""
+        c, j = divmod(k, CHUNK_STEPS)
+        if c > 0:
+            self.env.drop_before(c)
+        row = self.env.chunk(c)[2 * self.substeps * j]
+        ephemeris_from_row(row, self.eph)
+        return self.eph
+
+    def _control(self, k: int) -> None:
+        if k == self.last_k:                     # a re-sent step: answer from the cache, never step twice
+            self._send()
+            return
+        if k < self.last_k:
+            return
+        meas = cv.meas_from_msgs(self._in["ir"][k], self._in["tach"][k], self._in["gyro"][k])
+        act = self.logic.step(k * self.dt, meas[None, :], self.ephemeris(k)[None, :])[0]
+        cv.fill_actuators(self.m_j, self.m_c, act, k, self.dt)
+        self.last_k = k
+        self.sim_time_s = k * self.dt
+        self._send()
+        if k % self.status_every == 0:
+            self.publish_status()
+
+    def _send(self) -> None:
+        self.pub_c.publish(self.m_c)
+        self.pub_j.publish(self.m_j)
+        self.n_pub += 2
+
+    # ---------------------------------------------------------------- ground commands and status
+    def _on_ground(self, name: str, msg: Any) -> None:
+        self.n_sub += 1
+        try:
+            value = cv.ground_from_msg(name, msg)
+        except (TypeError, ValueError, OverflowError) as exc:
+            value = getattr(msg, "data", None)
+            self.logic.last_command[0] = (name, value)
+            self.logic.last_verdict[0] = (False, f"{name}: cannot read {value!r} ({exc})")
+            accepted, reason = self.logic.last_verdict[0]
+        else:
+            accepted, reason = self.logic.apply_command(name, value)
+        self.command_count += 1
+        self.last_command_step = self.last_k + 1
+        self.get_logger().info(f"ground command {name} = {value!r}: {'accepted' if accepted else 'REJECTED'} "
+                               f"({reason})")
+        self.publish_status()
+
+    def publish_status(self) -> None:
+        k = max(self.last_k, 0)
+        extra = {"command_count": self.command_count, "last_command_step": self.last_command_step,
+                 "last_command_t_s": self.last_command_step * self.dt if self.last_command_step >= 0 else -1.0,
+                 "step": self.last_k, "t_s": self.last_k * self.dt}
+        msg = cv.status_to_diagnostics("fsw", self.logic.status(0), extra, k, self.dt)
+        self.pub_status.publish(msg)
+        self.n_pub += 1
+
+    def stat_fields(self) -> dict[str, Any]:
+        return {"step": self.last_k, "commands": self.command_count}
+
+    def tick(self, now: float) -> float:
+        self.print_stat(now)
+        if now >= self._status_next:
+            self._status_next = now + 1.0
+            self.publish_status()
+        return 0.02
+
+
+def main(args: list[str] | None = None) -> int:
+    return run_node(FswNode, "magsat flight-software node (pitch loop, momentum dump, roll-yaw coils)", args)
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,42 @@
+"""``gyro`` node: the pitch-rate gyro (inertial rate about y_B), a thin adapter around ``core.sensors``.
+
+Subscribes to /magsat/truth/odom, publishes /magsat/sensors/gyro (sensor_msgs/Imu: angular_velocity.y in
+rad/s; x and z are not sensed and carry NaN; orientation and acceleration flagged "not provided" with
+covariance[0] = -1). Noise, bias and update rate from the config (gyro_*).
+"""
+from __future__ import annotations
+
+from sensor_msgs.msg import Imu
+
+from ..core.sensors import S_GSIG
+from . import conversions as cv
+from .common import SensorNode, run_node
+from .qos import TELEMETRY
+
+__all__ = ["GyroNode", "main"]
+
+
+class GyroNode(SensorNode):
+    needs_joints = False
+
+    def __init__(self) -> None:
+        super().__init__("gyro")
+        self.pub = self.create_publisher(Imu, "/magsat/sensors/gyro", TELEMETRY)
+        self.msg = Imu()
+        self.subscribe_truth()
+
+    def publish_measurement(self, k: int) -> None:
+        cv.fill_gyro(self.msg, self.hold, k, self.dt, float(self.sp[S_GSIG]))
+        self.republish()
+
+    def republish(self) -> None:
+        self.pub.publish(self.msg)
+        self.n_pub += 1
+
+
+def main(args: list[str] | None = None) -> int:
+    return run_node(GyroNode, "magsat pitch-rate gyro node", args)
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

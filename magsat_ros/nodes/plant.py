@@ -1,0 +1,347 @@
+"""``plant`` node: a thin adapter around ``sim.plant.Plant`` (orbit, environment, boom, attitude and wheel).
+
+Publishes /clock (sim time), the truth (Odometry + JointState), environment and torque telemetry and its own
+status; subscribes to the fsw's actuator commands; offers the run-control services. Topics, types, frames,
+units and QoS: docs/ROS_INTERFACE.md.
+
+Clocks:
+- ``lockstep:=true`` (default): the plant publishes the truth of step k and integrates k -> k+1 only once the
+  fsw's actuator command stamped k has arrived (joint command and coil dipole). Same config + seed ->
+  bit-identical runs. It re-publishes the awaited truth every ``lockstep_retry_s`` (best-effort telemetry may
+  drop a sample), and after ``lockstep_timeout_s`` without the command it stops with exit status 3 and a line
+  naming the silent node (the sensor whose last output is older than step k, else fsw).
+- ``lockstep:=false``: free-running at ``real_time_factor`` x real time; each step uses the latest command.
+
+Run control (std_srvs/Trigger): /magsat/plant/pause, /resume, /step (one control step while paused) and
+/run_until: set this node's parameter ``run_until_s`` (sim seconds, standard parameter service), then call
+the Trigger; the plant runs and pauses at the first step with t >= run_until_s. ``start_paused:=true`` holds
+at t = 0 until resumed (scripted ground sessions use it).
+"""
+from __future__ import annotations
+
+import math
+import time
+from typing import Any
+
+import numpy as np
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from geometry_msgs.msg import Vector3Stamped, WrenchStamped
+from nav_msgs.msg import Odometry
+from rosgraph_msgs.msg import Clock
+from sensor_msgs.msg import Imu, JointState, MagneticField
+from std_msgs.msg import Float64
+from std_srvs.srv import Trigger
+
+from ..core.dynamics import IH, IW, delivered_dipole_B, external_torque_B
+from ..core.frames import dcm_from_quat
+from ..sim.plant import Plant
+from . import conversions as cv
+from .common import FastLoop, MagsatNode, NodeFailure, run_node
+from .qos import CLOCK, COMMAND, TELEMETRY
+
+__all__ = ["PlantNode", "main", "TOPICS"]
+
+TOPICS = {
+    "truth": "/magsat/truth/odom", "joints": "/magsat/truth/joints", "euler": "/magsat/truth/euler_BO",
+    "torque": "/magsat/truth/external_torque", "field": "/magsat/environment/magnetic_field",
+    "density": "/magsat/environment/density", "wind": "/magsat/environment/relative_wind",
+    "status": "/magsat/plant/status", "cmd_joints": "/magsat/cmd/joints", "cmd_coil": "/magsat/cmd/coil_dipole",
+    "ir": "/magsat/sensors/ir", "gyro": "/magsat/sensors/gyro", "tach": "/magsat/sensors/wheel_tach",
+}
+PARTNERS = ("ir_scanner", "gyro", "fsw")
+
+
+class PlantNode(MagsatNode):
+    def __init__(self) -> None:
+        super().__init__("plant", {"lockstep": True, "real_time_factor": 1.0, "days": 1.0, "run_until_s": -1.0,
+                                   "start_paused": False})
+        p = self.params
+        self.dt = float(p["control_period_s"])
+        self.lockstep = bool(self.param("lockstep"))
+        rtf = float(self.param("real_time_factor"))
+        if not 0.0 < rtf <= 1.0e6:
+            raise NodeFailure(f"real_time_factor: {rtf!r} is out of range (0, 1e6]")
+        self.rtf = rtf
+        days = float(self.param("days"))
+        if not 0.0 <= days <= 400.0:
+            raise NodeFailure(f"days: {days!r} is out of range [0, 400] (0 = run until stopped)")
+        self.n_steps = int(round(days * 86400.0 / self.dt)) if days > 0 else -1
+        self.plant = Plant(p, seed=int(p["seed"]))
+        self.tel_every = int(p["telemetry_every_n_steps"])
+        self.retry_s = float(p["lockstep_retry_s"])
+        self.timeout_s = float(p["lockstep_timeout_s"])
+        self.graph_wait_s = float(p["graph_wait_s"])
+        self.superrot = float(p["atmosphere_superrotation_scale"])
+        # publishers
+        self.pub_clock = self.create_publisher(Clock, "/clock", CLOCK)
+        self.pub_truth = self.create_publisher(Odometry, TOPICS["truth"], TELEMETRY)
+        self.pub_joints = self.create_publisher(JointState, TOPICS["joints"], TELEMETRY)
+        self.pub_euler = self.create_publisher(Vector3Stamped, TOPICS["euler"], TELEMETRY)
+        self.pub_torque = self.create_publisher(WrenchStamped, TOPICS["torque"], TELEMETRY)
+        self.pub_field = self.create_publisher(MagneticField, TOPICS["field"], TELEMETRY)
+        self.pub_density = self.create_publisher(Float64, TOPICS["density"], TELEMETRY)
+        self.pub_wind = self.create_publisher(Vector3Stamped, TOPICS["wind"], TELEMETRY)
+        self.pub_status = self.create_publisher(DiagnosticArray, TOPICS["status"], TELEMETRY)
+        self.m_clock, self.m_truth, self.m_joints = Clock(), Odometry(), JointState()
+        # actuator commands (hot path)
+        self.cmd_j: dict[int, JointState] = {}
+        self.cmd_c: dict[int, Vector3Stamped] = {}
+        self.latest_act = self.plant.last_act.copy()
+        self.hot_subscription(JointState, TOPICS["cmd_joints"], self._on_cmd_joints, COMMAND)
+        self.hot_subscription(Vector3Stamped, TOPICS["cmd_coil"], self._on_cmd_coil, COMMAND)
+        # sensor outputs, slow path: only to name a silent node after a lockstep timeout
+        self.last_seen = {"ir_scanner": -1, "gyro": -1}
+        self.create_subscription(Vector3Stamped, TOPICS["ir"], lambda m: self._seen("ir_scanner", m), TELEMETRY)
+        self.create_subscription(Imu, TOPICS["gyro"], lambda m: self._seen("gyro", m), TELEMETRY)
+        # run control
+        self.budget: int | None = 0 if bool(self.param("start_paused")) else None
+        self.create_service(Trigger, "/magsat/plant/pause", self._srv_pause)
+        self.create_service(Trigger, "/magsat/plant/resume", self._srv_resume)
+        self.create_service(Trigger, "/magsat/plant/step", self._srv_step)
+        self.create_service(Trigger, "/magsat/plant/run_until", self._srv_run_until)
+        # loop state
+        self.k = 0
+        self.published_k = -1
+        self.t_wait0 = 0.0
+        self.t_retry = 0.0
+        self.ready = False
+        self.t_start = time.monotonic()
+        self.wall_run0: float | None = None
+        self.next_step_wall = 0.0
+        self.done = False
+        self.exit_code = 0
+        self._status_next = 0.0
+
+    # ---------------------------------------------------------------- subscriptions
+    def _seen(self, who: str, msg: Any) -> None:
+        self.last_seen[who] = max(self.last_seen[who], cv.step_of(msg.header.stamp, self.dt))
+
+    def _on_cmd_joints(self, msg: JointState) -> None:
+        k = cv.step_of(msg.header.stamp, self.dt)
+        if self.lockstep:
+            if k == self.k:
+                self.cmd_j[k] = msg
+                self._try_advance()
+        else:
+            self.latest_act[0] = msg.effort[0]
+            self.latest_act[4] = msg.position[1]
+
+    def _on_cmd_coil(self, msg: Vector3Stamped) -> None:
+        k = cv.step_of(msg.header.stamp, self.dt)
+        if self.lockstep:
+            if k == self.k:
+                self.cmd_c[k] = msg
+                self._try_advance()
+        else:
+            self.latest_act[1:4] = (msg.vector.x, msg.vector.y, msg.vector.z)
+
+    # ---------------------------------------------------------------- stepping
+    def _paused(self) -> bool:
+        return self.budget is not None and self.budget <= 0
+
+    def _try_advance(self) -> None:
+        k = self.k
+        if k in self.cmd_j and k in self.cmd_c:
+            act = cv.act_from_msgs(self.cmd_j.pop(k), self.cmd_c.pop(k))
+            self.cmd_j.clear()
+            self.cmd_c.clear()
+            self._advance(act)
+            if not self.done and not self._paused():
+                self._publish_step()
+
+    def _advance(self, act: np.ndarray) -> None:
+        self.plant.step(act)
+        self.k = self.plant.k
+        self.latest_act = self.plant.last_act.copy()
+        if self.budget is not None:
+            self.budget -= 1
+            if self.budget <= 0:
+                self._publish_status()
+        if self.n_steps >= 0 and self.k >= self.n_steps:
+            self.done = True
+            self._publish_truth()          # the final state, for listeners
+            self._publish_status()
+
+    def _publish_truth(self) -> None:
+        pl = self.plant
+        env_row = pl._rows()[0]
+        x = pl.x
+        omega_rel = x[IH] / pl.params["wheel_inertia_kg_m2"] + x[IW + 1]
+        cv.fill_truth(self.m_truth, self.m_joints, x, env_row[0:3], env_row[3:6], omega_rel,
+                      float(pl.last_act[0]), self.k, self.dt)
+        self.pub_truth.publish(self.m_truth)
+        self.pub_joints.publish(self.m_joints)
+        self.m_clock.clock = self.m_truth.header.stamp
+        self.pub_clock.publish(self.m_clock)
+        self.n_pub += 3
+        self.sim_time_s = self.k * self.dt
+
+    def _publish_step(self) -> None:
+        """Truth of step k (lockstep: the sensors' trigger), then the slower telemetry."""
+        self._publish_truth()
+        self.published_k = self.k
+        now = time.monotonic()
+        self.t_wait0 = now
+        self.t_retry = now + self.retry_s
+        if self.k % self.tel_every == 0:
+            self._publish_telemetry()
+
+    def _publish_telemetry(self) -> None:
+        pl = self.plant
+        truth = pl.truth()
+        env = pl.environment()
+        st = self.m_truth.header.stamp
+        c_bn = dcm_from_quat(np.ascontiguousarray(truth["q_BN"]))
+        e = Vector3Stamped()
+        e.header.stamp, e.header.frame_id = st, cv.FRAME_O
+        psi, phi, theta = truth["euler_BO_rad"]
+        e.vector.x, e.vector.y, e.vector.z = float(phi), float(theta), float(psi)
+        self.pub_euler.publish(e)
+        m_b = delivered_dipole_B(np.ascontiguousarray(pl.last_act[1:4]), pl.pv)
+        tq = external_torque_B(pl.x, np.ascontiguousarray(pl._rows()[0]), m_b, pl.pv, pl.geom)
+        w = WrenchStamped()
+        w.header.stamp, w.header.frame_id = st, cv.FRAME_B
+        w.wrench.torque.x, w.wrench.torque.y, w.wrench.torque.z = float(tq[0]), float(tq[1]), float(tq[2])
+        self.pub_torque.publish(w)
+        b_b = c_bn @ env["b_N_T"]
+        f = MagneticField()
+        f.header.stamp, f.header.frame_id = st, cv.FRAME_B
+        f.magnetic_field.x, f.magnetic_field.y, f.magnetic_field.z = float(b_b[0]), float(b_b[1]), float(b_b[2])
+        self.pub_field.publish(f)
+        self.pub_density.publish(Float64(data=float(env["density_kg_m3"])))
+        v_b = c_bn @ cv.relative_wind_N(env, self.superrot)
+        wd = Vector3Stamped()
+        wd.header.stamp, wd.header.frame_id = st, cv.FRAME_B
+        wd.vector.x, wd.vector.y, wd.vector.z = float(v_b[0]), float(v_b[1]), float(v_b[2])
+        self.pub_wind.publish(wd)
+        self.n_pub += 5
+
+    def _publish_status(self) -> None:
+        now = time.monotonic()
+        wall = (now - self.wall_run0) if self.wall_run0 else 0.0
+        values = {"mode": "lockstep" if self.lockstep else "free_running", "paused": self._paused(),
+                  "step": self.k, "t_s": self.k * self.dt, "done": self.done,
+                  "real_time_factor_target": self.rtf if not self.lockstep else 0.0,
+                  "real_time_factor": (self.k * self.dt / wall) if wall > 0 else 0.0,
+                  "wheel_speed_rpm": float(self.plant.truth()["wheel_speed_rpm"])}
+        msg = DiagnosticArray()
+        cv.stamp(self.k, self.dt, msg.header.stamp)
+        st = DiagnosticStatus(name="plant", hardware_id="magsat", level=DiagnosticStatus.OK,
+                              message="paused" if self._paused() else "running")
+        st.values = [KeyValue(key=k, value=(("true" if v else "false") if isinstance(v, bool) else repr(v)))
+                     for k, v in values.items()]
+        msg.status = [st]
+        self.pub_status.publish(msg)
+        self.n_pub += 1
+
+    # ---------------------------------------------------------------- services
+    def _srv_pause(self, req: Trigger.Request, res: Trigger.Response) -> Trigger.Response:
+        self.budget = 0
+        res.success, res.message = True, f"paused at t = {self.k * self.dt:.3f} s (step {self.k})"
+        self._publish_status()
+        return res
+
+    def _resume_with(self, budget: int | None) -> None:
+        self.budget = budget
+        if self.ready and not self.done and not self._paused():
+            if self.lockstep and self.published_k != self.k:
+                self._publish_step()
+            self.next_step_wall = time.monotonic()
+        self._publish_status()
+
+    def _srv_resume(self, req: Trigger.Request, res: Trigger.Response) -> Trigger.Response:
+        self._resume_with(None)
+        res.success, res.message = True, f"running from t = {self.k * self.dt:.3f} s"
+        return res
+
+    def _srv_step(self, req: Trigger.Request, res: Trigger.Response) -> Trigger.Response:
+        if not self._paused():
+            res.success, res.message = False, "step: the plant is running; pause it first"
+            return res
+        self._resume_with(1)
+        res.success, res.message = True, f"stepping t = {self.k * self.dt:.3f} s -> {(self.k + 1) * self.dt:.3f} s"
+        return res
+
+    def _srv_run_until(self, req: Trigger.Request, res: Trigger.Response) -> Trigger.Response:
+        t_until = float(self.param("run_until_s"))
+        t_now = self.k * self.dt
+        if not math.isfinite(t_until) or t_until <= t_now:
+            res.success = False
+            res.message = (f"run_until: parameter run_until_s = {t_until!r} s must be a finite time after "
+                           f"the current t = {t_now:.3f} s")
+            return res
+        self._resume_with(int(math.ceil((t_until - t_now) / self.dt - 1e-9)))
+        res.success, res.message = True, f"running until t = {t_until:.3f} s"
+        return res
+
+    # ---------------------------------------------------------------- loop
+    def stat_fields(self) -> dict[str, Any]:
+        wall = (time.monotonic() - self.wall_run0) if self.wall_run0 else 0.0
+        return {"step": self.k, "paused": self._paused(), "done": self.done, "run_wall_s": wall}
+
+    def finished(self) -> bool:
+        return self.done
+
+    def _missing_partners(self) -> list[str]:
+        names = {n for n, _ in self.get_node_names_and_namespaces()}
+        return [n for n in PARTNERS if n not in names]
+
+    def _check_ready(self, now: float) -> None:
+        if (self.count_subscribers(TOPICS["truth"]) >= 2 and self.count_publishers(TOPICS["cmd_joints"]) >= 1
+                and self.count_publishers(TOPICS["cmd_coil"]) >= 1 and not self._missing_partners()):
+            self.ready = True
+            self.wall_run0 = now
+            self.next_step_wall = now
+            self.get_logger().info(f"graph ready ({'lockstep' if self.lockstep else f'{self.rtf:g} x real time'})")
+            if not self._paused():
+                self._publish_step()
+            self._publish_status()
+        elif now - self.t_start > self.graph_wait_s:
+            missing = self._missing_partners() or list(PARTNERS)
+            raise NodeFailure(f"graph not complete after graph_wait_s = {self.graph_wait_s:g} s: "
+                              f"missing node(s) {', '.join(missing)}")
+
+    def tick(self, now: float) -> float:
+        self.print_stat(now)
+        if now >= self._status_next:
+            self._status_next = now + 1.0
+            self._publish_status()
+        if not self.ready:
+            self._check_ready(now)
+            return 0.05
+        if self.done or self._paused():
+            return 0.02
+        if self.lockstep:
+            if self.published_k == self.k:
+                if now - self.t_wait0 > self.timeout_s:
+                    self._timeout()
+                if now >= self.t_retry:
+                    self.t_retry = now + self.retry_s
+                    self._publish_truth()      # re-send the awaited step (best-effort telemetry)
+            return 0.02
+        # free running
+        period = self.dt / self.rtf
+        if now >= self.next_step_wall:
+            if now - self.next_step_wall > 1.0:
+                self.next_step_wall = now       # fell behind: do not try to catch up a backlog
+            self.next_step_wall += period
+            self._advance(self.latest_act)
+            if not self.done and not self._paused():
+                self._publish_step()
+        return max(0.0, min(0.02, self.next_step_wall - time.monotonic()))
+
+    def _timeout(self) -> None:
+        k = self.k
+        missing = self._missing_partners()
+        silent = [n for n in ("ir_scanner", "gyro") if self.last_seen[n] < k]
+        who = missing or silent or ["fsw"]
+        raise NodeFailure(f"lockstep timeout: no actuator command for step {k} (t = {k * self.dt:.3f} s) within "
+                          f"lockstep_timeout_s = {self.timeout_s:g} s; silent node(s): {', '.join(who)}")
+
+
+def main(args: list[str] | None = None) -> int:
+    return run_node(PlantNode, "magsat plant node (orbit, environment, boom, attitude and wheel dynamics)", args)
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
