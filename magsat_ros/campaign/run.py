@@ -94,11 +94,12 @@ def _metrics(res: SimResult, exc_rad: np.ndarray) -> dict[str, np.ndarray]:
     t_day = res.t_s / _S_PER_DAY
     out["pitch_axis_excursion_max_deg"] = np.max(exc_deg, axis=1)
     out["pitch_axis_excursion_final_deg"] = exc_deg[:, -1]
-    # least-squares slope of the excursion over the run (deg/day): the drift rate
+    # least-squares slope of the excursion over the run (deg/day): the drift rate. One 1-D dot product per
+    # member (a batched matrix product may round differently with the batch shape; members must not depend on it)
     tc = t_day - t_day.mean()
-    denom = float(tc @ tc)
-    slope = (exc_deg - exc_deg.mean(axis=1, keepdims=True)) @ tc / denom if denom > 0 else np.zeros(res.batch)
-    out["pitch_axis_drift_rate_deg_day"] = slope
+    denom = float(np.dot(tc, tc))
+    out["pitch_axis_drift_rate_deg_day"] = np.array(
+        [float(np.dot(row - row.mean(), tc)) / denom if denom > 0 else 0.0 for row in exc_deg])
     return out
 
 

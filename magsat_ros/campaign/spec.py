@@ -32,7 +32,7 @@ import yaml
 from ..core.params import Params, load_limits, load_params
 from .errors import SpecError
 
-__all__ = ["Dispersion", "CampaignSpec", "load_spec", "spec_from_dict", "DISTRIBUTIONS", "key_range"]
+__all__ = ["Dispersion", "CampaignSpec", "load_spec", "spec_from_dict", "DISTRIBUTIONS", "key_range", "nominal_value"]
 
 # distribution -> (required fields, optional fields)
 DISTRIBUTIONS: dict[str, tuple[tuple[str, ...], tuple[str, ...]]] = {
@@ -108,6 +108,19 @@ def key_range(key: str) -> tuple[float, float]:
     raise SpecError(f"dispersions.{key}: unknown key (not in config/limits.yaml numbers nor {sorted(special)})")
 
 
+def nominal_value(params: Params, key: str) -> float:
+    """The value a member gets when ``key`` is not dispersed (config value, or simulate()'s default)."""
+    if key in set(params):
+        return float(params[key])
+    if key == "boom_length_cmd_m":
+        return float(params["trim_boom_length_initial_m"])
+    if key == "wheel_speed_initial_rpm":
+        return float(params["wheel_speed_nominal_rpm"])
+    if key == "srp_scale":
+        return 1.0 if params["srp_enabled"] else 0.0
+    raise SpecError(f"dispersions.{key}: not a parameter simulate() knows")
+
+
 def _number(where: str, v: Any, lo: float = -math.inf, hi: float = math.inf, integer: bool = False,
             open_lo: bool = False) -> Any:
     ok_type = isinstance(v, int) if integer else isinstance(v, (int, float))
@@ -135,7 +148,7 @@ def _dispersion(key: str, d: Any, nominal: Params) -> Dispersion:
         if r not in d:
             raise SpecError(f"{where}: dist {dist} needs {r!r} (fields: {list(req + opt)})")
     f: dict[str, float] = {}
-    nom = nominal[key] if key in nominal else None
+    nom = nominal_value(nominal, key)
     if dist == "normal":
         f["mean"] = _number(f"{where}.mean", d.get("mean", nom), lo, hi)
         f["sigma"] = _number(f"{where}.sigma", d["sigma"], 0.0, hi - lo, open_lo=True)

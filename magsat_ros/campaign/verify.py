@@ -24,22 +24,9 @@ from ..sim import simulate
 from ..sim.plant import SPECIAL_OVERRIDES, pack_environment
 from .errors import DispersionNotAppliedError
 from .sampling import MemberDraw
-from .spec import CampaignSpec
+from .spec import CampaignSpec, nominal_value
 
 __all__ = ["verify_dispersions", "nominal_value"]
-
-
-def nominal_value(params: Params, key: str) -> float:
-    """The value a member gets when ``key`` is not dispersed (config value, or simulate's default)."""
-    if key in params:
-        return float(params[key])
-    if key == "boom_length_cmd_m":
-        return float(params["trim_boom_length_initial_m"])
-    if key == "wheel_speed_initial_rpm":
-        return float(params["wheel_speed_nominal_rpm"])
-    if key == "srp_scale":
-        return 1.0 if params["srp_enabled"] else 0.0
-    raise DispersionNotAppliedError(f"dispersions.{key}: not a parameter simulate() knows")
 
 
 def _shared_inputs(p: Params, t_s: np.ndarray) -> list[np.ndarray]:
