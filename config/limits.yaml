@@ -105,6 +105,7 @@ numbers:
   # bags (issue 4)
   bag_flush_period_s: [0.01, 3600.0]
   bag_discovery_period_s: [0.01, 60.0]
+  bag_batch_period_s: [0.0, 0.1]
   bag_replay_match_timeout_s: [0.1, 600.0]
   bag_substitute_tolerance: [0.0, 1.0e+6]
   bag_substitute_command_settle_s: [0.0, 10.0]
@@ -117,6 +118,7 @@ numbers:
   rollyaw_min_authority_ratio: [0.0, 100.0]   # engine
   # campaign engineer
   campaign_probe_duration_s: [1.0, 86400.0]
+  campaign_dask_connect_timeout_s: [0.1, 3600.0]
 integers:
   # ros engineer: telemetry decimation
   telemetry_every_n_steps: [1, 100000]

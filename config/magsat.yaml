@@ -131,6 +131,7 @@
     bag_chunk_size_bytes: 1048576           # MCAP chunk size before zstd; 1 MiB, the mcap library's default
     bag_flush_period_s: 1.0                 # a chunk is closed and fsynced at least this often: bounds the loss after SIGKILL
     bag_discovery_period_s: 0.2             # how often the recorder looks for new topics (late joiners)
+    bag_batch_period_s: 0.002               # recorder pause between queue drains while busy (batches wake-ups; << depth/rate)
     bag_subscription_depth: 10000           # KEEP_LAST depth of each recording subscription (absorbs stalls of ~0.5 s at 20k msg/s)
     bag_replay_match_timeout_s: 5.0         # replay waits this long for subscribers/fsw before giving up
     bag_substitute_tolerance: 1.0e-9        # |live - recorded| above this (in the channel's unit) is a divergence
@@ -170,6 +171,7 @@
                                             # least this many times faster than the other one (flight_logic.py)
     # ---------------------------------------------------------------- campaign (owner: campaign): Monte Carlo dispersions
     campaign_probe_duration_s: 600.0        # *assumed*: a run this long must change (bitwise) between the smallest and largest draw of each dispersed key
+    campaign_dask_connect_timeout_s: 10.0   # *assumed*: --scheduler gives up connecting after this long
     # ---------------------------------------------------------------- ROS graph (ros engineer): node timing knobs
     lockstep_retry_s: 0.25                  # *assumed*: plant re-publishes the awaited step's truth this often (wall s)
     graph_wait_s: 60.0                      # *assumed*: how long the plant waits for ir_scanner, gyro, fsw at start

@@ -137,7 +137,7 @@ class CampaignRun:
     meta: dict[str, Any] = field(default_factory=dict)
 
 
-def connect(scheduler: Any) -> Any:
+def connect(scheduler: Any, timeout_s: float) -> Any:
     """A ``distributed.Client`` for an address ``tcp://HOST:PORT`` (or pass a Client/LocalCluster through)."""
     try:
         from distributed import Client
@@ -150,7 +150,7 @@ def connect(scheduler: Any) -> Any:
             return Client(scheduler)
         raise CampaignError(f"--scheduler: expected an address like tcp://HOST:PORT, got {scheduler!r}")
     try:
-        return Client(scheduler, timeout="10s")
+        return Client(scheduler, timeout=f"{timeout_s}s")
     except (OSError, TimeoutError) as exc:
         raise CampaignError(f"--scheduler: cannot connect to the Dask scheduler at {scheduler} ({exc})") from None
 
@@ -174,7 +174,7 @@ def run_campaign(spec: CampaignSpec, scheduler: Any = None,
     else:
         from distributed import as_completed
 
-        client = connect(scheduler)
+        client = connect(scheduler, float(params["campaign_dask_connect_timeout_s"]))
         where = str(client.scheduler.address)
         try:
             futures = [client.submit(run_batch, params, spec, b, pure=False) for b in batches]
