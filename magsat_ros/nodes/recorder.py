@@ -24,8 +24,10 @@
   loses at most the chunk being filled (chunks close at ``bag_chunk_size_bytes`` or every ``bag_flush_period_s``).
 * Readiness: after the first discovery pass it prints ``recorder ready`` on stdout (the launcher waits for it).
 
-Throughput: the subscription callback drains its queue with ``take_message`` before returning, so the
-executor's per-wait overhead is paid once per burst, not once per message (``magsat bench bag``).
+Throughput: the loop drains every subscription's queue with ``take_message`` (``/clock`` first), then sleeps
+``bag_batch_period_s`` so the next batch accumulates in the middleware queues; only when every queue is empty
+does it block in the executor. The per-wake-up overhead is paid once per batch, not once per message
+(``magsat bench bag``).
 """
 from __future__ import annotations
 
@@ -133,6 +135,8 @@ class Recorder(Node):
         self._clock_recv: list[int] = []      # middleware receive times (ns) of the /clock messages
         self._clock_sim: list[int] = []       # their simulation times (ns)
         self._clock_holder: dict[str, Any] | None = None
+        self._drains: list[Any] = []           # one queue-draining function per subscription
+        self.batch_period_s = float(params["bag_batch_period_s"])
         self._last_flush = time.monotonic()
         self._last_discovery = 0.0
 
@@ -273,27 +277,37 @@ class Recorder(Node):
             write(info, log_ns, data, recv, seq)
             c.written += 1
 
-        def drain() -> None:
+        def drain() -> int:
             sub = holder.get("sub")
             if sub is None:
-                return
+                return 0
+            n = 0
             with sub.handle:
                 take = sub.handle.take_message
-                for _ in range(100_000):      # bounded so discovery and flushes still run
+                for n in range(100_000):      # bounded so discovery and flushes still run
                     r = take(cls, True)
                     if r is None:
-                        break
+                        return n
                     one(r[0], r[1])
+            return n + 1
 
         holder["drain"] = drain
+        if is_clock:
+            self._drains.insert(0, drain)     # /clock first: the other topics look up its receive times
+        else:
+            self._drains.append(drain)
 
         def callback(data: bytes, mi: dict[str, Any]) -> None:
             if not is_clock and self._clock_holder is not None:
                 self._clock_holder["drain"]()
             one(data, mi)
-            drain()
+            self.drain_all()
 
         return callback
+
+    def drain_all(self) -> int:
+        """Take every queued message of every recorded topic (/clock first); returns how many."""
+        return sum(d() for d in self._drains)
 
     # ------------------------------------------------------------------ housekeeping
     def stats(self) -> dict[str, Any]:
@@ -398,7 +412,12 @@ def run(argv: Sequence[str] | None = None) -> int:
         node.discover()
         print("recorder ready", flush=True)
         while not stop["flag"] and time.monotonic() < t_end:
-            executor.spin_once(timeout_sec=0.02)
+            # busy: drain every queue, then let a batch accumulate (one wake-up per batch, not per message);
+            # idle: block in the executor until something arrives (its callback drains everything too)
+            if node.drain_all():
+                time.sleep(node.batch_period_s)
+            else:
+                executor.spin_once(timeout_sec=0.02)
             node.periodic()
             if args.max_messages and node.writer.message_count >= args.max_messages:
                 break
