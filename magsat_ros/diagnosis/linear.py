@@ -60,7 +60,7 @@ def _stack_whitened(arc: Arc, models: Sequence[ArModel] | None, col_idx: np.ndar
         r = np.where(arc.use, arc.resid[:, c], np.nan)
         block = np.concatenate([r[:, None], arc.nuisance[:, c, :], cols[:, c, :]], axis=1)
         if models is not None:
-            block = stats.ar_filter(block, models[c]) / np.sqrt(models[c].innovation_var)
+            block = stats.ar_filter(block, models[c]) / np.sqrt(models[c].innovation_var if models[c].innovation_var > 0 else 1.0)
         ok = np.all(np.isfinite(block), axis=1)
         block = block[ok]
         rs.append(block[:, 0])

@@ -1,0 +1,61 @@
+"""Per-arc restart: the moved epoch elements reproduce the orbit; the state estimate recovers a known motion."""
+from __future__ import annotations
+
+import math
+from datetime import timedelta
+
+import numpy as np
+from scipy.spatial.transform import Rotation
+
+from magsat_ros.core import orbit
+from magsat_ros.core.dynamics import IH, IQ, IW, RPM_PER_RAD_S
+from magsat_ros.core.frames import dcm_from_quat
+from magsat_ros.diagnosis.baseline import arc_params, estimate_state
+from magsat_ros.diagnosis.effects import nominal_params
+from magsat_ros.diagnosis.flightdata import FlightData
+
+
+def test_restarted_elements_give_the_same_orbit():
+    p = nominal_params()
+    t_k = 3 * 86400.0 + 1234.0
+    pk = arc_params(p, t_k)
+    r0, v0 = orbit.propagate(orbit.elements_from_params(p), np.array([t_k, t_k + 600.0]))
+    r1, v1 = orbit.propagate(orbit.elements_from_params(pk), np.array([0.0, 600.0]))
+    # same mean elements moved by the same secular rates: agreement to rounding of the angles (< 1 mm)
+    np.testing.assert_allclose(r1, r0, atol=1e-3)
+    np.testing.assert_allclose(v1, v0, atol=1e-6)
+    assert pk.epoch == p.epoch + timedelta(seconds=t_k)
+
+
+def test_state_estimate_is_exact_without_noise():
+    w_B = np.array([2e-4, -1.1e-3, -1.5e-4])
+    t = np.arange(0.0, 600.0, 10.0)
+    R0 = Rotation.from_rotvec([0.1, -0.2, 0.3])
+    R = R0 * Rotation.from_rotvec(np.outer(t, w_B))
+    fd = FlightData(nominal_params().epoch, t, R.as_quat(), t, np.full(t.size, 1500.0), t, np.zeros((t.size, 3)), t,
+                    np.full(t.size, 6.9), [])
+    x = estimate_state(fd, 250.0, nominal_params(), 6.9)
+    truth = R0 * Rotation.from_rotvec(250.0 * w_B)
+    assert (truth.inv() * Rotation.from_matrix(dcm_from_quat(x[IQ:IQ + 4]).T)).magnitude() < 1e-10
+    np.testing.assert_allclose(x[IW:IW + 3], w_B, atol=1e-12)
+
+
+def test_state_estimate_recovers_attitude_rate_and_wheel_momentum():
+    rng = np.random.default_rng(12)
+    w_B = np.array([2e-4, -1.1e-3, -1.5e-4])             # rad/s, constant body rate
+    t = np.arange(0.0, 600.0, 10.0)
+    R0 = Rotation.from_rotvec([0.1, -0.2, 0.3])          # active B -> N at t = 0
+    sig = math.radians(20 / 3600)
+    R = R0 * Rotation.from_rotvec(np.outer(t, w_B)) * Rotation.from_rotvec(rng.normal(0, sig, (t.size, 3)))
+    q = R.as_quat()
+    rpm = np.full(t.size, 1510.0)
+    fd = FlightData(nominal_params().epoch, t, q, t, rpm, t, np.zeros((t.size, 3)), t, np.full(t.size, 6.9), [])
+    p = nominal_params()
+    x = estimate_state(fd, 300.0, p, 6.9)
+    truth = R0 * Rotation.from_rotvec(300.0 * w_B)
+    err = (truth.inv() * Rotation.from_matrix(dcm_from_quat(x[IQ:IQ + 4]).T)).magnitude()
+    # quadratic fit on the 13 samples within +-60 s: intercept sd ~0.4 sigma per axis, |3-D error| ~0.65 sigma on
+    # average (0.80 measured over 20 seeds); 2 sigma is beyond 4 sd of that
+    assert err < 2.0 * sig
+    np.testing.assert_allclose(x[IW:IW + 3], w_B, atol=3e-6)
+    assert x[IH] == p["wheel_inertia_kg_m2"] * (1510.0 / RPM_PER_RAD_S - x[IW + 1])

@@ -1,0 +1,49 @@
+"""A small fixed subset of the blind validation: flight -> bag -> diagnose blind -> compare with the manifest.
+
+Truths: the labels the flights were made with (kept out of the bag), the verdict classes of issue 5, and for the
+super-rotation case the value it was made with (King-Hele scale 1, seed Eq. 1).
+"""
+from __future__ import annotations
+
+import pytest
+
+from magsat_ros.diagnosis.effects import load_effects, load_settings
+from magsat_ros.diagnosis.pipeline import DiagnosisConfig
+from magsat_ros.diagnosis.validation import SMOKE_CASES, run_case
+
+DAYS = 0.75
+LIB = load_effects()
+CFG = DiagnosisConfig.from_mapping(load_settings())
+
+
+def _case(label, truth, seed):
+    kind = "null" if label == "none" else "out_of_library" if label.startswith("ool") else "single"
+    return {"label": label, "truth": truth, "seed": seed, "kind": kind, "effects": [label] if kind == "single" else []}
+
+
+@pytest.fixture(scope="module")
+def results(tmp_path_factory):
+    d = tmp_path_factory.mktemp("val")
+    return {lab: run_case(_case(lab, tr, s), DAYS, CFG, LIB, d) for lab, tr, s in SMOKE_CASES}
+
+
+def test_true_null_is_no_significant_gap(results):
+    assert results["none"]["verdict"] == "no significant gap"
+
+
+def test_superrotation_is_named_fitted_and_shrinks_like_the_oracle(results):
+    r = results["superrotation"]
+    assert r["predicted"] == "superrotation"
+    (e,) = r["param_errors"]
+    assert e["covered"] and abs(e["error"]) < 0.05          # scale 1 +- 5% (prior width 2)
+    assert r["shrinkage"] > 0.8 * r["oracle_shrinkage"]
+
+
+def test_sensor_bias_is_top1(results):
+    r = results["ir_pitch_bias"]
+    assert r["predicted"] == "ir_pitch_bias"
+    assert abs(r["param_errors"][0]["error"]) < 0.01          # deg, of 0.2 deg
+
+
+def test_out_of_library_effect_is_flagged(results):
+    assert results["ool_inertia_Iyz"]["verdict"] == "not explained by the library"
