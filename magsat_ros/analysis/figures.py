@@ -20,7 +20,8 @@ from .. import paper
 from ..core.params import Params
 from . import scenarios as S
 
-__all__ = ["fig6_equilibrium_pitch_mission", "fig4_5_instantaneous_pitch", "fig8_11_pitch_axis_traces"]
+__all__ = ["fig6_equilibrium_pitch_mission", "fig4_5_instantaneous_pitch", "fig8_11_pitch_axis_traces",
+           "fig11_elliptic_traces"]
 
 
 def _plt() -> Any:
@@ -150,6 +151,45 @@ def fig8_11_pitch_axis_traces(cmp: dict[str, Any], out_dir: Path) -> Path:
                  f"{cmp['altitude_km']:.0f}-km orbit, coils off (cf. seed Figs. 8-11; red numbers = day)")
     fig.tight_layout(rect=(0, 0, 1, 0.95))
     path = Path(out_dir) / "fig8_11_pitch_axis_traces.png"
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
+def fig11_elliptic_traces(ell: dict[str, Any], out_dir: Path) -> Path:
+    """Pitch-axis traces on the replay's elliptic orbit of one date (cf. seed Fig. 11), simulation solid,
+    circular closed form with the orbit-averaged P_d dashed, day numbers in red."""
+    plt = _plt()
+    keys = list(ell["traces"])
+    fig, axes = plt.subplots(1, len(keys), figsize=(5.2 * len(keys), 5.4))
+    axes = np.atleast_1d(axes)
+    t_days = np.asarray(ell["t_s"]) / 86400.0
+    for ax, key in zip(axes, keys):
+        tr = ell["traces"][key]
+        gone = tr["day_beyond_30_deg"]
+        # once the attitude is lost the trace is noise: draw it up to the first pass beyond 30 deg
+        n = t_days.size if gone is None else int(np.searchsorted(t_days, gone)) + 1
+        ax.plot(np.degrees(tr["alpha_sim"][:n]), np.degrees(tr["delta_sim"][:n]), lw=0.8, label="nonlinear simulation")
+        ax.plot(np.degrees(tr["alpha_cf"][:n]), np.degrees(tr["delta_cf"][:n]), "--", lw=0.8,
+                label="closed form (circular, orbit-averaged P_d)")
+        for day in range(0, int(t_days[n - 1]) + 1):
+            j = int(np.searchsorted(t_days, day))
+            if j < n:
+                ax.annotate(str(day), (math.degrees(tr["alpha_sim"][j]), math.degrees(tr["delta_sim"][j])),
+                            fontsize=11, color="C3", fontweight="bold")
+        ax.plot([0], [0], "k+", ms=10)
+        ax.set_title(f"boom {key}\nlargest distance from NON {tr['max_distance_deg']:.1f} deg"
+                     + (f"\nbeyond 30 deg on day {gone:.2f}: drawn up to there" if gone is not None else ""), fontsize=9)
+        ax.set_xlabel("right ascension relative to NON (deg)")
+        ax.set_ylabel("declination relative to NON (deg)")
+        ax.set_aspect("equal", adjustable="datalim")
+        ax.grid(alpha=0.3)
+    handles, labels = axes[0].get_legend_handles_labels()
+    fig.legend(handles, labels, loc="upper center", ncol=2, fontsize=9, bbox_to_anchor=(0.5, 0.93))
+    fig.suptitle(f"Pitch-axis motion on the {ell['date']} mean orbit ({ell['perigee_km']:.0f} x {ell['apogee_km']:.0f} km), "
+                 f"coils off, pitch bias {ell['pitch_bias_deg']:+.3f} deg (Eq. 23) (cf. seed Fig. 11)", fontsize=10)
+    fig.tight_layout(rect=(0, 0, 1, 0.88))
+    path = Path(out_dir) / "fig11_elliptic_traces.png"
     fig.savefig(path, dpi=110)
     plt.close(fig)
     return path

@@ -18,7 +18,13 @@ from .. import paper
 from ..core.params import Params
 from . import scenarios as S
 
-__all__ = ["rollyaw_sim_params", "compare_closed_form", "arc_rms_deg"]
+__all__ = ["rollyaw_sim_params", "compare_closed_form", "arc_rms_deg", "elliptic_traces"]
+
+
+def _closed_form_setting(p: Params) -> Params:
+    return p.replace(fsw_mode="pitch_only", coils_enabled=False, magnetic_torque_enabled=False,
+                     srp_enabled=False, aero_model="coefficient", atmosphere_density_model="exponential",
+                     magnetic_model="dipole")  # no magnetic torque: the cheap field model suffices
 
 
 def rollyaw_sim_params(params: Params) -> Params:
@@ -26,9 +32,7 @@ def rollyaw_sim_params(params: Params) -> Params:
     uplinked at the integral equilibrium angle of Eq. 23 for this orbit (the seed's practice: it nulls the
     secular pitch torque, so the wheel momentum, hence h_w in Eqs. 27-30, stays constant without dumps)."""
     circ = S.circular_params(params, float(params["paper_rollyaw_orbit_period_min"]))
-    circ = circ.replace(fsw_mode="pitch_only", coils_enabled=False, magnetic_torque_enabled=False,
-                        srp_enabled=False, aero_model="coefficient", atmosphere_density_model="exponential",
-                        magnetic_model="dipole")  # no magnetic torque: the cheap field model suffices
+    circ = _closed_form_setting(circ)
     a_m = paper.semi_major_axis_for_period_m(float(params["paper_rollyaw_orbit_period_min"]) * 60.0,
                                              paper._mu_m3_s2(params))
     theta_e = paper.equilibrium_pitch_integral_series_rad(a_m, 0.0, circ, n_terms=(12, 12))     # Eq. 23, e = 0
@@ -110,4 +114,43 @@ def compare_closed_form(params: Params, quick: bool = False, days: float | None 
         out["beat_period_sim_inputs_days"][key] = c_run.long_period_s / 86400.0
         out["mean_h_wheel_Nms"][key] = h_mean
     out["rms_deg_max"] = max(out["rms_deg"].values())
+    return out
+
+
+def elliptic_traces(mission_params: Params, hist: S.MissionHistory, date: str, offsets_m: tuple[float, ...],
+                    days: float) -> dict[str, Any]:
+    """Like the seed's Fig. 11: the engine's simulation on the replay's (elliptic, J2-drifting) mean orbit of
+    ``date``, starting at the ascending node, pitch bias at Eq. 23's angle for that orbit, coils off, for
+    trim + each offset; the circular closed form with the orbit-averaged P_d overlaid. Off trim the density
+    variation over the eccentric orbit turns the yaw bias torque into an orbital-frequency forcing near the
+    roll-yaw resonance (omega_3 ~ w0) and a net drift, which the circular closed form cannot show."""
+    from ..sim import simulate
+
+    p = _closed_form_setting(S.params_on_date(mission_params, hist, date))
+    a, e, _ = S.elements_on(hist, S.utc(date))
+    theta_e = paper.equilibrium_pitch_integral_series_rad(a, e, p, n_terms=(12, 12))            # Eq. 23
+    p = p.replace(pitch_bias_deg=math.degrees(theta_e))
+    trim = paper.trim_boom_length_m(p)
+    lengths = np.array([min(max(trim + o, 0.0), float(p["trim_boom_length_max_m"])) for o in offsets_m])
+    res = simulate(p, days, seeds=[int(p["seed"])] * len(lengths),
+                   member_overrides={"trim_boom_length_initial_m": lengths, "boom_length_cmd_m": lengths},
+                   record_every=int(p["paper_sim_record_every"]))
+    t = np.asarray(res.t_s, dtype=float)
+    out: dict[str, Any] = {"date": date, "days": days, "t_s": t, "traces": {}, "pitch_bias_deg": math.degrees(theta_e),
+                           "perigee_km": float(p["orbit_perigee_altitude_km"]),
+                           "apogee_km": float(p["orbit_apogee_altitude_km"])}
+    for k, L in enumerate(lengths):
+        c = S.rollyaw_conditions(p, a, e, float(L))
+        psi0, phi0 = float(res.euler_BO_rad[k, 0, 0]), float(res.euler_BO_rad[k, 0, 1])
+        al_cf, de_cf = paper.rollyaw_closed_form_seed(t - t[0], c, phi0, psi0)
+        al_s = np.asarray(res.ra_rel_non_rad[k], dtype=float)
+        de_s = np.asarray(res.dec_rel_non_rad[k], dtype=float)
+        # distance of +y_B from NON, exact: y_B in O is row 2 of dcm_BO = [-cos phi sin psi, cos phi cos psi, sin phi]
+        dist = np.degrees(np.arccos(np.clip(np.cos(res.euler_BO_rad[k, :, 1]) * np.cos(res.euler_BO_rad[k, :, 0]),
+                                            -1.0, 1.0)))
+        out["traces"][f"{L:.2f} m (trim{offsets_m[k]:+.2f})"] = {
+            "alpha_sim": al_s, "delta_sim": de_s, "alpha_cf": al_cf, "delta_cf": de_cf,
+            "delta_f_deg": math.degrees(c.delta_f), "long_period_days": c.long_period_s / 86400.0,
+            "distance_from_non_deg": dist, "max_distance_deg": float(dist.max()),
+            "day_beyond_30_deg": float(t[np.argmax(dist > 30.0)] / 86400.0) if (dist > 30.0).any() else None}
     return out

@@ -18,7 +18,7 @@ from ..core.params import Params
 
 __all__ = ["SEED_DATES_FIG4", "SEED_DATES_FIG5", "MissionHistory", "mission_history", "elements_on",
            "orbit_averaged_dynamic_pressure_Pa", "psi_star_at_ascending_node_rad", "circular_params",
-           "rollyaw_conditions", "utc", "calibrated_decay_params"]
+           "rollyaw_conditions", "utc", "calibrated_decay_params", "params_on_date"]
 
 # the dates of the seed's Figs. 4 and 5 (orbits for the instantaneous pitch equilibrium), seed text
 SEED_DATES_FIG4 = ("1979-12-16", "1980-01-22", "1980-03-13")
@@ -40,6 +40,7 @@ class MissionHistory:
     a_m: np.ndarray
     e: np.ndarray
     argp_rad: np.ndarray
+    raan_rad: np.ndarray
     i_rad: np.ndarray
     period_min: np.ndarray
     perigee_km: np.ndarray
@@ -62,7 +63,8 @@ def _mission_history_cached(key: tuple[tuple[str, Any], ...], step_days: float) 
     rep = orbit.mission_replay(params, sample_step_days=step_days)
     h = rep.history
     return MissionHistory(params.epoch, np.asarray(h.t_s), np.asarray(h.a_m), np.asarray(h.e),
-                          np.asarray(h.argp_rad), np.asarray(h.i_rad), np.asarray(h.period_min),
+                          np.asarray(h.argp_rad), np.asarray(h.raan_rad), np.asarray(h.i_rad),
+                          np.asarray(h.period_min),
                           np.asarray(h.perigee_altitude_km), np.asarray(h.apogee_altitude_km),
                           rep.reentry_utc, float(rep.lifetime_days), rep.date_period_92_26_min)
 
@@ -102,6 +104,25 @@ def elements_on(hist: MissionHistory, when: datetime) -> tuple[float, float, flo
     argp = np.unwrap(hist.argp_rad)
     return (float(np.interp(t, hist.t_s, hist.a_m)), float(np.interp(t, hist.t_s, hist.e)),
             float(np.interp(t, hist.t_s, argp)) % (2 * math.pi))
+
+
+def params_on_date(params: Params, hist: MissionHistory, date: str) -> Params:
+    """The configured spacecraft on the replay's mean orbit of ``date``, epoch at 00:00 UTC moved to the next
+    ascending node (mean anomaly chosen so that the argument of latitude is 0), drag decay off (days-long runs).
+    """
+    when = utc(date)
+    t = (when - hist.epoch).total_seconds()
+    a, e, argp = elements_on(hist, when)
+    raan = float(np.interp(t, hist.t_s, np.unwrap(hist.raan_rad))) % (2 * math.pi)
+    f0 = (-argp) % (2 * math.pi)                                     # argument of latitude argp + f = 0
+    E0 = 2.0 * math.atan2(math.sqrt(1 - e) * math.sin(f0 / 2), math.sqrt(1 + e) * math.cos(f0 / 2))
+    M0 = (E0 - e * math.sin(E0)) % (2 * math.pi)                     # Kepler's equation
+    re_km = float(params["earth_radius_km"])
+    return params.replace(epoch_utc=when.strftime("%Y-%m-%dT%H:%M:%S"),
+                          orbit_perigee_altitude_km=a * (1 - e) / 1e3 - re_km,
+                          orbit_apogee_altitude_km=a * (1 + e) / 1e3 - re_km,
+                          orbit_arg_perigee_deg=math.degrees(argp), orbit_raan_deg=math.degrees(raan),
+                          orbit_mean_anomaly_deg=math.degrees(M0), orbit_drag_decay_enabled=False)
 
 
 def orbit_averaged_dynamic_pressure_Pa(a_m: float, e: float, params: Mapping[str, Any]) -> float:

@@ -171,6 +171,15 @@ class Context:
                 float(np.interp(tz, h.t_s, h.e)))
 
     @cached_property
+    def elliptic(self) -> dict[str, Any]:
+        """The seed's Fig. 11 setting: the 1980-01-22 mean orbit, boom at trim and trim + 1.3 m."""
+        from . import rollyaw_sim
+
+        self.progress("simulating the 1980-01-22 elliptic orbit at trim, + 0.09 m and + 1.3 m (cf. Figs. 9, 11)")
+        return rollyaw_sim.elliptic_traces(self.mission_params, self.history, "1980-01-22", (0.0, 0.09, 1.3),
+                                           0.5 if self.quick else float(self.params["paper_trace_days"]))
+
+    @cached_property
     def rollyaw_sim(self) -> dict[str, Any]:
         from . import rollyaw_sim
 
@@ -299,6 +308,25 @@ def _row_trim_boom_parabolic_m(ctx: Context) -> tuple[Any, str, str]:
     return (ctx.trim_L, "the model's trim length (Eqs. 8-9)",
             "the seed's 'theory, parabolic law' value is not reproduced by its printed Eqs. 8-9 either; the three "
             "seed values (4.7, 5.7, 6.98 m) disagree with each other")
+
+
+def _row_trim_minimizes_drift(ctx: Context) -> tuple[Any, str, str]:
+    ell = ctx.elliptic
+    items = list(ell["traces"].items())
+    k_trim, tr_trim = items[0]
+    k_off, tr_off = items[-1]
+    d_trim, d_off = tr_trim["max_distance_deg"], tr_off["max_distance_deg"]
+    verdict_text = "minimal at trim" if d_trim <= 0.5 * d_off else "not minimal at trim"
+    gone = tr_off["day_beyond_30_deg"]
+    ratio = math.exp((ell["apogee_km"] - ell["perigee_km"]) / float(ctx.params["atmosphere_scale_height_km"]))
+    return (verdict_text, f"largest distance of the pitch axis from NON over {ell['days']:g} d in the engine's "
+            "simulation on the 1980-01-22 mean orbit (elliptic, J2), coils off, pitch bias at Eq. 23's angle",
+            "; ".join(f"L = {k}: {tr['max_distance_deg']:.1f} deg" for k, tr in items)
+            + (f". 1.3 m beyond trim the pitch axis passes 30 deg from NON on day {gone:.1f} and the attitude is "
+               f"lost (the seed's Fig. 11 stays bounded over 5 days): the yaw bias, modulated by the {ratio:.0f}:1 "
+               "perigee/apogee density ratio of the eccentric orbit (Eq. 2), forces the roll-yaw motion at the orbital rate, next to its "
+               "resonance omega_3 ~ w0" if gone is not None else "")
+            + "; the trim here is the model's 6.98 m, not the seed's 4.7 m")
 
 
 def _row_short_motion_sense(ctx: Context) -> tuple[Any, str, str]:

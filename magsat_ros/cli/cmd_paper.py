@@ -75,6 +75,13 @@ def run_paper(out: str | None, quick: bool = False, params_path: str | None = No
         if cmp is not None:
             progress("drawing Figs. 8-11 (pitch-axis traces)")
             figs.append(str(F.fig8_11_pitch_axis_traces(cmp, out_dir)))
+        try:
+            ell = ctx.elliptic
+        except (ImportError, AttributeError, RuntimeError):
+            ell = None
+        if ell is not None:
+            progress("drawing Fig. 11 (elliptic orbit)")
+            figs.append(str(F.fig11_elliptic_traces(ell, out_dir)))
     report["figures"] = figs
     report["wall_s"] = time.perf_counter() - t0
     text.append("")

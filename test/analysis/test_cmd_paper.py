@@ -49,7 +49,7 @@ def test_quick_run_writes_png_figures_and_a_row_per_seed_statement(capsys, tmp_p
     assert by_key["trim_boom_eq8_9_m"]["verdict"] == "agrees"
     assert by_key["trim_boom_flight_m"]["verdict"] == "differs"
     for name in ("fig6_equilibrium_pitch_mission.png", "fig4_5_instantaneous_pitch.png",
-                 "fig8_11_pitch_axis_traces.png"):
+                 "fig8_11_pitch_axis_traces.png", "fig11_elliptic_traces.png"):
         data = (tmp_path / name).read_bytes()
         assert data[:8] == b"\x89PNG\r\n\x1a\n" and len(data) > 20000
     assert set(report["panel_fit"]) >= {"seed", "panel_fit"}

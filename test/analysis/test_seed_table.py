@@ -28,7 +28,7 @@ def test_seed_numbers_file_loads_and_every_row_has_a_computation():
     # the reference sheet's "Numbers the seed states" table, one row each (ref statements -> keys)
     for k in ("rollyaw_orbit_period_min", "eq26_nutation_period_s", "eq26_long_period_min", "psi_star_ratio_percent",
               "superrotation_peak_km", "superrotation_top_km", "long_motion_period_days", "trim_point_deg",
-              "trim_boom_flight_m", "trim_boom_parabolic_m", "trim_boom_eq8_9_m", "short_motion_sense",
+              "trim_boom_flight_m", "trim_boom_parabolic_m", "trim_boom_eq8_9_m", "short_motion_sense", "trim_minimizes_drift",
               "singularity_date", "theta_e_before_singularity", "sensitivity_density_vs_bias"):
         assert k in keys
 

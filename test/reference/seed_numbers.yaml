@@ -118,6 +118,15 @@ rows:
     where: seed, Simulation Results (end)
     tolerance: {name: boom_resolution, kind: abs, value: 0.1, why: "quoted to 0.1 m"}
 
+  - key: trim_minimizes_drift
+    statement: with the boom at the trim length (zero yaw bias torque) the drift is minimal; off trim the eccentric orbit's density variation drives a net drift
+    seed: minimal at trim
+    unit: ""
+    where: seed, after Eq. 28; Simulation Results (Figs. 8-11); Conclusions
+    tolerance: {name: qualitative, kind: sign, value: 0.0,
+                why: "a qualitative statement: agreement if the largest distance of the pitch axis from NON at trim is at
+                      most half of that with the boom 1.3 m beyond trim (the seed's Fig. 11 setting, 1980-01-22 orbit)"}
+
   - key: short_motion_sense
     statement: short clockwise motion at about the orbital frequency (gravity-gradient bias torque, products of inertia)
     seed: clockwise
