@@ -1,0 +1,48 @@
+"""``magsat bench ros``: lockstep control cycles per wall second for the full graph, recorder on and off.
+
+Each run is a real ``launcher.launch`` of every node as its own process (plant, ir_scanner, gyro, fsw, and the
+recorder into a temporary bag) on a private ROS domain; the figure is the plant's steps divided by the wall
+time from its first step to its last (start-up, numba loading and the environment tables excluded; they
+are reported apart as ``startup_s``).
+"""
+from __future__ import annotations
+
+import os
+import tempfile
+from pathlib import Path
+from typing import Any
+
+__all__ = ["bench_ros", "measure_lockstep"]
+
+
+def measure_lockstep(days: float, record: bool, domain: int) -> dict[str, Any]:
+    from ..launcher import LaunchOptions, launch
+
+    with tempfile.TemporaryDirectory(prefix="magsat_bench_ros_") as tmp:
+        bag = str(Path(tmp) / "bench_bag") if record else None
+        with open(os.devnull, "w") as devnull:
+            res = launch(LaunchOptions(days=days, lockstep=True, record=bag, domain=domain, progress=False,
+                                       stream=devnull))
+    ps = res.stats.get("plant", {})
+    run_wall = float(ps.get("run_wall_s", 0.0)) or res.run_wall_s
+    steps = res.steps
+    rec = res.recorder or {}
+    return {"record": record, "exit_code": res.code, "message": res.message, "steps": steps,
+            "run_wall_s": run_wall, "cycles_per_s": steps / run_wall if run_wall > 0 else 0.0,
+            "startup_s": res.wall_s - run_wall, "messages_published": res.messages,
+            "recorder_written": rec.get("written"), "recorder_lost": rec.get("lost")}
+
+
+def bench_ros(args: Any) -> tuple[dict[str, Any], str]:
+    days = 0.02 if getattr(args, "quick", False) else 0.1
+    domain = 30 + os.getpid() % 10
+    runs = [measure_lockstep(days, record=True, domain=domain), measure_lockstep(days, record=False, domain=domain)]
+    best = runs[0]
+    report = {"metric": "lockstep control cycles per wall second, full graph (4 node processes + recorder)",
+              "cycles_per_s": best["cycles_per_s"], "target_cycles_per_s": 1000.0,
+              "cycles_per_s_without_recorder": runs[1]["cycles_per_s"], "days": days, "runs": runs,
+              "cpu_count": os.cpu_count(), "load_avg_1min": os.getloadavg()[0]}
+    text = (f"lockstep graph: {best['cycles_per_s']:,.0f} cycles/s with the recorder "
+            f"({runs[1]['cycles_per_s']:,.0f} without), {best['steps']} steps of {days} d; target 1,000; "
+            f"load average {os.getloadavg()[0]:.1f} on {os.cpu_count()} cores")
+    return report, text
