@@ -115,6 +115,11 @@ class Context:
     def trim_L(self) -> float:
         return paper.trim_boom_length_m(self.params)
 
+    @cached_property
+    def circular(self) -> Params:
+        """The configured spacecraft on the circular orbit of ``paper_rollyaw_orbit_period_min``."""
+        return S.circular_params(self.params, float(self.params["paper_rollyaw_orbit_period_min"]))
+
     @property
     def w0_rollyaw(self) -> float:
         return 2 * math.pi / (float(self.params["paper_rollyaw_orbit_period_min"]) * 60.0)
@@ -199,16 +204,20 @@ def _row_rollyaw_orbit_period_min(ctx: Context) -> tuple[Any, str, str]:
             f"the mission replay's mean period reaches 92.26 min on {_date(d) if d else 'never'} "
             f"(Cd A/m calibrated to {ctx.mission_params['orbit_cd_area_over_mass_m2_kg']:.5f} m^2/kg so that "
             f"reentry falls on {_date(ctx.history.reentry_utc)}); circular orbit at "
-            f"{S.circular_params(ctx.params, 92.26)['orbit_perigee_altitude_km']:.1f} km")
+            f"{ctx.circular['orbit_perigee_altitude_km']:.1f} km")
 
 
 def _row_eq26_nutation_period_s(ctx: Context) -> tuple[Any, str, str]:
     free, gg = ctx.eq26
+    Ixx, Iyy, Izz = (float(ctx.params[f"inertia_I{a}_kg_m2"]) for a in ("xx", "yy", "zz"))
+    h_cfg = paper.wheel_momentum_Nms(ctx.params)
+    cfg = paper.rollyaw_characteristic_eq26(Ixx, Iyy, Izz, -h_cfg, ctx.w0_rollyaw, True)
     return (gg.nutation_period_s, "Eq. 26 roots (constant term read as a product) plus the gravity-gradient roll "
-            "stiffness, h_w = 3.0 N m s, Ixx/Iyy/Izz = 20/303.4/300, 92.26-min orbit",
+            f"stiffness, h_w = {float(ctx.params['paper_wheel_momentum_ref_Nms']):g} N m s, Ixx/Iyy/Izz = "
+            f"{Ixx:g}/{Iyy:g}/{Izz:g} kg m^2, {float(ctx.params['paper_rollyaw_orbit_period_min']):g}-min orbit",
             f"torque-free Eq. 26 as printed gives {free.nutation_period_s:.2f} s; the configured wheel "
-            f"(0.019 kg m^2 x 1500 rpm = {paper.wheel_momentum_Nms(ctx.params):.3f} N m s) gives "
-            f"{paper.rollyaw_characteristic_eq26(20.0, 303.4, 300.0, -paper.wheel_momentum_Nms(ctx.params), ctx.w0_rollyaw, True).nutation_period_s:.2f} s")
+            f"({float(ctx.params['wheel_inertia_kg_m2']):g} kg m^2 x {float(ctx.params['wheel_speed_nominal_rpm']):g} rpm "
+            f"= {h_cfg:.3f} N m s) gives {cfg.nutation_period_s:.2f} s")
 
 
 def _row_eq26_long_period_min(ctx: Context) -> tuple[Any, str, str]:
@@ -222,7 +231,7 @@ def _row_eq26_long_period_min(ctx: Context) -> tuple[Any, str, str]:
 def _row_linearized_nutation_period_s(ctx: Context) -> tuple[Any, str, str]:
     lin = ctx.linearization
     return (lin.nutation_period_s, "central-difference Jacobian of the engine's rigid_body_rhs + env's gg_torque_B "
-            "about the orbit-frame equilibrium, circular 92.26-min orbit, eigenvalues",
+            "about the orbit-frame equilibrium, circular orbit of paper_rollyaw_orbit_period_min, eigenvalues",
             f"eigenvalues {', '.join(f'{z.real:+.3e}{z.imag:+.3e}j' for z in lin.eigenvalues_1_s)} 1/s")
 
 
@@ -274,13 +283,13 @@ def _row_long_motion_period_days(ctx: Context) -> tuple[Any, str, str]:
 def _row_trim_point_deg(ctx: Context) -> tuple[Any, str, str]:
     a, e, _ = ctx.elements("1980-01-22")
     c = S.rollyaw_conditions(ctx.params, a, e, ctx.trim_L)
-    circ = S.circular_params(ctx.params, 92.26)
+    circ = ctx.circular
     h = circ["orbit_perigee_altitude_km"]
     a2 = (h + float(ctx.params["earth_radius_km"])) * 1e3
     c2 = S.rollyaw_conditions(ctx.params, a2, 0.0, ctx.trim_L)
     return (math.degrees(c.delta_f), "delta_f, Eq. 36, 1980-01-22 mean orbit, orbit-averaged P_d, psi* from the "
             "env's exact wind angle at the node (Eq. 14)",
-            f"super-rotation angle psi_c = {math.degrees(abs(c.psi_c)):.2f} deg; 92.26-min circular orbit: "
+            f"super-rotation angle psi_c = {math.degrees(abs(c.psi_c)):.2f} deg; circular orbit of paper_rollyaw_orbit_period_min: "
             f"{math.degrees(c2.delta_f):.2f} deg; positive = pitch axis above NON")
 
 
@@ -330,7 +339,7 @@ def _row_trim_minimizes_drift(ctx: Context) -> tuple[Any, str, str]:
 
 
 def _row_short_motion_sense(ctx: Context) -> tuple[Any, str, str]:
-    a2 = (S.circular_params(ctx.params, 92.26)["orbit_perigee_altitude_km"] + float(ctx.params["earth_radius_km"])) * 1e3
+    a2 = (ctx.circular["orbit_perigee_altitude_km"] + float(ctx.params["earth_radius_km"])) * 1e3
     c = S.rollyaw_conditions(ctx.params.replace(inertia_Iyz_kg_m2=1.0), a2, 0.0, ctx.trim_L + 1.3)
     t = np.linspace(0.0, 2 * math.pi / c.w0, 721)
     # steady-state orbital-frequency part of Eqs. 33-34 (the transient and delta_f removed)
