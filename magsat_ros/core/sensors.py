@@ -14,10 +14,11 @@ Measurement vector per member (layout ``M_*``): ``[ir_roll_rad, ir_pitch_rad, gy
   period the value delivered at the control instant is their mean (noise sigma / sqrt(floor(n)); the attitude
   change within a period is neglected); with n < 1 the last sample is held for round(1 / n) control steps.
 
-Noise streams: every member has its own ``numpy.random.default_rng(seed)`` and draws standard normals in
-fixed chunks of ``NOISE_CHUNK`` control steps, shape (chunk, 3) = (IR roll, IR pitch, gyro). A batch member
-therefore equals a single run with the same seed, and drawing chunk by chunk (Plant) equals drawing a whole
-run at once (simulate).
+Noise streams: every member has its own ``numpy.random.default_rng(seed)`` and draws standard normals,
+three per control step (IR roll, IR pitch, gyro), in order. ``Plant`` and the sensor nodes take them in chunks of
+``NOISE_CHUNK`` steps (``NoiseStream.chunk``), the batch simulator in smaller blocks (``next_rows``); since the
+generator draws one normal after another, both see the same numbers, so a batch member equals a single run
+with the same seed.
 """
 from __future__ import annotations
 
@@ -27,15 +28,14 @@ from typing import Any
 import numpy as np
 from numba import njit
 
-from .dynamics import IH, IQ, IW, RPM_PER_RAD_S, mmt3
-from .frames import dcm_from_quat, euler312_from_dcm
+from .dynamics import IH, IQ, IW, RPM_PER_RAD_S, _dcm_elems, orbit_frame_elems
 
 __all__ = ["M_ROLL", "M_PITCH", "M_GYRO", "M_TACH", "NM", "NOISE_CHUNK", "NSP", "sensor_vector",
-           "NoiseStream", "measure", "quantize"]
+           "NoiseStream", "measure", "measure_row", "quantize"]
 
 M_ROLL, M_PITCH, M_GYRO, M_TACH = 0, 1, 2, 3
 NM = 4
-NOISE_CHUNK = 4096
+NOISE_CHUNK = 16384
 # sensor parameter vector layout
 S_IRSIG, S_ROLLB, S_PITCHB, S_IRQ, S_IRHOLD, S_GSIG, S_GB, S_GHOLD, S_TQ, S_JW = range(10)
 NSP = 10
@@ -81,6 +81,13 @@ class NoiseStream:
             self._chunks.append(self._rng.standard_normal((NOISE_CHUNK, 3)))
         return self._chunks[index]
 
+    def next_rows(self, n: int) -> np.ndarray:
+        """The next n rows of the stream, shape (n, 3), continuing from the previous ``next_rows`` call.
+
+        The generator's normals are drawn one after another, so blocks of any size concatenate to exactly the
+        rows ``chunk`` gives (tested); do not mix the two on one stream."""
+        return self._rng.standard_normal((n, 3))
+
     def drop_before(self, index: int) -> None:
         """Forget chunks below ``index`` (memory for free-running plants); they cannot be asked again."""
         for k in range(min(index, len(self._chunks))):
@@ -96,18 +103,36 @@ def quantize(v: float, step: float) -> float:
 
 
 @njit(cache=True)
-def measure(x: np.ndarray, c_on: np.ndarray, noise: np.ndarray, sp: np.ndarray, k: int,
-            hold: np.ndarray) -> None:
-    """Sensor outputs at control step k for state x; updates ``hold`` (NM,) in place (it is the output).
-
-    ``c_on`` is dcm_ON at this instant; ``noise`` the member's three standard normals for step k.
-    """
+def _measure_core(x: np.ndarray, o: tuple, noise: np.ndarray, sp: np.ndarray, k: int, hold: np.ndarray) -> None:
     if k % int(sp[S_IRHOLD]) == 0:
-        c_bo = mmt3(dcm_from_quat(x[IQ:IQ + 4]), c_on)
-        _, phi, theta = euler312_from_dcm(c_bo)
+        c00, c01, c02, c10, c11, c12, c20, c21, c22 = _dcm_elems(x)
+        o00, o01, o02, o10, o11, o12, o20, o21, o22 = o
+        b12 = c10 * o20 + c11 * o21 + c12 * o22          # dcm_BO = dcm_BN dcm_ON^T, 3-1-2 phi and theta
+        b02 = c00 * o20 + c01 * o21 + c02 * o22
+        b22 = c20 * o20 + c21 * o21 + c22 * o22
+        phi = math.asin(min(1.0, max(-1.0, b12)))
+        theta = math.atan2(-b02, b22)
         hold[M_ROLL] = quantize(phi + sp[S_ROLLB] + sp[S_IRSIG] * noise[0], sp[S_IRQ])
         hold[M_PITCH] = quantize(theta + sp[S_PITCHB] + sp[S_IRSIG] * noise[1], sp[S_IRQ])
     if k % int(sp[S_GHOLD]) == 0:
         hold[M_GYRO] = x[IW + 1] + sp[S_GB] + sp[S_GSIG] * noise[2]
     omega_rel = x[IH] / sp[S_JW] + x[IW + 1]
     hold[M_TACH] = quantize(omega_rel * RPM_PER_RAD_S, sp[S_TQ])
+
+
+@njit(cache=True)
+def measure(x: np.ndarray, c_on: np.ndarray, noise: np.ndarray, sp: np.ndarray, k: int,
+            hold: np.ndarray) -> None:
+    """Sensor outputs at control step k for state x; updates ``hold`` (NM,) in place (it is the output).
+
+    ``c_on`` is dcm_ON at this instant; ``noise`` the member's three standard normals for step k.
+    """
+    o = (c_on[0, 0], c_on[0, 1], c_on[0, 2], c_on[1, 0], c_on[1, 1], c_on[1, 2], c_on[2, 0], c_on[2, 1], c_on[2, 2])
+    _measure_core(x, o, noise, sp, k, hold)
+
+
+@njit(cache=True)
+def measure_row(x: np.ndarray, env_row: np.ndarray, noise: np.ndarray, sp: np.ndarray, k: int,
+                hold: np.ndarray) -> None:
+    """``measure`` with the orbit frame taken from a packed environment row (the simulator's path)."""
+    _measure_core(x, orbit_frame_elems(env_row), noise, sp, k, hold)

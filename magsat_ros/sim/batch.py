@@ -19,12 +19,13 @@ member from each member's own generator.
 from __future__ import annotations
 
 import math
+import time
 from typing import Any, Callable, Iterable, Mapping, Sequence
 
 import numpy as np
 from numba import njit, prange
 
-from ..core.dynamics import NA, NE, NX, panel_geometry, physics_vector
+from ..core.dynamics import NA, NE, NKB, NWS, NX, mats_from_pv, panel_geometry, physics_vector
 from ..core.errors import ParameterError
 from ..core.flight_logic import F_BIAS, F_DUMP, F_FIREX, F_FIREY, F_FIREZ, FlightLogic
 from ..core.sensors import NM, NoiseStream, sensor_vector
@@ -37,24 +38,28 @@ __all__ = ["simulate", "member_params_list"]
 A_STEPS, A_DUMP_STARTS, A_DUMP_STEPS, A_CX, A_CY, A_CZ, A_RPM_MIN, A_RPM_MAX = range(8)
 NACC = 8
 # recorded flags
+NOISE_BLOCK = 4096   # control steps of noise drawn at a time per member (memory: B x 4096 x 3 floats)
 NFLAGS = 5   # dump_active, coil_x, coil_y, coil_z firing, commanded pitch bias (rad)
 
 
 @njit(parallel=True, cache=True)
-def _run_segment(envc, j0, j1, k_base, x, pv, geom, sp, noise, hold, fst, fp, dt, substeps, rec_every,
+def _run_segment(envc, j0, j1, k_base, x, pv, mats, geom, sp, noise, n0, hold, fst, fp, dt, substeps, rec_every,
                  rec_x, rec_meas, rec_act, rec_flags, acc):
-    """Steps j0 <= j < j1 of the current chunk (global step k = k_base + j) for every member."""
+    """Steps j0 <= j < j1 of the current environment chunk (global step k = k_base + j) for every member;
+    ``noise[b, k - n0]`` is member b's noise row of step k."""
     nb = x.shape[0]
     r2 = 2 * substeps
     for b in prange(nb):
         eph = np.zeros(5)
         act = np.zeros(NA)
+        ws = np.zeros(NWS)
+        kb = np.zeros((NKB, NX))
         xb = x[b]
         for j in range(j0, j1):
             k = k_base + j
             was_dump = fst[b, F_DUMP]
-            member_step(xb, envc[r2 * j: r2 * j + r2 + 1], pv[b], geom, sp[b], noise[b, j], k, hold[b],
-                        fst[b], fp[b], dt, substeps, eph, act)
+            member_step(xb, envc[r2 * j: r2 * j + r2 + 1], pv[b], mats[b], geom, sp[b], noise[b, k - n0], k, hold[b],
+                        fst[b], fp[b], dt, substeps, eph, act, ws, kb)
             if k % rec_every == 0:
                 i = k // rec_every
                 if i < rec_x.shape[1]:
@@ -137,15 +142,17 @@ def simulate(params: Any, days: float, seeds: Sequence[int] = (0,), member_overr
 
     srp = special.get("srp_scale")
     pv = np.stack([physics_vector(p, None if srp is None else float(srp[i])) for i, p in enumerate(plist)])
+    mats = np.stack([mats_from_pv(v) for v in pv])
     sp = np.stack([sensor_vector(p) for p in plist])
     geom = panel_geometry(p0)
     w0 = special.get("wheel_speed_initial_rpm")
-    x = np.stack([initial_state(p, None if w0 is None else float(w0[i])) for i, p in enumerate(plist)])
+    env = EnvironmentChunks(p0)
+    row0 = env.chunk(0)[0].copy()
+    x = np.stack([initial_state(p, None if w0 is None else float(w0[i]), row0) for i, p in enumerate(plist)])
     boom_cmd = special.get("boom_length_cmd_m")
     fl = FlightLogic(p0, batch=n, member_params=plist, boom_cmd_m=boom_cmd)
     hold = np.zeros((n, NM))
     noise_streams = [NoiseStream(s) for s in seeds_n]
-    env = EnvironmentChunks(p0)
 
     rec_x = np.full((n, n_rec, NX), np.nan)
     rec_x[:, 0] = x
@@ -163,40 +170,52 @@ def simulate(params: Any, days: float, seeds: Sequence[int] = (0,), member_overr
     ci = 0
     n_chunks = (n_steps + CHUNK_STEPS - 1) // CHUNK_STEPS
     r2 = 2 * substeps
+    timing = {"environment_s": 0.0, "noise_s": 0.0, "kernel_s": 0.0}
+    t_start = time.perf_counter()
     for c in range(n_chunks):
+        t0 = time.perf_counter()
         envc = env.chunk(c)
         env.drop_before(c)
+        timing["environment_s"] += time.perf_counter() - t0
         k_base = c * CHUNK_STEPS
         j_end = min(CHUNK_STEPS, n_steps - k_base)
-        noise = np.ascontiguousarray(np.stack([s.chunk(c) for s in noise_streams]))
-        for s in noise_streams:
-            s.drop_before(c + 1)
         ks = np.arange(k_base, k_base + j_end + 1)
         sel = ks[ks % record_every == 0]
         sel = sel[sel // record_every < n_rec]
         rec_env[sel // record_every] = envc[r2 * (sel - k_base)]
-        j = 0
-        while j < j_end:
-            while ci < len(sched) and sched[ci][0] <= k_base + j:
-                k_cmd, name, value = sched[ci]
-                ok, reason = fl.apply_command(name, value)
-                verdicts.append({"t_s": (k_base + j) * dt, "name": name, "value": value, "accepted": ok,
-                                 "reason": reason})
-                ci += 1
-            j_stop = j_end
-            if ci < len(sched):
-                j_stop = min(j_end, max(j + 1, sched[ci][0] - k_base))
-            _run_segment(envc, j, j_stop, k_base, x, pv, geom, sp, noise, hold, fl.state, fl.fp, dt, substeps,
-                         record_every, rec_x, rec_meas, rec_act, rec_flags, acc)
-            j = j_stop
-        if progress is not None:
-            progress((k_base + j_end) / n_steps)
+        for jb in range(0, j_end, NOISE_BLOCK):
+            jb_end = min(j_end, jb + NOISE_BLOCK)
+            t1 = time.perf_counter()
+            noise = np.ascontiguousarray(np.stack([s.next_rows(jb_end - jb) for s in noise_streams]))
+            timing["noise_s"] += time.perf_counter() - t1
+            n0 = k_base + jb
+            j = jb
+            while j < jb_end:
+                while ci < len(sched) and sched[ci][0] <= k_base + j:
+                    _, name, value = sched[ci]
+                    ok, reason = fl.apply_command(name, value)
+                    verdicts.append({"t_s": (k_base + j) * dt, "name": name, "value": value, "accepted": ok,
+                                     "reason": reason})
+                    ci += 1
+                j_stop = jb_end
+                if ci < len(sched):
+                    j_stop = min(jb_end, max(j + 1, sched[ci][0] - k_base))
+                t3 = time.perf_counter()
+                _run_segment(envc, j, j_stop, k_base, x, pv, mats, geom, sp, noise, n0, hold, fl.state, fl.fp, dt,
+                             substeps, record_every, rec_x, rec_meas, rec_act, rec_flags, acc)
+                timing["kernel_s"] += time.perf_counter() - t3
+                j = j_stop
+            if progress is not None:
+                progress((k_base + jb_end) / n_steps)
 
+    timing["loop_total_s"] = time.perf_counter() - t_start
     t_rec = np.arange(n_rec) * record_every * dt
     keep = t_rec <= n_steps * dt + 1e-9
     # the last recorded sample needs its measurement/actuator entries only if a step was taken from it
-    return derive_records(
+    res = derive_records(
         params=p0, seeds=seeds_n, t_s=t_rec[keep], x=rec_x[:, keep], meas=rec_meas[:, keep],
         act=rec_act[:, keep], flags=rec_flags[:, keep], env_rows=rec_env[keep], acc=acc, pv=pv,
         verdicts=verdicts, final_x=x.copy(), fsw_state=fl.state.copy(), dt=dt, n_steps=n_steps,
         record_every=record_every)
+    res.meta["timing"] = timing
+    return res

@@ -20,12 +20,13 @@ from typing import Any
 import numpy as np
 from numba import njit
 
-from ..core.dynamics import (E_B, E_R, E_V, IH, IL, IQ, IW, NA, NE, NX, RPM_PER_RAD_S, delivered_dipole_B,
-                             mv3, panel_geometry, physics_vector, rk4_step)
+from ..core.dynamics import (E_B, E_R, E_V, IH, IL, IQ, IW, NA, NE, NKB, NWS, NX, RPM_PER_RAD_S,
+                             delivered_dipole_B, mats_from_pv, orbit_frame_elems, panel_geometry, physics_vector,
+                             rk4_into)
 from ..core.errors import ParameterError
 from ..core.flight_logic import fsw_step_member
 from ..core.frames import dcm_312, dcm_from_quat, dcm_ON, quat_from_dcm
-from ..core.sensors import NM, NOISE_CHUNK, NoiseStream, measure, sensor_vector
+from ..core.sensors import NM, NOISE_CHUNK, NoiseStream, measure_row, sensor_vector
 
 __all__ = ["Plant", "CHUNK_STEPS", "EnvironmentChunks", "pack_environment", "initial_state",
            "member_step", "ephemeris_from_row", "SPECIAL_OVERRIDES"]
@@ -78,13 +79,13 @@ class EnvironmentChunks:
             del self._cache[k]
 
 
-def initial_state(params: Any, wheel_speed_rpm: float | None = None) -> np.ndarray:
+def initial_state(params: Any, wheel_speed_rpm: float | None = None, env_row: np.ndarray | None = None) -> np.ndarray:
     """State x (9,) at t = 0: attitude from initial_{yaw,roll,pitch}_deg vs O, rate of O, wheel at
-    ``wheel_speed_rpm`` relative to the body (default wheel_speed_nominal_rpm)."""
-    from ..core.environment import build_environment
-
-    e = build_environment(params, np.array([0.0]))
-    r, v = e.r_N_m[0], e.v_N_m_s[0]
+    ``wheel_speed_rpm`` relative to the body (default wheel_speed_nominal_rpm). ``env_row``: the packed
+    environment row at t = 0 (row 0 of chunk 0); built here if not given."""
+    if env_row is None:
+        env_row = EnvironmentChunks(params).chunk(0)[0]
+    r, v = np.array(env_row[0:3]), np.array(env_row[3:6])
     d2r = math.pi / 180.0
     c_on = dcm_ON(r, v)
     c_bo = dcm_312(params["initial_yaw_deg"] * d2r, params["initial_roll_deg"] * d2r,
@@ -104,30 +105,27 @@ def initial_state(params: Any, wheel_speed_rpm: float | None = None) -> np.ndarr
 
 
 @njit(cache=True)
-def ephemeris_from_row(row: np.ndarray, c_on: np.ndarray, eph: np.ndarray) -> None:
+def ephemeris_from_row(row: np.ndarray, eph: np.ndarray) -> None:
     """On-board ephemeris [arg_latitude, orbit rate |h|/r^2, b_O (T)] from one environment row."""
-    r = row[E_R:E_R + 3]
-    v = row[E_V:E_V + 3]
-    hx = r[1] * v[2] - r[2] * v[1]
-    hy = r[2] * v[0] - r[0] * v[2]
-    hz = r[0] * v[1] - r[1] * v[0]
-    r2 = r[0] * r[0] + r[1] * r[1] + r[2] * r[2]
+    rx, ry, rz = row[E_R], row[E_R + 1], row[E_R + 2]
+    vx, vy, vz = row[E_V], row[E_V + 1], row[E_V + 2]
+    hx, hy, hz = ry * vz - rz * vy, rz * vx - rx * vz, rx * vy - ry * vx
     eph[0] = row[18]
-    eph[1] = math.sqrt(hx * hx + hy * hy + hz * hz) / r2
-    b_o = mv3(c_on, row[E_B:E_B + 3].copy())
-    eph[2] = b_o[0]
-    eph[3] = b_o[1]
-    eph[4] = b_o[2]
+    eph[1] = math.sqrt(hx * hx + hy * hy + hz * hz) / (rx * rx + ry * ry + rz * rz)
+    o00, o01, o02, o10, o11, o12, o20, o21, o22 = orbit_frame_elems(row)
+    bx, by, bz = row[E_B], row[E_B + 1], row[E_B + 2]
+    eph[2] = o00 * bx + o01 * by + o02 * bz
+    eph[3] = o10 * bx + o11 * by + o12 * bz
+    eph[4] = o20 * bx + o21 * by + o22 * bz
 
 
 @njit(cache=True)
-def member_step(x, rows, pv, geom, sp, noise_row, k, hold, fst, fp, dt, substeps, eph, act):
+def member_step(x, rows, pv, mats, geom, sp, noise_row, k, hold, fst, fp, dt, substeps, eph, act, ws, kb):
     """One control step of one member (sense, logic, integrate); x, hold, fst, eph, act updated in place."""
-    c_on = dcm_ON(rows[0, E_R:E_R + 3].copy(), rows[0, E_V:E_V + 3].copy())
-    measure(x, c_on, noise_row, sp, k, hold)
-    ephemeris_from_row(rows[0], c_on, eph)
+    measure_row(x, rows[0], noise_row, sp, k, hold)
+    ephemeris_from_row(rows[0], eph)
     fsw_step_member(hold, eph, fst, fp, act)
-    x[:] = rk4_step(x, rows, act, pv, geom, dt, substeps)
+    rk4_into(x, rows, act, pv, mats, geom, dt, substeps, ws, kb)
 
 
 class Plant:
@@ -145,10 +143,13 @@ class Plant:
         self.substeps = int(p["dynamics_substeps"])
         self.env = EnvironmentChunks(p)
         self.pv = physics_vector(p, special.get("srp_scale"))
+        self.mats = mats_from_pv(self.pv)
+        self._ws = np.zeros(NWS)
+        self._kb = np.zeros((NKB, NX))
         self.geom = panel_geometry(p)
         self.sp = sensor_vector(p)
         self.noise = NoiseStream(seed)
-        self.x = initial_state(p, special.get("wheel_speed_initial_rpm"))
+        self.x = initial_state(p, special.get("wheel_speed_initial_rpm"), self.env.chunk(0)[0])
         self.hold = np.zeros(NM)
         self.k = 0
         self._meas_k = -1
@@ -167,10 +168,6 @@ class Plant:
             self.env.drop_before(c)
         return self.env.chunk(c)[2 * self.substeps * j: 2 * self.substeps * (j + 1) + 1]
 
-    def _c_on(self) -> np.ndarray:
-        row = self._rows()[0]
-        return dcm_ON(row[0:3].copy(), row[3:6].copy())
-
     # ---------------------------------------------------------------- API
     def measure(self) -> np.ndarray:
         """Sensor outputs at the current time [ir_roll_rad, ir_pitch_rad, gyro_rate_y_rad_s, tach_rpm]."""
@@ -179,14 +176,14 @@ class Plant:
             noise_row = np.ascontiguousarray(self.noise.chunk(c)[j])
             if c > 0:
                 self.noise.drop_before(c)
-            measure(self.x, self._c_on(), noise_row, self.sp, self.k, self.hold)
+            measure_row(self.x, self._rows()[0], noise_row, self.sp, self.k, self.hold)
             self._meas_k = self.k
         return self.hold.copy()
 
     def ephemeris(self) -> np.ndarray:
         """On-board ephemeris [arg_latitude_rad, orbit_rate_rad_s, b_O_x, b_O_y, b_O_z (T)] now."""
         eph = np.zeros(5)
-        ephemeris_from_row(self._rows()[0], self._c_on(), eph)
+        ephemeris_from_row(self._rows()[0], eph)
         return eph
 
     def set_boom_command(self, length_m: float) -> None:
@@ -207,7 +204,7 @@ class Plant:
         else:
             self.boom_cmd_m = float(act[4])
         self.last_act = act
-        self.x = rk4_step(self.x, self._rows(), act, self.pv, self.geom, self.dt, self.substeps)
+        rk4_into(self.x, self._rows(), act, self.pv, self.mats, self.geom, self.dt, self.substeps, self._ws, self._kb)
         self.k += 1
 
     def truth(self) -> dict[str, Any]:

@@ -91,3 +91,12 @@ def test_noise_stream_chunked_equals_whole() -> None:
     parts = np.concatenate([b.chunk(i) for i in range(4)])[:3 * se.NOISE_CHUNK + 5]
     assert np.array_equal(whole, parts)
     assert np.array_equal(se.NoiseStream(42).upto(10), np.random.default_rng(42).standard_normal((10, 3)))
+
+
+def test_noise_blocks_of_any_size_continue_the_same_stream() -> None:
+    """simulate draws 4096-step blocks, Plant and the sensor nodes whole chunks: identical numbers."""
+    a = se.NoiseStream(9)
+    blocks = np.concatenate([a.next_rows(4096) for _ in range(5)] + [a.next_rows(7)])
+    b = se.NoiseStream(9)
+    chunks = np.concatenate([b.chunk(0), b.chunk(1)])[:blocks.shape[0]]
+    assert np.array_equal(blocks, chunks)

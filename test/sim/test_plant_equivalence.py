@@ -7,16 +7,20 @@ from magsat_ros.core.flight_logic import FlightLogic
 from magsat_ros.core.params import load_params
 from magsat_ros.sim import Plant, simulate
 
-N_STEPS = 1200          # >= 1000 control steps (the ROS lockstep equivalence test relies on this)
+from magsat_ros.sim.plant import CHUNK_STEPS
+
+# >= 1000 control steps (the ROS lockstep equivalence test relies on this), across an environment/noise chunk
+# boundary and several of simulate's noise blocks
+N_STEPS = CHUNK_STEPS + 300
 
 
 def test_plant_loop_is_bit_identical_to_simulate() -> None:
     p = load_params()
     commands = [(300.0, "pitch_bias_deg", 2.0), (600.0, "dump_band_rpm", 5000.0), (700.0, "boom_length_m", 4.9)]
-    res = simulate(p, N_STEPS / 86400.0, seeds=[11], record_every=1, commands=commands)
+    res = simulate(p, N_STEPS / 86400.0, seeds=[11], record_every=1, commands=commands + [(CHUNK_STEPS - 2.0, "coils_enabled", False)])
     plant = Plant(p, seed=11)
     fl = FlightLogic(p)
-    sched = list(commands)
+    sched = list(commands) + [(CHUNK_STEPS - 2.0, "coils_enabled", False)]
     q = np.empty((N_STEPS + 1, 4))
     w = np.empty((N_STEPS + 1, 3))
     h = np.empty(N_STEPS + 1)
@@ -37,7 +41,7 @@ def test_plant_loop_is_bit_identical_to_simulate() -> None:
     assert np.array_equal(res.omega_BN_B_rad_s[0], w)
     assert np.array_equal(res.h_wheel_Nms[0], h)
     assert np.array_equal(res.meas[0, :N_STEPS], meas)
-    assert [v["accepted"] for v in res.command_verdicts] == [v[0] for v in verdicts] == [True, False, True]
+    assert [v["accepted"] for v in res.command_verdicts] == [v[0] for v in verdicts] == [True, False, True, True]
     assert np.array_equal(res.final_x[0, 8], plant.x[8])        # boom moved toward 4.9 m identically
 
 

@@ -1,0 +1,151 @@
+"""`magsat bench core`: closed-loop headless control steps per wall second (one day at a 1 s control period).
+
+Measured, each after a warm-up run so numba's compile time (reported separately) is excluded:
+- single scenario: one member, one day (``--quick``: 0.1 day);
+- batch: 256 members (distinct seeds and Ixz), one day (``--quick``: 0.02 day), in member-steps per second;
+- Basilisk (when ``Basilisk`` from the ``bsk`` wheel imports): a comparable plant, spacecraft hub + gravity
+  gradient effector, RK4 at 1 s, same duration, no flight software; the ratio ours / Basilisk is printed.
+Wall time includes building the environment table; the figures without it are reported beside.
+"""
+from __future__ import annotations
+
+import math
+import os
+import time
+from typing import Any
+
+import numpy as np
+
+from ..core.params import load_params
+from .batch import simulate
+
+__all__ = ["bench_core", "basilisk_steps_per_s"]
+
+TARGET_SINGLE = 49_000.0
+TARGET_BATCH = 1_000_000.0
+BATCH = 256
+
+
+def basilisk_steps_per_s(params: Any, seconds: float) -> dict[str, Any] | None:
+    """Basilisk spacecraft hub + gravity gradient, RK4 (its default) at 1 s; None if Basilisk is absent."""
+    try:
+        from Basilisk.simulation import GravityGradientEffector, gravityEffector, spacecraft
+        from Basilisk.utilities import SimulationBaseClass, macros
+    except Exception:          # not installed, or its optional imports fail
+        return None
+    from ..core.environment import build_environment
+
+    env = build_environment(params, np.array([0.0]))
+    sim = SimulationBaseClass.SimBaseClass()
+    proc = sim.CreateNewProcess("proc")
+    dt_s = float(params["control_period_s"])
+    proc.addTask(sim.CreateNewTask("task", macros.sec2nano(dt_s)))
+    sc = spacecraft.Spacecraft()
+    sc.ModelTag = "magsat"
+    sc.hub.mHub = params["mass_kg"]
+    ixz = params["inertia_Ixz_kg_m2"]
+    sc.hub.IHubPntBc_B = [[params["inertia_Ixx_kg_m2"], params["inertia_Ixy_kg_m2"], ixz],
+                          [params["inertia_Ixy_kg_m2"], params["inertia_Iyy_kg_m2"], params["inertia_Iyz_kg_m2"]],
+                          [ixz, params["inertia_Iyz_kg_m2"], params["inertia_Izz_kg_m2"]]]
+    sim.AddModelToTask("task", sc)
+    earth = gravityEffector.GravBodyData()
+    earth.planetName = "earth_planet_data"
+    earth.mu = params["earth_mu_km3_s2"] * 1e9
+    earth.radEquator = params["earth_radius_km"] * 1e3
+    earth.isCentralBody = True
+    sc.gravField.gravBodies = spacecraft.GravBodyVector([earth])
+    gg = GravityGradientEffector.GravityGradientEffector()
+    gg.ModelTag = "gravityGradient"
+    gg.addPlanetName(earth.planetName)
+    sc.addDynamicEffector(gg)
+    sim.AddModelToTask("task", gg)
+    sc.hub.r_CN_NInit = [[float(c)] for c in env.r_N_m[0]]
+    sc.hub.v_CN_NInit = [[float(c)] for c in env.v_N_m_s[0]]
+    n = float(np.linalg.norm(np.cross(env.r_N_m[0], env.v_N_m_s[0])) / np.dot(env.r_N_m[0], env.r_N_m[0]))
+    sc.hub.omega_BN_BInit = [[0.0], [-n], [0.0]]
+    sim.InitializeSimulation()
+    sim.ConfigureStopTime(macros.sec2nano(seconds))
+    t0 = time.perf_counter()
+    sim.ExecuteSimulation()
+    wall = time.perf_counter() - t0
+    return {"steps": int(round(seconds / dt_s)), "wall_s": wall, "steps_per_s": seconds / dt_s / wall,
+            "plant": "Basilisk spacecraft hub + GravityGradientEffector, RK4, 1 s, no flight software"}
+
+
+def _run(params: Any, days: float, seeds: list[int], overrides: dict[str, Any] | None) -> dict[str, Any]:
+    t0 = time.perf_counter()
+    res = simulate(params, days, seeds=seeds, member_overrides=overrides, record_every=60)
+    wall = time.perf_counter() - t0
+    tm = res.meta["timing"]
+    member_steps = res.n_steps * res.batch
+    return {"members": res.batch, "steps": res.n_steps, "wall_s": wall, "environment_s": tm["environment_s"],
+            "kernel_s": tm["kernel_s"], "member_steps_per_s": member_steps / wall,
+            "member_steps_per_s_excluding_environment": member_steps / max(wall - tm["environment_s"], 1e-9),
+            "member_steps_per_s_kernel_only": member_steps / max(tm["kernel_s"], 1e-9)}
+
+
+def bench_core(args: Any) -> tuple[dict[str, Any], str]:
+    """The `magsat bench core` report (dict) and its text."""
+    quick = bool(getattr(args, "quick", False))
+    params = load_params()
+    if params["control_period_s"] != 1.0:
+        params = params.replace(control_period_s=1.0)
+    days_single = 0.1 if quick else 1.0
+    days_batch = 0.02 if quick else 1.0
+    seeds = list(range(BATCH))
+    overrides = {"inertia_Ixz_kg_m2": np.linspace(-2.0, 2.0, BATCH)}
+
+    t0 = time.perf_counter()
+    simulate(params, 64 / 86400.0, seeds=[0, 1], member_overrides={"inertia_Ixz_kg_m2": [0.0, 1.0]},
+             record_every=60)
+    first = time.perf_counter() - t0
+    t0 = time.perf_counter()
+    simulate(params, 64 / 86400.0, seeds=[0, 1], member_overrides={"inertia_Ixz_kg_m2": [0.0, 1.0]},
+             record_every=60)
+    warm = time.perf_counter() - t0
+    compile_s = max(first - warm, 0.0)
+
+    single = _run(params, days_single, [0], None)
+    batch = _run(params, days_batch, seeds, overrides)
+    bsk = basilisk_steps_per_s(params, days_single * 86400.0)
+    report: dict[str, Any] = {
+        "control_period_s": 1.0, "days_single": days_single, "days_batch": days_batch, "quick": quick,
+        "numba_compile_s": compile_s, "threads": int(os.environ.get("NUMBA_NUM_THREADS", 0)) or _threads(),
+        "cpu_count": os.cpu_count(),
+        "single": single, "batch": batch,
+        "single_steps_per_s": single["member_steps_per_s"],
+        "batch_member_steps_per_s": batch["member_steps_per_s"],
+        "target_single_steps_per_s": TARGET_SINGLE, "target_batch_member_steps_per_s": TARGET_BATCH,
+        "single_meets_target": single["member_steps_per_s"] > TARGET_SINGLE,
+        "batch_meets_target": batch["member_steps_per_s"] > TARGET_BATCH,
+        "basilisk": bsk,
+        "ratio_single_vs_basilisk": (single["member_steps_per_s"] / bsk["steps_per_s"]) if bsk else None,
+        "compiler": "numba (LLVM JIT, on-disk cache): the per-member recurrence is sequential in time, so it "
+                    "needs compiled loops, not numpy vectorization; numba compiles the readable Python source, "
+                    "ships as wheels and runs members in parallel with prange",
+    }
+    lines = [
+        f"magsat bench core ({'quick' if quick else 'full'}): closed loop, 1 s control period",
+        f"  numba compile (excluded): {compile_s:.1f} s; threads {report['threads']} on {report['cpu_count']} CPUs",
+        f"  single : {single['member_steps_per_s']:>12,.0f} steps/s        ({single['steps']} steps in "
+        f"{single['wall_s']:.2f} s; without environment build {single['member_steps_per_s_excluding_environment']:,.0f})"
+        f"  target > {TARGET_SINGLE:,.0f}: {'yes' if report['single_meets_target'] else 'NO'}",
+        f"  batch  : {batch['member_steps_per_s']:>12,.0f} member-steps/s ({batch['members']} x {batch['steps']} in "
+        f"{batch['wall_s']:.2f} s; kernel only {batch['member_steps_per_s_kernel_only']:,.0f})"
+        f"  target > {TARGET_BATCH:,.0f}: {'yes' if report['batch_meets_target'] else 'NO'}",
+    ]
+    if bsk:
+        lines.append(f"  Basilisk hub + gravity gradient, RK4 1 s: {bsk['steps_per_s']:,.0f} steps/s; "
+                     f"ratio single / Basilisk = {report['ratio_single_vs_basilisk']:.2f}")
+    else:
+        lines.append("  Basilisk (bsk) not importable: no side-by-side figure")
+    return report, "\n".join(lines)
+
+
+def _threads() -> int:
+    try:
+        import numba
+
+        return int(numba.get_num_threads())
+    except Exception:  # pragma: no cover
+        return 1
