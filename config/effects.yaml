@@ -138,8 +138,9 @@ diagnosis:
   max_effects: 2           # at most "effects X and Y"
   ambiguity_lr: 10.8       # chi2(1) at p = 0.001: a smaller likelihood-ratio gap between X and Y is "ambiguous"
   min_library_share: 0.7   # below this share of the structured residual explained, "not explained by the library"
+  pair_collinearity: 0.98  # two selected effects with signatures this collinear: "ambiguous", their split undetermined
   prior_margin: 1.0        # fitted values more than one prior width outside the prior are not credible
-  refit_max_nfev: 4        # scipy least_squares evaluations in the nonlinear refit (each one batched simulator pass)
+  refit_max_nfev: 8        # scipy least_squares evaluations in the nonlinear refit (each one batched simulator pass)
   holdout_fraction: 0.4    # default share of the span held out when --train/--holdout are not given
   max_fit_arcs: 16         # at most this many training arcs, evenly spaced, enter the batched passes (run time)
   max_holdout_arcs: 8      # at most this many held-out arcs

@@ -9,7 +9,7 @@ from .main import emit
 def run(args: argparse.Namespace) -> int:
     from ..diagnosis.api import progress_printer, run_flight
     rep = run_flight(args.effects, args.days, args.epoch, args.seed, args.output, args.manifest, args.model,
-                     args.csv, progress_printer(not args.json))
+                     args.csv, progress_printer(not args.json), args.commands)
     text = (f"wrote {rep['output']} ({rep['definitive_samples']} definitive-attitude samples, {rep['gaps']} gaps, "
             f"epoch {rep['epoch_utc']}); labels in {rep['manifest']}")
     emit(rep, args.json, text)
@@ -25,6 +25,9 @@ def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
     p.add_argument("--effects", default="", metavar="NAME=VALUE,...", help="effects in the truth (default: none)")
     p.add_argument("--days", type=float, default=1.0, help="flight span in days (default 1)")
     p.add_argument("--epoch", default=None, metavar="UTC", help="UTC epoch (default: the model's epoch_utc)")
+    p.add_argument("--commands", default=None, metavar="T:NAME=VALUE,...",
+                   help="ground commands at T s (e.g. 0:boom_length_m=4.7,43200:boom_length_m=5.7); default: boom at "
+                        "the model's trim length and the roll-yaw bound of config/effects.yaml at t = 0")
     p.add_argument("--seed", type=int, default=0, help="random seed (sensors, telemetry noise, gaps)")
     p.add_argument("-o", "--output", required=True, metavar="BAG", help="output bag directory (or .csv)")
     p.add_argument("--manifest", default=None, help="label file (default: BAG.manifest.json)")

@@ -15,7 +15,7 @@ from .pipeline import DiagnosisConfig, diagnose
 from .report import format_report, write_figures
 from .trim import zero_bias_boom_length_m
 
-__all__ = ["run_flight", "run_diagnose", "progress_printer", "add_trim_lengths"]
+__all__ = ["run_flight", "run_diagnose", "progress_printer", "add_trim_lengths", "parse_commands_arg"]
 
 
 def progress_printer(enabled: bool = True) -> Any:
@@ -31,17 +31,53 @@ def progress_printer(enabled: bool = True) -> Any:
     return cb
 
 
+def parse_commands_arg(text: str | None) -> list[tuple[float, str, Any]]:
+    """``T:NAME=VALUE,...`` (T in s since the epoch) -> ground commands, each range-checked like the flight logic."""
+    from ..core.params import validate_value
+    from .baseline import COMMAND_KEYS
+    out: list[tuple[float, str, Any]] = []
+    for item in (text or "").split(","):
+        item = item.strip()
+        if not item:
+            continue
+        try:
+            t_txt, rest = item.split(":", 1)
+            name, val = rest.split("=", 1)
+            t = float(t_txt)
+        except ValueError:
+            raise MagsatError(f"--commands: {item!r} is not T:NAME=VALUE (e.g. 0:boom_length_m=4.7)") from None
+        name = name.strip()
+        if name not in COMMAND_KEYS:
+            raise MagsatError(f"--commands: unknown command {name!r}; known: {', '.join(COMMAND_KEYS)}")
+        raw = val.strip()
+        value: Any = raw if name == "fsw_mode" else (raw.lower() in ("1", "true", "on") if name == "coils_enabled"
+                                                        else float(raw))
+        validate_value(COMMAND_KEYS[name], value)
+        if t < 0:
+            raise MagsatError(f"--commands: time {t} s is before the epoch")
+        out.append((t, name, value))
+    return sorted(out, key=lambda c: c[0])
+
+
 def run_flight(effects: str | None, days: float, epoch: str | None, seed: int, out: str,
                manifest: str | None = None, model: str | None = None, csv: bool = False,
-               progress: Any = None) -> dict[str, Any]:
+               progress: Any = None, commands: str | None = None) -> dict[str, Any]:
     """`magsat flight`: truth -> telemetry -> bag (or CSV); the labels go to the manifest file only."""
+    from .flight import default_commands, flight_settings
     lib = load_effects()
     ov = parse_effects_arg(effects, lib)
     base = nominal_params(model)
     out_p = Path(out)
     if out_p.exists():
         raise MagsatError(f"{out_p} exists already, not overwriting")
-    fd, man = generate_flight(ov, days, epoch, seed, base, progress=progress)
+    user = parse_commands_arg(commands)
+    cmds = None
+    if user:
+        b = base.replace(epoch_utc=epoch) if epoch else base
+        given0 = {n for t, n, _ in user if t == 0.0}
+        cmds = [c for c in default_commands(b, flight_settings()) if c[1] not in given0] + user
+        cmds.sort(key=lambda c: c[0])
+    fd, man = generate_flight(ov, days, epoch, seed, base, commands=cmds, progress=progress)
     if csv or out_p.suffix.lower() == ".csv":
         from .flightdata import write_flight_csv
         write_flight_csv(fd, out_p)

@@ -37,6 +37,7 @@ class Settings:
     ambiguity_lr: float = 10.8            # chi2(1) at p = 0.001: below it the data do not prefer X over Y
     min_library_share: float = 0.7        # share of the structured residual the chosen effects must explain
     prior_margin: float = 1.0             # a fitted value more than this many prior widths outside is not credible
+    pair_collinearity: float = 0.98       # two selected effects this collinear are "ambiguous", not "X and Y"
 
     @classmethod
     def from_mapping(cls, m: Mapping[str, Any]) -> "Settings":
@@ -179,8 +180,9 @@ def verdict(att: Attribution, remaining: Sequence[Mapping[str, Any]], library_sh
                           f"{100 * library_share:.0f}% of the structured residual",
                 "partial_fit": list(att.selected)}
     if att.ambiguous_with:
-        x, y = att.selected[0], att.ambiguous_with[0]
-        sep = "; ".join(s for s in (library[x].separate_with, library[y].separate_with) if s)
+        x = att.selected[0]
+        y = att.ambiguous_with[0] if att.ambiguous_with[0] != x else att.ambiguous_with[1]
+        sep = "; ".join(dict.fromkeys(s for s in (library[x].separate_with, library[y].separate_with) if s))
         return {"verdict": f"ambiguous between {x} and {y}", "kind": "ambiguous", "effects": [x, y],
                 "separate_with": sep,
                 "collinearity": att.collinearity.get(y, float("nan"))}

@@ -27,7 +27,7 @@ from ..core.environment import build_environment
 from ..core.errors import MagsatError
 from ..core.params import Params, validate_value
 from . import stats
-from .attribution import Attribution, Settings, select_effects, structure_tests, verdict
+from .attribution import Attribution, Settings, canonical_correlation, select_effects, structure_tests, verdict
 from .baseline import (NUISANCE_KEYS, ArcPlan, baseline_params, orbit_period_s, plan_arcs, run_arc_members)
 from .channels import CHANNELS, FIT_CHANNELS, attitude_channels, bin_average, bin_edges
 from .effects import Effect
@@ -443,6 +443,12 @@ def diagnose(flight: FlightData, model: Params, library: Mapping[str, Effect], c
                 sysF, arF = _system_at(d, runs_fit, runs0, pids)
         sysFe = _subsystem(sysF, all_eff)
         att = Attribution(att0.ranking, sel, {}, {}, {}, list(att0.ambiguous_with), att0.collinearity)
+        if len(sel) == 2:
+            # two effects whose signatures are (nearly) collinear on these data: their split is not determined
+            rho = canonical_correlation(sysFe, eff_idx[sel[0]], eff_idx[sel[1]])
+            att.collinearity[sel[1]] = rho
+            if rho > st.pair_collinearity:
+                att.ambiguous_with = [sel[1]] + [n for n in att.ambiguous_with if n != sel[1]]
         idx = [i for n in sel for i in eff_idx[n]]
         joint = sysFe.fit(idx)
         pos = 0
@@ -460,6 +466,21 @@ def diagnose(flight: FlightData, model: Params, library: Mapping[str, Effect], c
     denom = max(ss_struct_nom, ss_struct_only_nom, 1e-9)
     library_share = float(np.clip(1.0 - max(ss_struct_left, 0.0) / denom, 0.0, 1.0)) if att.selected else 0.0
     v = verdict(att, remaining, library_share, d.library, st)
+    alternatives: dict[str, Any] = {}
+    if v["kind"] == "ambiguous":
+        # each hypothesis alone, refitted from the nominal: the data fit either; the report gives both
+        for n in v["effects"]:
+            r0 = next(r for r in att0.ranking if r.name == n)
+            t_alone = _theta_after(d, theta0, [n], {n: r0.beta})
+            t_alone, rf, runs_alone = nonlinear_refit(d, t_alone, [n], ar)
+            sys_a, _ = _system_at(d, runs_alone, runs0, pids)
+            f_a = _subsystem(sys_a, all_eff).fit(eff_idx[n])
+            alternatives[n] = {**_fit_entry(d, n, t_alone, f_a.sigma), "refit": rf}
+            if n == v["effects"][0]:
+                theta = t_alone
+        if v["effects"][0] not in att.selected[:1]:
+            pass
+        att.selected = [v["effects"][0]]
     # ---- how far it shrinks (held-out)
     shrink = holdout_shrinkage(d, theta, arF) if d.holdout else None
     oracle_shrink = None
@@ -479,7 +500,7 @@ def diagnose(flight: FlightData, model: Params, library: Mapping[str, Effect], c
                          "linear_value": _value_list(d, r.name, r.beta), "linear_sigma": list(map(float, r.sigma))}
                         for r in att0.ranking],
             "selected": list(att.selected),
-            "fit": {n: _fit_entry(d, n, theta, att.sigma.get(n)) for n in att.selected},
+            "fit": alternatives or {n: _fit_entry(d, n, theta, att.sigma.get(n)) for n in att.selected},
             "refit": refit,
             "collinearity_with_best": att.collinearity,
             "library_share": library_share,
