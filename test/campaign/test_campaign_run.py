@@ -126,3 +126,13 @@ def test_dask_local_cluster_equals_the_local_run(spec, local_run) -> None:
         remote = run_campaign(spec, scheduler=client)
     assert remote.scheduler.startswith("inproc://")
     assert compare_outputs(remote.output, local_run.output) == []
+
+
+def test_pitch_axis_excursion_is_the_closed_form_of_the_euler_angles(local_run) -> None:
+    # +y_B . y_O = C_BO[1, 1] = cos(phi) cos(psi) for the 3-1-2 sequence (psi, phi, theta), and y_O = NON
+    s = local_run.output.series
+    closed = np.arccos(np.clip(np.cos(s["roll_rad"]) * np.cos(s["yaw_rad"]), -1.0, 1.0))
+    arccos_resolution_rad = 1e-7          # arccos near 1 resolves sqrt(2 eps) ~ 2e-8 rad
+    np.testing.assert_allclose(s["pitch_axis_excursion_rad"], closed, rtol=0, atol=arccos_resolution_rad)
+    m = local_run.output.metrics
+    assert np.array_equal(m["pitch_axis_excursion_max_deg"], np.max(s["pitch_axis_excursion_rad"] * 180 / np.pi, axis=1))
