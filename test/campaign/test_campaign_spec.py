@@ -98,3 +98,13 @@ def test_cli_bad_spec_is_one_line_exit_2(tmp_path: Path, capsys: pytest.CaptureF
     assert err.startswith("magsat campaign: dispersions.inertia_Ixx_kg_m2.sigma: -0.5 is out of range")
     assert main(["campaign", str(tmp_path / "missing.yaml")]) == 2
     assert "no such campaign spec" in capsys.readouterr().err
+
+
+def test_campaign_layer_is_ros_free() -> None:
+    import subprocess
+    import sys
+
+    code = ("import sys, magsat_ros.campaign, magsat_ros.campaign.report, magsat_ros.cli.cmd_campaign; "
+            "print(sorted(m for m in sys.modules if m.split('.')[0] in ('rclpy', 'rosidl_runtime_py')))")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout
+    assert out.strip() == "[]"
