@@ -87,7 +87,7 @@ def make_figures(out: BatchOutput, out_dir: str | Path, name: str) -> dict[str, 
     ax.yaxis.set_major_locator(MaxNLocator(integer=True))
     ax.xaxis.set_major_locator(MaxNLocator(integer=True))
     days = float(t_day[-1]) if t_day.size else 0.0
-    ax.set_title(f"Campaign {name}: wheel momentum dumps in {days:g} days")
+    ax.set_title(f"Campaign {name}: wheel momentum dumps over {days:g} d")
     fig.tight_layout()
     files["dump_counts"] = f"{name}_dump_counts.png"
     fig.savefig(d / files["dump_counts"], dpi=_DPI)
