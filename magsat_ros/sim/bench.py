@@ -74,14 +74,17 @@ def basilisk_steps_per_s(params: Any, seconds: float) -> dict[str, Any] | None:
 
 def _run(params: Any, days: float, seeds: list[int], overrides: dict[str, Any] | None) -> dict[str, Any]:
     t0 = time.perf_counter()
+    c0 = time.process_time()
     res = simulate(params, days, seeds=seeds, member_overrides=overrides, record_every=60)
     wall = time.perf_counter() - t0
+    cpu = time.process_time() - c0
     tm = res.meta["timing"]
     member_steps = res.n_steps * res.batch
     return {"members": res.batch, "steps": res.n_steps, "wall_s": wall, "environment_s": tm["environment_s"],
             "kernel_s": tm["kernel_s"], "member_steps_per_s": member_steps / wall,
             "member_steps_per_s_excluding_environment": member_steps / max(wall - tm["environment_s"], 1e-9),
-            "member_steps_per_s_kernel_only": member_steps / max(tm["kernel_s"], 1e-9)}
+            "member_steps_per_s_kernel_only": member_steps / max(tm["kernel_s"], 1e-9),
+            "process_cpu_s": cpu, "member_steps_per_cpu_s": member_steps / max(cpu, 1e-9)}
 
 
 def bench_core(args: Any) -> tuple[dict[str, Any], str]:
@@ -111,7 +114,7 @@ def bench_core(args: Any) -> tuple[dict[str, Any], str]:
     report: dict[str, Any] = {
         "control_period_s": 1.0, "days_single": days_single, "days_batch": days_batch, "quick": quick,
         "numba_compile_s": compile_s, "threads": int(os.environ.get("NUMBA_NUM_THREADS", 0)) or _threads(),
-        "cpu_count": os.cpu_count(),
+        "cpu_count": os.cpu_count(), "load_average_1min": _load(),
         "single": single, "batch": batch,
         "single_steps_per_s": single["member_steps_per_s"],
         "batch_member_steps_per_s": batch["member_steps_per_s"],
@@ -126,7 +129,8 @@ def bench_core(args: Any) -> tuple[dict[str, Any], str]:
     }
     lines = [
         f"magsat bench core ({'quick' if quick else 'full'}): closed loop, 1 s control period",
-        f"  numba compile (excluded): {compile_s:.1f} s; threads {report['threads']} on {report['cpu_count']} CPUs",
+        f"  numba compile (excluded): {compile_s:.1f} s; threads {report['threads']} on {report['cpu_count']} CPUs, "
+        f"load average {report['load_average_1min']:.1f} (other processes share these CPUs)",
         f"  single : {single['member_steps_per_s']:>12,.0f} steps/s        ({single['steps']} steps in "
         f"{single['wall_s']:.2f} s; without environment build {single['member_steps_per_s_excluding_environment']:,.0f})"
         f"  target > {TARGET_SINGLE:,.0f}: {'yes' if report['single_meets_target'] else 'NO'}",
@@ -134,12 +138,25 @@ def bench_core(args: Any) -> tuple[dict[str, Any], str]:
         f"{batch['wall_s']:.2f} s; kernel only {batch['member_steps_per_s_kernel_only']:,.0f})"
         f"  target > {TARGET_BATCH:,.0f}: {'yes' if report['batch_meets_target'] else 'NO'}",
     ]
+    n_cpu = os.cpu_count() or 1
+    report["batch_member_steps_per_s_projected_idle_machine"] = batch["member_steps_per_cpu_s"] * min(
+        n_cpu, report["threads"])
+    lines.append(f"  per CPU-second (this process): single {single['member_steps_per_cpu_s']:,.0f}, batch "
+                 f"{batch['member_steps_per_cpu_s']:,.0f} member-steps; on {min(n_cpu, report['threads'])} idle CPUs "
+                 f"the batch would run ~{report['batch_member_steps_per_s_projected_idle_machine']:,.0f}/s")
     if bsk:
         lines.append(f"  Basilisk hub + gravity gradient, RK4 1 s: {bsk['steps_per_s']:,.0f} steps/s; "
                      f"ratio single / Basilisk = {report['ratio_single_vs_basilisk']:.2f}")
     else:
         lines.append("  Basilisk (bsk) not importable: no side-by-side figure")
     return report, "\n".join(lines)
+
+
+def _load() -> float:
+    try:
+        return float(os.getloadavg()[0])
+    except OSError:  # pragma: no cover
+        return float("nan")
 
 
 def _threads() -> int:
