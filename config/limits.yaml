@@ -106,6 +106,7 @@ numbers:
   bag_flush_period_s: [0.01, 3600.0]
   bag_discovery_period_s: [0.01, 60.0]
   bag_batch_period_s: [0.0, 0.1]
+  bag_clock_settle_s: [0.0, 60.0]
   bag_replay_match_timeout_s: [0.1, 600.0]
   bag_substitute_tolerance: [0.0, 1.0e+6]
   bag_substitute_command_settle_s: [0.0, 10.0]

@@ -131,10 +131,11 @@
     bag_chunk_size_bytes: 1048576           # MCAP chunk size before zstd; 1 MiB, the mcap library's default
     bag_flush_period_s: 1.0                 # a chunk is closed and fsynced at least this often: bounds the loss after SIGKILL
     bag_discovery_period_s: 0.2             # how often the recorder looks for new topics (late joiners)
+    bag_clock_settle_s: 0.5                 # a message waits at most this long (wall) for /clock to catch up before its log time is fixed
     bag_batch_period_s: 0.002               # recorder pause between queue drains while busy (batches wake-ups; << depth/rate)
     bag_subscription_depth: 10000           # KEEP_LAST depth of each recording subscription (absorbs stalls of ~0.5 s at 20k msg/s)
     bag_replay_match_timeout_s: 5.0         # replay waits this long for subscribers/fsw before giving up
-    bag_substitute_tolerance: 1.0e-9        # |live - recorded| above this (in the channel's unit) is a divergence
+    bag_substitute_tolerance: 0.0           # |live - recorded| above this (channel's unit) is a divergence; 0 = bit-exact fsw
     bag_substitute_command_settle_s: 0.1    # wall time the substitution lets pass after replaying a ground command
     # ---------------------------------------------------------------- env engineer: orbit, atmosphere, panel aerodynamics
     # (owner: env). Panel geometry for the free-molecular model (seed Eq. 3); the seed gives only the height

@@ -24,7 +24,7 @@ def recorder_stats(reader: BagReader) -> dict[str, Any] | None:
         return None
 
 
-def bag_info(path: str | os.PathLike[str], digest: bool = False) -> dict[str, Any]:
+def bag_info(path: str | os.PathLike[str], digest: bool = False, digest_exclude: str | None = None) -> dict[str, Any]:
     """Summary dict of a bag (JSON-ready). Rates are messages per second of log (simulation) time."""
     r = BagReader(path)
     r.compute_topic_times()
@@ -59,7 +59,7 @@ def bag_info(path: str | os.PathLike[str], digest: bool = False) -> dict[str, An
         "recorder": {k: v for k, v in stats.items() if k != "topics"} if stats else None,
     }
     if digest:
-        out["digest"] = bag_digest(r)
+        out["digest"] = bag_digest(r, exclude_regex=digest_exclude)
     return out
 
 
@@ -77,11 +77,14 @@ def format_info(info: dict[str, Any]) -> str:
     rec = info.get("recorder")
     if rec:
         lines.append(f"Recorder:   received {rec.get('received')}, written {rec.get('written')}, "
-                     f"lost {rec.get('lost')} (clock: {rec.get('clock')})")
+                     f"lost {rec.get('lost')}, missed before subscription {rec.get('missed_before_subscribe', 0)} "
+                     f"(clock: {rec.get('clock')})")
     w = max([len(t["name"]) for t in info["topics"]] + [5])
     lines.append(f"Topics ({len(info['topics'])}):")
     for t in info["topics"]:
         extra = f"  lost {t['lost']}" if t.get("lost") is not None else ""
+        if t.get("missed_before_subscribe"):
+            extra += f", missed {t['missed_before_subscribe']} before subscription"
         lines.append(f"  {t['name']:<{w}}  {t['type']:<40} {t['count']:>9}  {t['rate_hz']:10.3f} Hz"
                      f"  {t['reliability']}{extra}")
     if "digest" in info:

@@ -45,7 +45,15 @@ def decoder_for(store: Any, meta: TopicMeta) -> Callable[[bytes], Any]:
         raise BagTypeError(f"topic {meta.name}: type {meta.type!r} has no stored ros2msg definition in the bag")
     typ = meta.type
     de = store.deserialize_cdr
-    return lambda data: de(data, typ)
+
+    def decode(data: bytes) -> Any:
+        try:
+            return de(data, typ)
+        except Exception as exc:  # noqa: BLE001 - rosbags raises SerdeError and struct/index errors
+            raise BagTypeError(f"topic {meta.name}: a {typ} message ({len(data)} bytes) does not decode with the "
+                               f"bag's definition ({exc})") from None
+
+    return decode
 
 
 def _field_names(store: Any, typ: str) -> list[str]:

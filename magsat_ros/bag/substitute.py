@@ -7,12 +7,19 @@ the ones in the bag. This regression-tests flight logic against recorded flight 
    overrides (``-p key:=value``), e.g. a changed control gain.
 2. Its interface is read from the graph, not assumed: the topics it subscribes to that are in the bag are the
    *inputs* (replayed), the topics it publishes that are in the bag are the *outputs* (compared);
-   ``/rosout`` and ``/parameter_events`` are ignored.
-3. Lockstep replay: inputs go out in log-time order (see replay.ordered); before the inputs of a new log time,
-   the replay waits until the live fsw has published as many messages on every reliable output as the bag
-   holds up to the previous log time (``bag_replay_match_timeout_s``, else "fsw silent"), so the fsw sees the
-   recorded sequence at its own pace (``--rate`` does not apply).
-4. Comparison, message i live against message i recorded, per output topic: identical bytes count as equal;
+   ``/rosout`` and ``/parameter_events`` are ignored. Only the reliable outputs (the actuator commands) are
+   compared; best-effort ones (the status stream, also sent on wall-clock ticks) are listed as not compared.
+3. Causal replay: inputs and recorded outputs are walked step by step (``_causal_key``: header stamps, inputs
+   before outputs, unstamped ground commands after the outputs of the step they were received in); at each
+   recorded output the replay waits (``bag_replay_match_timeout_s``, else "fsw
+   silent") until the live fsw has published its twin, so every input reaches the fsw in the same position
+   relative to its outputs as in the recording, at the fsw's own pace (``--rate`` does not apply). Inputs not
+   answered within ``lockstep_retry_s`` are re-sent, as the plant does (best-effort samples can drop). After a
+   reliable non-clock input (a ground command) it lets ``bag_substitute_command_settle_s`` pass, since the fsw
+   serves commands and sensor streams from different queues.
+4. Comparison, message i live against message i recorded, per output topic, after collapsing repeats (a message
+   equal byte for byte to the previous one on its topic: a re-sent step answered from the fsw's cache; their
+   number depends on wall-clock timing): identical bytes count as equal;
    otherwise both are decoded with the bag's stored definitions and every field is compared. A numeric field
    differing by more than ``bag_substitute_tolerance`` (or any other field that differs) is a divergence.
    Reported: the first divergence (log time, topic, field, index, recorded and live values) and per channel
@@ -93,12 +100,15 @@ def compare_outputs(metas: dict[str, TopicMeta], recorded: dict[str, list[tuple[
                 ch = channels.setdefault(f"{topic}/{key}", ChannelStats())
                 va, vb = _numeric(fa[key]), _numeric(fb[key])
                 if va is not None and vb is not None and va.shape == vb.shape:
-                    d = np.abs(vb - va)
+                    # NaN marks "no value" in some channels (JointState): NaN on both sides is equal, NaN on
+                    # one side only is a divergence; the statistics use the finite differences
+                    na, nb = np.isnan(va), np.isnan(vb)
+                    d = np.where(na | nb, 0.0, np.abs(vb - va))
                     dmax = float(d.max()) if d.size else 0.0
                     ch.count += 1
                     ch.sum_sq += float((d ** 2).mean()) if d.size else 0.0
                     ch.max_abs_diff = max(ch.max_abs_diff, dmax)
-                    bad = dmax > tolerance
+                    bad = dmax > tolerance or bool((na ^ nb).any())
                 else:
                     bad = _plain(fa[key]) != _plain(fb[key])
                     ch.count += 1
@@ -148,7 +158,7 @@ def substitute_fsw(bag: str, params: Params, overrides: dict[str, Any], params_f
     from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
 
     from ..nodes.recorder import message_class
-    from ..nodes.replay import ordered, qos_from_offered
+    from ..nodes.replay import qos_from_offered
 
     reader = BagReader(bag)
     timeout_s = float(params["bag_replay_match_timeout_s"])
@@ -165,41 +175,60 @@ def substitute_fsw(bag: str, params: Params, overrides: dict[str, Any], params_f
         iface = _discover(node, node_name, reader, fsw, timeout_s)
         pubs = {t: node.create_publisher(message_class(reader.topics[t].type), t, qos_from_offered(reader.topics[t]))
                 for t in iface.inputs}
+        # compared: the fsw's reliable outputs (actuator commands). Best-effort outputs (status) are sent on wall-clock
+        # ticks as well as on steps, so their count is not a function of the inputs: listed, not compared.
+        not_compared = []
+        for t in list(iface.outputs):
+            offered = [i.qos_profile for i in node.get_publishers_info_by_topic(t) if i.node_name == node_name]
+            if not offered or any(q.reliability != ReliabilityPolicy.RELIABLE for q in offered):
+                iface.outputs.remove(t)
+                not_compared.append(t)
+        if not iface.outputs:
+            raise SubstitutionError(f"the fsw node has no reliable output in the bag (best effort only: {not_compared})")
         live: dict[str, list[bytes]] = {t: [] for t in iface.outputs}
-        reliable_out = set()
+        reliable_out = set(iface.outputs)
         subs = []
         for t in iface.outputs:
-            offered = [i.qos_profile for i in node.get_publishers_info_by_topic(t) if i.node_name == node_name]
-            rel = bool(offered) and all(q.reliability == ReliabilityPolicy.RELIABLE for q in offered)
-            if rel:
-                reliable_out.add(t)
-            qos = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10000,
-                             reliability=ReliabilityPolicy.RELIABLE if rel else ReliabilityPolicy.BEST_EFFORT)
+            qos = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10000, reliability=ReliabilityPolicy.RELIABLE)
             subs.append(node.create_subscription(message_class(reader.topics[t].type), t,
-                                                 lambda data, t=t: live[t].append(data), qos, raw=True))
+                                                 lambda data, t=t: _append_new(live[t], data), qos, raw=True))
+        command_inputs = {t for t in iface.inputs if t != "/clock" and
+                          qos_from_offered(reader.topics[t]).reliability == ReliabilityPolicy.RELIABLE}
         _wait_matched(node, executor, pubs, subs, timeout_s, fsw)
         recorded: dict[str, list[tuple[int, bytes]]] = {t: [] for t in iface.outputs}
-        group_t: int | None = None
+        settle_s = float(params["bag_substitute_command_settle_s"])
+        retry_s = float(params["lockstep_retry_s"])
         steps = 0
-        for m in ordered(reader.messages(iface.inputs + iface.outputs)):
+        pending: list[tuple[Any, bytes]] = []   # inputs sent since the last awaited output (re-sent on a retry)
+        key = _causal_key(reader, iface)
+        for m in _sorted_window(reader.messages(iface.inputs + iface.outputs), key):
             if m.topic in recorded:
-                recorded[m.topic].append((m.log_time_ns, m.data))
-                continue
-            if group_t is not None and m.log_time_ns != group_t:
-                _wait_outputs(executor, live, recorded, reliable_out, timeout_s, group_t, fsw)
+                # a recorded output: everything before it in the recording has been sent; wait for the live twin.
+                # Repeats (the same bytes again: the fsw answering a re-sent step from its cache) count once, on
+                # both sides, since how many re-sends a run makes depends on wall-clock timing.
+                rec_t = recorded[m.topic]
+                if rec_t and rec_t[-1][1] == m.data:
+                    continue
+                rec_t.append((m.log_time_ns, m.data))
+                _wait_outputs(executor, live, recorded, {m.topic}, timeout_s, m.log_time_ns, fsw, pending, retry_s)
+                pending = []
                 steps += 1
-            group_t = m.log_time_ns
+                continue
             pubs[m.topic].publish(m.data)
-        if group_t is not None:
-            _wait_outputs(executor, live, recorded, reliable_out, timeout_s, group_t, fsw)
-            steps += 1
+            pending.append((pubs[m.topic], m.data))
+            if m.topic in command_inputs:
+                # a ground command: let the fsw take it before the next sensor samples (it serves commands and
+                # sensor streams from different queues)
+                t_settle = time.monotonic() + settle_s
+                while time.monotonic() < t_settle:
+                    executor.spin_once(timeout_sec=0.01)
         t_end = time.monotonic() + 0.3
         while time.monotonic() < t_end:   # late best-effort outputs
             executor.spin_once(timeout_sec=0.02)
         report = compare_outputs({t: reader.topics[t] for t in iface.outputs}, recorded, live,
                                  float(params["bag_substitute_tolerance"]))
         report.update({"bag": str(reader.path), "inputs": iface.inputs, "outputs": iface.outputs, "steps": steps,
-                       "overrides": overrides})
+                       "not_compared": not_compared, "overrides": overrides})
         return report
     finally:
         executor.remove_node(node)
@@ -259,22 +288,81 @@ def _wait_matched(node: Any, executor: Any, pubs: dict[str, Any], subs: list[Any
     raise SubstitutionError(f"the fsw node did not subscribe to {missing} within {timeout_s} s")
 
 
+def _causal_key(reader: BagReader, iface: _Interface) -> Any:
+    """Order of the substitution: by step, from the messages' own header stamps, not by reception.
+
+    Receive stamps taken by different middleware readers are not causally consistent at the millisecond scale
+    (a recorded actuator command can carry an earlier receive stamp than one of the samples it answers), but
+    every lockstep message carries its step in ``header.stamp``. Key: ``(t_ns, rank, receive time)`` with
+    t_ns = the stamp (``/clock``: its value) and rank 0 /clock, 1 input, 2 output; a message without a header
+    (a ground command) gets its log time and rank 3: after the outputs of the step during which it was
+    received, before the inputs of the next step.
+    """
+    store = typestore_for([reader.topics[t] for t in iface.inputs + iface.outputs])
+    outputs = set(iface.outputs)
+    stamped = {}
+    for t in iface.inputs + iface.outputs:
+        names = [f for f, _d in store.fielddefs[reader.topics[t].type][1]]
+        stamped[t] = "clock" if t == "/clock" and "clock" in names else ("header" if "header" in names else "")
+
+    def key(m: Any) -> tuple[int, int, int]:
+        kind = stamped[m.topic]
+        if kind:
+            msg = store.deserialize_cdr(m.data, reader.topics[m.topic].type)
+            st = msg.clock if kind == "clock" else msg.header.stamp
+            rank = 0 if kind == "clock" else (2 if m.topic in outputs else 1)
+            return (int(st.sec) * 1_000_000_000 + int(st.nanosec), rank, m.receive_time_ns)
+        return (m.log_time_ns, 3, m.receive_time_ns)
+
+    return key
+
+
+def _sorted_window(messages: Any, key: Any, window: int = 20000) -> Any:
+    """Messages sorted by ``key`` with a bounded reorder buffer (stamps stay within a few steps of file order)."""
+    import heapq
+
+    heap: list[Any] = []
+    for i, m in enumerate(messages):
+        heapq.heappush(heap, (key(m), i, m))
+        if len(heap) > window:
+            yield heapq.heappop(heap)[2]
+    while heap:
+        yield heapq.heappop(heap)[2]
+
+
+def _append_new(out: list[bytes], data: bytes) -> None:
+    """Append unless it repeats the previous message byte for byte."""
+    if not out or out[-1] != data:
+        out.append(data)
+
+
 def _wait_outputs(executor: Any, live: dict[str, list[bytes]], recorded: dict[str, list[tuple[int, bytes]]],
-                  reliable: set[str], timeout_s: float, t_ns: int, fsw: subprocess.Popen[str]) -> None:
-    """Spin until the live fsw has as many reliable outputs as the bag up to now."""
-    t_end = time.monotonic() + timeout_s
-    while any(len(live[t]) < len(recorded[t]) for t in reliable):
-        if time.monotonic() > t_end:
-            short = {t: (len(live[t]), len(recorded[t])) for t in reliable if len(live[t]) < len(recorded[t])}
+                  topics: set[str], timeout_s: float, t_ns: int, fsw: subprocess.Popen[str],
+                  pending: list[tuple[Any, bytes]], retry_s: float) -> None:
+    """Spin until the live fsw has as many outputs on ``topics`` as the bag up to now.
+
+    The fsw's sensor inputs are best effort, so a sample can drop: like the plant in lockstep, the inputs sent
+    since the last output are re-sent every ``retry_s`` (the fsw answers a repeated step from its cache).
+    """
+    t0 = time.monotonic()
+    t_end = t0 + timeout_s
+    t_retry = t0 + retry_s
+    while any(len(live[t]) < len(recorded[t]) for t in topics):
+        now = time.monotonic()
+        if now > t_end:
+            short = {t: (len(live[t]), len(recorded[t])) for t in topics if len(live[t]) < len(recorded[t])}
             raise SubstitutionError(f"the fsw node fell silent at log time {t_ns / 1e9:.3f} s "
                                     f"(live/recorded outputs: {short})")
+        if now > t_retry:
+            t_retry = now + retry_s
+            for pub, data in pending:
+                pub.publish(data)
         _check_alive(fsw)
-        executor.spin_once(timeout_sec=0.01)
-    executor.spin_once(timeout_sec=0.0)
+        executor.spin_once(timeout_sec=0.005)
 
 
 def format_report(r: dict[str, Any]) -> str:
-    lines = [f"substitution of fsw on {r['bag']}: {r['steps']} input steps replayed; inputs {', '.join(r['inputs'])}; "
+    lines = [f"substitution of fsw on {r['bag']}: {r['steps']} outputs awaited; inputs {', '.join(r['inputs'])}; "
              f"outputs {', '.join(r['outputs'])}"]
     if r["overrides"]:
         lines.append("overrides: " + ", ".join(f"{k}={v}" for k, v in r["overrides"].items()))

@@ -13,7 +13,7 @@ __all__ = ["register"]
 def _info(args: argparse.Namespace) -> int:
     from ..bag.info import bag_info, format_info
 
-    info = bag_info(args.bag, digest=args.digest)
+    info = bag_info(args.bag, digest=args.digest or bool(args.digest_exclude), digest_exclude=args.digest_exclude)
     emit(info, args.json, format_info(info))
     return 0
 
@@ -52,6 +52,8 @@ def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
     pi.add_argument("bag", help="bag directory or .mcap file")
     pi.add_argument("--json", action="store_true", help="print the report as JSON")
     pi.add_argument("--digest", action="store_true", help="add a SHA-256 of all payloads, in order, per topic")
+    pi.add_argument("--digest-exclude", default=None, metavar="REGEX",
+                    help="also leave topics matching REGEX out of the digest (implies --digest)")
     pi.set_defaults(func=_info)
 
     pe = bsub.add_parser("export", help="export topics to CSV (one file per topic)")

@@ -11,12 +11,14 @@
   ``bag_subscription_depth``. The offered profiles go to the bag (rosbag2's ``offered_qos_profiles``).
 * Times: MCAP ``log_time`` = simulation time at reception (``--clock sim``, default): the value of the latest
   ``/clock`` message whose middleware receive timestamp precedes the message's own (0 before the first
-  ``/clock``), so the executor's order of serving topics does not matter; or the wall receive time
+  ``/clock``), so the order in which samples become takeable does not matter (a message is held until /clock
+  has caught up with it, at most ``bag_clock_settle_s``); or the wall receive time
   (``--clock wall``). ``publish_time`` = the middleware's wall-clock receive time (ns since the Unix epoch);
   ``sequence`` = the publisher's sequence number (mod 2**32).
 * Counters, per topic: ``received`` (taken from the middleware), ``written`` (appended to the bag),
-  ``lost_seq_gaps`` (gaps in the publisher sequence numbers after the first message, counted only while the
-  topic has a single publisher, since the sequence is per publisher), ``missed_before_subscribe`` (first
+  ``lost_seq_gaps`` (gaps in the publisher sequence numbers after the first message; measurable only on a
+  topic with a single publisher, since the sequence is per publisher: once a second one shows up, in the graph
+  or as a sequence that goes back, ``seq_checked`` turns false and the gap count is dropped), ``missed_before_subscribe`` (first
   sequence number - 1: published before the recorder matched), ``lost_rmw_events`` (the middleware's
   message-lost events). ``lost = max(lost_seq_gaps, lost_rmw_events)``. They are stored in the bag
   (metadata.yaml ``custom_data['magsat_recorder']`` as JSON and an MCAP metadata record of that name).
@@ -33,6 +35,7 @@ from __future__ import annotations
 
 import argparse
 import bisect
+import collections
 import importlib
 import json
 import os
@@ -59,7 +62,8 @@ from ..core.errors import MagsatError
 from ..core.params import Params, load_params
 
 __all__ = ["Recorder", "TopicCounters", "main", "build_parser", "qos_to_dict", "message_class", "parse_overrides", "parse_expect",
-           "start_recorder", "stop_recorder"]
+           "start_recorder", "stop_recorder", "expect_specs",
+           "expect_specs_from_bag"]
 
 STATS_KEY = "magsat_recorder"
 
@@ -136,6 +140,8 @@ class Recorder(Node):
         self._clock_sim: list[int] = []       # their simulation times (ns)
         self._clock_holder: dict[str, Any] | None = None
         self._drains: list[Any] = []           # one queue-draining function per subscription
+        self._pending: collections.deque[Any] = collections.deque()   # messages waiting for /clock to catch up
+        self._clock_settle_s = float(params["bag_clock_settle_s"])
         self.batch_period_s = float(params["bag_batch_period_s"])
         self._last_flush = time.monotonic()
         self._last_discovery = 0.0
@@ -158,8 +164,9 @@ class Recorder(Node):
                 c = self.counters[name]
                 n = self.count_publishers(name)
                 c.publishers = max(c.publishers, n)
-                if n > 1:
+                if n > 1 and c.seq_checked:
                     c.seq_checked = False
+                    c.lost_seq_gaps = 0
                 continue
             if name in self._skipped or not self._wanted(name):
                 continue
@@ -253,8 +260,13 @@ class Recorder(Node):
                 if c.first_seq < 0:
                     c.first_seq = seq
                     c.missed_before_subscribe = seq - 1
-                elif c.seq_checked and seq > c.last_seq + 1:
-                    c.lost_seq_gaps += seq - c.last_seq - 1
+                elif c.seq_checked:
+                    if seq > c.last_seq + 1:
+                        c.lost_seq_gaps += seq - c.last_seq - 1
+                    elif seq <= c.last_seq:
+                        # a second publisher (its own sequence): gaps are not measurable on this topic
+                        c.seq_checked = False
+                        c.lost_seq_gaps = 0
                 c.last_seq = seq
             recv = int(mi.get("received_timestamp") or time.time_ns())
             if is_clock:
@@ -264,11 +276,12 @@ class Recorder(Node):
                 clock_sim.append(log_ns)
                 if len(clock_recv) > 20000:
                     del clock_recv[:10000], clock_sim[:10000]
+            elif sim and self._clock_holder is not None:
+                # simulation time at reception, fixed once /clock has caught up (see _release)
+                self._pending.append((recv, time.monotonic(), cell, name, type_name, data, seq, c))
+                return
             elif sim:
-                # simulation time at reception: the latest /clock *received* (middleware timestamp) before this
-                # message, whatever order the executor serves the topics in (the /clock queue is drained first)
-                i = bisect.bisect_right(clock_recv, recv) - 1
-                log_ns = clock_sim[i] if i >= 0 else 0
+                log_ns = 0    # no /clock on the graph (yet)
             else:
                 log_ns = recv
             info = cell[0]
@@ -307,7 +320,34 @@ class Recorder(Node):
 
     def drain_all(self) -> int:
         """Take every queued message of every recorded topic (/clock first); returns how many."""
-        return sum(d() for d in self._drains)
+        n = sum(d() for d in self._drains)
+        if self._pending:
+            self._release(False)
+        return n
+
+    def _release(self, force: bool) -> None:
+        """Write the held messages whose simulation time is known.
+
+        Log time = the latest /clock whose middleware receive stamp precedes the message's. A /clock sample can
+        become takeable later than samples of other topics received after it, so a message is held until a
+        /clock stamped after it has been taken, or ``bag_clock_settle_s`` (wall) after it was taken, or at close.
+        """
+        pend = self._pending
+        recv_c, sim_c = self._clock_recv, self._clock_sim
+        newest = recv_c[-1] if recv_c else -1
+        limit = time.monotonic() - self._clock_settle_s
+        write = self.writer.write
+        while pend:
+            recv, taken, cell, name, type_name, data, seq, c = pend[0]
+            if not (force or recv <= newest or taken < limit):
+                break
+            pend.popleft()
+            i = bisect.bisect_right(recv_c, recv) - 1
+            info = cell[0]
+            if info is None:
+                info = cell[0] = self._register(name, type_name)
+            write(info, sim_c[i] if i >= 0 else 0, data, recv, seq)
+            c.written += 1
 
     # ------------------------------------------------------------------ housekeeping
     def stats(self) -> dict[str, Any]:
@@ -321,9 +361,12 @@ class Recorder(Node):
         return {"clock": self.clock_mode, "topics": topics, "skipped": dict(self._skipped),
                 "received": sum(c.received for c in self.counters.values()),
                 "written": sum(c.written for c in self.counters.values()),
-                "lost": sum(c.lost for c in self.counters.values())}
+                "lost": sum(c.lost for c in self.counters.values()),
+                "missed_before_subscribe": sum(c.missed_before_subscribe for c in self.counters.values())}
 
     def periodic(self) -> None:
+        if self._pending:
+            self._release(False)
         now = time.monotonic()
         if now - self._last_discovery >= float(self.params["bag_discovery_period_s"]):
             self._last_discovery = now
@@ -336,6 +379,7 @@ class Recorder(Node):
 
     def finalize(self) -> dict[str, Any]:
         """Close the bag with the final counters; returns them."""
+        self._release(True)
         st = self.stats()
         self.writer.custom_data[STATS_KEY] = json.dumps(st, sort_keys=True)
         self.writer.close()
@@ -438,18 +482,51 @@ def run(argv: Sequence[str] | None = None) -> int:
 
 
 # ---------------------------------------------------------------------- launcher integration hook
+def expect_specs(table: Mapping[str, tuple[str, QoSProfile]]) -> list[str]:
+    """``{topic: (pkg/msg/Type, offered QoSProfile)}`` -> ``--expect`` specs (for :func:`start_recorder`)."""
+    out = []
+    for name, (type_name, qos) in table.items():
+        words = ["best_effort" if qos.reliability == ReliabilityPolicy.BEST_EFFORT else "reliable"]
+        if qos.durability == DurabilityPolicy.TRANSIENT_LOCAL:
+            words.append("transient_local")
+        out.append(":".join([name, type_name, *words]))
+    return out
+
+
+def expect_specs_from_bag(bag: str | os.PathLike[str], exclude: Sequence[str] = ("/rosout", "/parameter_events")
+                          ) -> list[str]:
+    """``--expect`` specs for every topic of an earlier bag (name, type, reliability, durability as offered)."""
+    from ..bag.reader import BagReader
+
+    out = []
+    for name, t in sorted(BagReader(bag).topics.items()):
+        if name in exclude:
+            continue
+        qos = t.offered_qos_profiles
+        words = ["best_effort" if "best_effort" in qos else "reliable"]
+        if "transient_local" in qos and "volatile" not in qos:
+            words.append("transient_local")
+        out.append(":".join([name, t.type, *words]))
+    return out
+
+
 def start_recorder(bag: str | os.PathLike[str], *, extra_args: Sequence[str] = (),
-                   env: Mapping[str, str] | None = None, ready_timeout_s: float = 20.0) -> subprocess.Popen[str]:
+                   env: Mapping[str, str] | None = None, ready_timeout_s: float = 20.0,
+                   expect: Sequence[str] = ()) -> subprocess.Popen[str]:
     """Start a recorder process on ``bag`` and return once it has made its first discovery pass.
 
-    For ``magsat launch --record BAG``: call it *before* starting the graph's nodes (so every topic is
-    matched from its first message), with the same ``env`` (ROS_DOMAIN_ID etc.) as the nodes; stop it with
-    :func:`stop_recorder` after the nodes have finished. Raises BagExistsError if ``bag`` exists and
-    MagsatError if the recorder does not come up within ``ready_timeout_s``.
+    For ``magsat launch --record BAG``: call it *before* starting the graph's nodes, with the same ``env``
+    (ROS_DOMAIN_ID etc.) as the nodes; stop it with :func:`stop_recorder` after the nodes have finished.
+    ``expect``: ``--expect`` specs (see :func:`expect_specs`) of the graph's topics. A lockstep graph runs its
+    first steps within milliseconds of its publishers appearing, faster than discovery, so without them the
+    first messages of late-discovered topics are missed (counted as ``missed_before_subscribe``).
+    Raises BagExistsError if ``bag`` exists and MagsatError if the recorder does not come up in time.
     """
     if Path(bag).exists():
         raise BagExistsError(f"{bag} exists already, not overwriting")
     cmd = [sys.executable, "-m", "magsat_ros.nodes.recorder", str(bag), "--stats-json", *extra_args]
+    for spec in expect:
+        cmd += ["--expect", spec]
     proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
                             env=dict(env) if env is not None else None)
     ready = {"ok": False}

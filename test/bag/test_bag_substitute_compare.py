@@ -55,3 +55,20 @@ def test_missing_live_outputs_are_a_divergence(metas) -> None:
     rec = {"/fsw/cmd": [(k * 10**9, _cmd(k)) for k in range(N)]}
     r = compare_outputs(metas, rec, {"/fsw/cmd": [_cmd(k) for k in range(N - 3)]}, 1e-9)
     assert r["diverged"] and r["count_mismatch"] == {"/fsw/cmd": {"recorded": N, "live": N - 3}}
+
+
+def test_nan_means_no_value_equal_on_both_sides_divergent_on_one(metas) -> None:
+    nan = float("nan")
+
+    def v(x: float, z: float) -> bytes:
+        m = Vector3Stamped()
+        m.vector.x, m.vector.z = x, z
+        return serialize_message(m)
+
+    rec = lambda b: {"/fsw/cmd": [(0, b)]}  # noqa: E731
+    assert not compare_outputs(metas, rec(v(nan, -1.2e-4)), {"/fsw/cmd": [v(nan, -1.2e-4)]}, 0.0)["diverged"]
+    changed = compare_outputs(metas, rec(v(nan, -1.2869e-4)), {"/fsw/cmd": [v(nan, -1.9303e-4)]}, 0.0)
+    assert changed["diverged"] and changed["first_divergence"]["field"] == "vector.z"
+    assert changed["channels"]["/fsw/cmd/vector.z"]["max_abs_diff"] == pytest.approx(1.9303e-4 - 1.2869e-4, rel=1e-9)
+    one_nan = compare_outputs(metas, rec(v(1.0, 0.0)), {"/fsw/cmd": [v(nan, 0.0)]}, 0.0)
+    assert one_nan["diverged"] and one_nan["first_divergence"]["field"] == "vector.x"
