@@ -3,7 +3,7 @@
 ``ros2 run magsat_ros replay BAG`` / ``magsat-replay BAG [--rate R] [--topics T ...] [--exclude RE]
 [--remap FROM:=TO ...] [--start-offset S] [--duration S] [--loop] [--wait-subscribers]``
 
-* Messages go out in log-time order (``ordered``: /clock first at equal times, then file order) as the stored CDR bytes
+* Messages go out in log-time order (``ordered``: /clock first at equal times, then receive order) as the stored CDR bytes
   (``Publisher.publish(bytes)``: no deserialization), each on its topic (or its remapped name) with the QoS the
   original publishers offered (reliability and durability; depth 100 or the offered depth if larger).
 * Timing: message times are the bag's log times (simulation time when recorded by the project's recorder).
@@ -91,19 +91,20 @@ REORDER_WINDOW = 20000
 
 
 def ordered(messages: Iterable[BagMessage], window: int = REORDER_WINDOW) -> Iterator[BagMessage]:
-    """Messages by (log time, /clock first, file order) with a bounded reorder buffer.
+    """Messages by (log time, /clock first, receive time, file order) with a bounded reorder buffer.
 
     The recorder writes in the order its executor served the topics, which can run a few steps ahead on one
-    topic; the log times (simulation time at reception) are the true order. At equal log time ``/clock`` goes
-    first: the messages stamped with a clock value were received after that clock message.
+    topic; the log times (simulation time at reception) and then the middleware receive times are the true
+    order. At equal log time ``/clock`` goes first: the messages stamped with a clock value were received after
+    that clock message.
     """
-    heap: list[tuple[int, int, int, BagMessage]] = []
+    heap: list[tuple[int, int, int, int, BagMessage]] = []
     for i, m in enumerate(messages):
-        heapq.heappush(heap, (m.log_time_ns, 0 if m.topic == "/clock" else 1, i, m))
+        heapq.heappush(heap, (m.log_time_ns, 0 if m.topic == "/clock" else 1, m.receive_time_ns, i, m))
         if len(heap) > window:
-            yield heapq.heappop(heap)[3]
+            yield heapq.heappop(heap)[4]
     while heap:
-        yield heapq.heappop(heap)[3]
+        yield heapq.heappop(heap)[4]
 
 
 class Replayer(Node):
