@@ -53,7 +53,14 @@ def load_limits() -> dict[str, Any]:
 
 
 def _is_number(v: Any) -> bool:
-    return isinstance(v, (int, float)) and not isinstance(v, bool)
+    """A finite-or-not real that converts to float (huge integers that overflow a float are not numbers)."""
+    if not isinstance(v, (int, float)) or isinstance(v, bool):
+        return False
+    try:
+        float(v)
+    except OverflowError:
+        return False
+    return True
 
 
 def validate_value(key: str, value: Any) -> Any:

@@ -108,8 +108,6 @@ def test_flight_logic_survives_10000_bad_commands() -> None:
     assert BUDGET // 20 < calls["accepted"] < calls["n"] - BUDGET // 20   # both verdicts exercised
 
 
-@pytest.mark.xfail(strict=True, raises=OverflowError,
-                   reason="core/params.validate_value calls float() on an int beyond float range (reported to lead)")
 def test_huge_integer_command_is_rejected_not_raised() -> None:
     ok, reason = FlightLogic(PARAMS).apply_command("pitch_bias_deg", 10 ** 400)
     assert not ok and reason
