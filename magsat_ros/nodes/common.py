@@ -240,8 +240,20 @@ class SensorNode(MagsatNode):
         self.hold = np.zeros(4)
         self._env_row = np.zeros(NE)
         self.last_k = -1
+        self._warm_up()
         self._odom: dict[int, Any] = {}
         self._joints: dict[int, Any] = {}
+
+    def _warm_up(self) -> None:
+        """Compile/load the sensor kernel before joining the lockstep (a first call can take seconds)."""
+        from ..core.dynamics import E_R, E_V, NX
+        from ..core.sensors import measure_row
+
+        x = np.zeros(NX)
+        x[3] = 1.0
+        row = self._env_row.copy()
+        row[E_R], row[E_V + 1] = 7.0e6, 7.5e3
+        measure_row(x, row, np.zeros(3), self.sp, 0, np.zeros(4))
 
     def subscribe_truth(self) -> None:
         from nav_msgs.msg import Odometry

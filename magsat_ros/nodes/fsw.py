@@ -49,6 +49,8 @@ class FswNode(MagsatNode):
         self.command_count = 0
         self.last_command_step = -1
         self._in: dict[str, dict[int, Any]] = {"ir": {}, "tach": {}, "gyro": {}}
+        # warm-up before joining the lockstep: environment chunk 0 and the logic kernel (a throwaway instance)
+        FlightLogic(p, batch=1).step(0.0, np.zeros((1, 4)), self.ephemeris(0)[None, :].copy())
         self.pub_j = self.create_publisher(JointState, "/magsat/cmd/joints", COMMAND)
         self.pub_c = self.create_publisher(Vector3Stamped, "/magsat/cmd/coil_dipole", COMMAND)
         self.pub_status = self.create_publisher(DiagnosticArray, STATUS_TOPIC, TELEMETRY)

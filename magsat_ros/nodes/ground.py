@@ -285,12 +285,14 @@ def help_text() -> str:
     return "\n".join(lines) + "\n"
 
 
-def run_script(console: GroundConsole, entries: list[tuple[float, Command]], out: Any = sys.stdout) -> int:
+def run_script(console: GroundConsole, entries: list[tuple[float, Command]], out: Any = sys.stdout,
+               lockstep: bool | None = None) -> int:
     """Timed script: lockstep -> run_until each time, command while paused, then resume; free-running -> wait."""
     if not console.wait_for(lambda: bool(console.plant), 60.0):
         out.write("ground: no plant status within 60 s\n")
         return 1
-    lockstep = console.plant.get("mode") == "lockstep"
+    if lockstep is None:
+        lockstep = console.plant.get("mode") == "lockstep"
     failures = 0
     for t, cmd in entries:
         if lockstep:
@@ -392,7 +394,8 @@ def main(args: Sequence[str] | None = None) -> int:
     console = GroundConsole(ack_timeout_s=ns.timeout)
     try:
         if ns.script:
-            return run_script(console, entries)
+            hint = True if ns.lockstep else (False if ns.free_running else None)
+            return run_script(console, entries, lockstep=hint)
         if one is not None:
             return 0 if execute(console, one) else 1
         return interactive(console)

@@ -105,6 +105,7 @@ class PlantNode(MagsatNode):
         self.t_wait0 = 0.0
         self.t_retry = 0.0
         self.ready = False
+        self.k_first = 0
         self.t_start = time.monotonic()
         self.wall_run0: float | None = None
         self.next_step_wall = 0.0
@@ -228,8 +229,8 @@ class PlantNode(MagsatNode):
         cv.stamp(self.k, self.dt, msg.header.stamp)
         st = DiagnosticStatus(name="plant", hardware_id="magsat", level=DiagnosticStatus.OK,
                               message="paused" if self._paused() else "running")
-        st.values = [KeyValue(key=k, value=(("true" if v else "false") if isinstance(v, bool) else repr(v)))
-                     for k, v in values.items()]
+        st.values = [KeyValue(key=k, value=(("true" if v else "false") if isinstance(v, bool) else
+                                            v if isinstance(v, str) else repr(v))) for k, v in values.items()]
         msg.status = [st]
         self.pub_status.publish(msg)
         self.n_pub += 1
@@ -290,6 +291,7 @@ class PlantNode(MagsatNode):
         if (self.count_subscribers(TOPICS["truth"]) >= 2 and self.count_publishers(TOPICS["cmd_joints"]) >= 1
                 and self.count_publishers(TOPICS["cmd_coil"]) >= 1 and not self._missing_partners()):
             self.ready = True
+            self.k_first = self.k
             self.wall_run0 = now
             self.next_step_wall = now
             self.get_logger().info(f"graph ready ({'lockstep' if self.lockstep else f'{self.rtf:g} x real time'})")
@@ -313,7 +315,9 @@ class PlantNode(MagsatNode):
             return 0.02
         if self.lockstep:
             if self.published_k == self.k:
-                if now - self.t_wait0 > self.timeout_s:
+                # the first step also waits out the partners' start-up (numba loading, tables)
+                limit = self.timeout_s if self.k > self.k_first else max(self.timeout_s, self.graph_wait_s)
+                if now - self.t_wait0 > limit:
                     self._timeout()
                 if now >= self.t_retry:
                     self.t_retry = now + self.retry_s

@@ -63,7 +63,7 @@ from ..core.params import Params, load_params
 
 __all__ = ["Recorder", "TopicCounters", "main", "build_parser", "qos_to_dict", "message_class", "parse_overrides", "parse_expect",
            "start_recorder", "stop_recorder", "expect_specs",
-           "expect_specs_from_bag"]
+           "expect_specs_from_bag", "expect_specs_from_interface"]
 
 STATS_KEY = "magsat_recorder"
 
@@ -507,6 +507,25 @@ def expect_specs_from_bag(bag: str | os.PathLike[str], exclude: Sequence[str] = 
         if "transient_local" in qos and "volatile" not in qos:
             words.append("transient_local")
         out.append(":".join([name, t.type, *words]))
+    return out
+
+
+def expect_specs_from_interface() -> list[str]:
+    """``--expect`` specs of every topic in the graph's interface table (``nodes.interface.TOPIC_TABLE``).
+
+    For the launcher: ``start_recorder(bag, env=env, expect=expect_specs_from_interface())``.
+    """
+    from .interface import TOPIC_TABLE
+
+    out = []
+    for row in TOPIC_TABLE:
+        if row.get("kind") != "topic":
+            continue
+        words = row["qos"].split()
+        spec = [row["topic"], row["type"], "best_effort" if "best_effort" in words else "reliable"]
+        if "transient_local" in words:
+            spec.append("transient_local")
+        out.append(":".join(spec))
     return out
 
 

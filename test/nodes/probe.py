@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import re
 import time
 
 import rclpy
@@ -25,6 +26,7 @@ def main() -> None:
     ap.add_argument("--until-step", type=int, required=True)
     ap.add_argument("--inject", default=None)
     ap.add_argument("--timeout", type=float, default=120.0)
+    ap.add_argument("--only", default=None, help="listen only to topics matching this regular expression")
     ns = ap.parse_args()
     rclpy.init()
     node = rclpy.create_node("probe")
@@ -34,6 +36,7 @@ def main() -> None:
     dens: list[float] = []
     status: dict[str, dict[str, str]] = {}
     acks: list[dict[str, str]] = []
+    history: list[list] = []
     state = {"max_k": -1}
 
     def cb(topic: str):
@@ -45,6 +48,7 @@ def main() -> None:
                 data["odom"][k] = [p.orientation.x, p.orientation.y, p.orientation.z, p.orientation.w,
                                    t.angular.x, t.angular.y, t.angular.z]
                 state["max_k"] = max(state["max_k"], k)
+                state["last"] = time.monotonic()
             elif topic == "/magsat/truth/joints":
                 data["joints"][cv.step_of(m.header.stamp, dt)] = [m.position[1], m.velocity[0]]
             elif topic == "/magsat/truth/external_torque":
@@ -59,6 +63,9 @@ def main() -> None:
             elif topic.endswith("/status"):
                 d = cv.diagnostics_to_dict(m)
                 status[topic] = d
+                if topic == "/magsat/fsw/status":
+                    history.append([int(d.get("step", "-1")), d.get("dump_active") == "true",
+                                    d.get("coil_x_firing") == "true" or d.get("coil_z_firing") == "true"])
                 if topic == "/magsat/fsw/status" and d.get("command_count", "0") != "0":
                     if not acks or acks[-1].get("command_count") != d.get("command_count"):
                         acks.append(d)
@@ -68,6 +75,8 @@ def main() -> None:
     qos_rel = QoSProfile(depth=2000, reliability=ReliabilityPolicy.RELIABLE)
     for row in TOPIC_TABLE:
         if row["kind"] != "topic" or row["topic"].startswith("/magsat/ground/"):
+            continue
+        if ns.only and not re.search(ns.only, row["topic"]):
             continue
         q = qos_rel if row["qos"].startswith("reliable") else qos_be
         node.create_subscription(message_type(row["type"]), row["topic"], cb(row["topic"]), q)
@@ -81,6 +90,8 @@ def main() -> None:
     deadline = time.monotonic() + ns.timeout
     injected = False
     while time.monotonic() < deadline and state["max_k"] < ns.until_step:
+        if "last" in state and time.monotonic() - state["last"] > 5.0:
+            break                                  # the graph has ended (its last sample may be lost)
         rclpy.spin_once(node, timeout_sec=0.05)
         if inject and not injected and state["max_k"] >= inject[2]:
             from std_msgs.msg import Float64
@@ -91,7 +102,7 @@ def main() -> None:
     while time.monotonic() < t_end:
         rclpy.spin_once(node, timeout_sec=0.05)
     out = {"counts": counts, "data": {k: {str(s): v for s, v in d.items()} for k, d in data.items()},
-           "density": dens, "status": status, "acks": acks, "max_k": state["max_k"]}
+           "density": dens, "status": status, "acks": acks, "fsw_history": history, "max_k": state["max_k"]}
     with open(ns.out, "w", encoding="utf-8") as f:
         json.dump(out, f)
     node.destroy_node()

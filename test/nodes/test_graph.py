@@ -121,7 +121,8 @@ def test_ground_script_boom_command_changes_yaw_torque_and_attitude_as_core_pred
     script = tmp_path / "boom.txt"
     script.write_text("# boom extension\nat 300 boom 8.0\n")
     days = 0.009                                        # 777 steps; the boom reaches 8.0 m at t = 630 s
-    rec = run_graph(tmp_path, 12, days, launch_args=("--script", str(script)))
+    rec = run_graph(tmp_path, 12, days, launch_args=("--script", str(script)),
+                    probe_args=("--only", "truth|relative_wind|fsw/status"))
     acks = rec["acks"]
     assert acks and acks[0]["last_verdict.accepted"] == "true" and acks[0]["last_command.name"] == "boom_length_m"
     assert float(acks[0]["last_command_t_s"]) == 300.0
@@ -182,17 +183,21 @@ def test_momentum_dump_triggers_when_wheel_speed_leaves_its_band(tmp_path):
     script = tmp_path / "dump.txt"
     script.write_text("at 100 dump_band 10\nat 100 pitch_bias 10\n")
     days = 0.004                                        # 345 steps
-    rec = run_graph(tmp_path, 13, days, launch_args=("--script", str(script)))
+    rec = run_graph(tmp_path, 13, days, launch_args=("--script", str(script)),
+                    probe_args=("--only", "truth/odom|truth/joints|fsw/status"))
     assert [a["last_verdict.accepted"] for a in rec["acks"][:2]] == ["true", "true"]
-    st = rec["status"]["/magsat/fsw/status"]
     res = simulate(load_params(), days, seeds=[0], commands=[(100.0, "dump_band_rpm", 10.0),
                                                               (100.0, "pitch_bias_deg", 10.0)])
-    assert bool(res.dump_active[0, -1])                 # the core says: dumping at the end
-    assert st["dump_active"] == "true"
-    assert st["coil_x_firing"] == "true" or st["coil_z_firing"] == "true"
+    hist = [h for h in rec["fsw_history"] if 0 <= h[0] <= 345]
+    dumping = [h for h in hist if h[1]]
+    assert dumping, "the fsw never reported dump_active"
+    assert all(h[2] for h in dumping), "a dump without X/Z coil firing"
+    # the graph's dump flag at each reported step is the core's (the fsw reports after computing step k)
+    assert all(bool(res.dump_active[0, k]) == d for k, d, _c in hist), hist
     kj, joints = arrays(rec, "joints")
     dev_rpm = np.abs(joints[:, 1] * 60 / (2 * math.pi) - load_params()["wheel_speed_nominal_rpm"])
-    assert dev_rpm.max() > 10.0
+    first = min(k for k, _d, _c in dumping)
+    assert dev_rpm[kj < first].max() > 10.0            # it left its band before the dump began
 
 
 def test_killing_a_node_makes_the_launcher_exit_nonzero_and_name_it(tmp_path):
