@@ -219,3 +219,67 @@ def test_coil_dipole_limit_gain_error_residual() -> None:
     pv, _ = _pv(coil_gain_error_fraction=0.1, residual_dipole_z_A_m2=0.5)
     m = dy.delivered_dipole_B(np.array([100.0, -5.0, 0.0]), pv)
     np.testing.assert_allclose(m, [20.0 * 1.1, -5.0 * 1.1, 0.5], rtol=1e-14)
+
+
+def test_rigid_body_with_gravity_gradient_matches_basilisk() -> None:
+    """Trusted outside library: Basilisk (spacecraft hub + GravityGradientEffector, point-mass Earth, RK4 1 s)
+    against our plant (two-body orbit table, GG only, wheel momentum exactly zero) from a tumbling start with
+    products of inertia, 3000 s. Both are RK4 at 1 s on different state forms (MRP vs quaternion), so they
+    agree to truncation level; measured 6e-11 rad and 3e-13 rad/s, bounds 1e-6 rad and 1e-9 rad/s. Skipped
+    when Basilisk (the bsk wheel) is not installed."""
+    pytest.importorskip("Basilisk.simulation.spacecraft")
+    from Basilisk.simulation import GravityGradientEffector, gravityEffector, spacecraft
+    from Basilisk.utilities import SimulationBaseClass, macros
+
+    from magsat_ros.sim import Plant
+
+    p = load_params().replace(orbit_j2_enabled=False, aero_enabled=False, magnetic_torque_enabled=False,
+                              inertia_Ixz_kg_m2=2.0, inertia_Ixy_kg_m2=-1.0, initial_roll_deg=10.0,
+                              initial_pitch_deg=20.0, initial_yaw_deg=-15.0)
+    plant = Plant(p, seed=0)
+    plant.x[dy.IW:dy.IW + 3] += [0.004, -0.003, 0.006]          # tumbling start
+    plant.x[dy.IH] = 0.0                                          # no stored wheel momentum: a rigid body
+    x0 = plant.x.copy()
+    row0 = plant.environment()
+    n_steps = 3000
+    for _ in range(n_steps):
+        plant.step(np.zeros(4))
+
+    sim = SimulationBaseClass.SimBaseClass()
+    proc = sim.CreateNewProcess("proc")
+    proc.addTask(sim.CreateNewTask("task", macros.sec2nano(1.0)))
+    sc = spacecraft.Spacecraft()
+    sc.ModelTag = "sc"
+    sc.hub.mHub = p["mass_kg"]
+    sc.hub.IHubPntBc_B = plant.mats[0].tolist()
+    sim.AddModelToTask("task", sc)
+    earth = gravityEffector.GravBodyData()
+    earth.planetName = "earth_planet_data"
+    earth.mu = p["earth_mu_km3_s2"] * 1e9
+    earth.radEquator = p["earth_radius_km"] * 1e3
+    earth.isCentralBody = True
+    sc.gravField.gravBodies = spacecraft.GravBodyVector([earth])
+    gg = GravityGradientEffector.GravityGradientEffector()
+    gg.ModelTag = "gg"
+    gg.addPlanetName(earth.planetName)
+    sc.addDynamicEffector(gg)
+    sim.AddModelToTask("task", gg)
+    sc.hub.r_CN_NInit = [[float(c)] for c in row0["r_N_m"]]
+    sc.hub.v_CN_NInit = [[float(c)] for c in row0["v_N_m_s"]]
+    q = x0[0:4]
+    sc.hub.sigma_BNInit = [[float(c)] for c in q[0:3] / (1.0 + q[3])]     # MRP of the same dcm_BN
+    sc.hub.omega_BN_BInit = [[float(c)] for c in x0[dy.IW:dy.IW + 3]]
+    rec = sc.scStateOutMsg.recorder()
+    sim.AddModelToTask("task", rec)
+    sim.InitializeSimulation()
+    sim.ConfigureStopTime(macros.sec2nano(float(n_steps)))
+    sim.ExecuteSimulation()
+    sigma = np.asarray(rec.sigma_BN)[-1]
+    omega = np.asarray(rec.omega_BN_B)[-1]
+    s2 = sigma @ sigma
+    q_b = np.array([*(2.0 * sigma / (1.0 + s2)), (1.0 - s2) / (1.0 + s2)])   # MRP -> quaternion
+    dq = dcm_from_quat(plant.x[0:4]) @ dcm_from_quat(q_b).T
+    angle = 0.5 * float(np.linalg.norm([dq[1, 2] - dq[2, 1], dq[2, 0] - dq[0, 2], dq[0, 1] - dq[1, 0]]))
+    print(f"ours vs Basilisk after {n_steps} s: attitude {angle:.2e} rad, rate {np.abs(plant.x[4:7] - omega).max():.2e}")
+    assert angle < 1e-6
+    np.testing.assert_allclose(plant.x[dy.IW:dy.IW + 3], omega, atol=1e-9)
