@@ -1,0 +1,128 @@
+"""Bags of real lockstep runs of the graph (plant, ir_scanner, gyro, fsw), recorded by the recorder
+pre-subscribed to the interface table: full deserialization with rosbags and the mcap readers, ROS schema
+names, counts against the nodes' own publish counters and the publishers' sequence numbers, digest identity
+of two runs, and fsw substitution (unchanged: no divergence; a changed pitch-loop gain: divergence)."""
+from __future__ import annotations
+
+import json
+import os
+import re
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from magsat_ros.bag.digest import bag_digest
+from magsat_ros.bag.reader import BagReader
+
+pytest.importorskip("magsat_ros.launcher")
+from magsat_ros.launcher import LaunchOptions, graph_env, launch  # noqa: E402
+from magsat_ros.nodes.interface import TOPIC_TABLE  # noqa: E402
+from magsat_ros.nodes.recorder import expect_specs_from_interface, start_recorder, stop_recorder  # noqa: E402
+
+DAYS = 0.001            # 86 control steps of 1 s
+DOMAIN = 53
+GRAPH_NODES = ("plant", "ir_scanner", "gyro", "fsw")
+IGNORED = {"/rosout", "/parameter_events"}
+CORE_TOPICS = {"/magsat/sensors/ir", "/magsat/sensors/gyro", "/magsat/sensors/wheel_tach", "/magsat/cmd/joints",
+               "/magsat/cmd/coil_dipole", "/magsat/truth/odom"}
+
+
+def _run(bag: Path) -> tuple[object, dict]:
+    env = graph_env(DOMAIN)
+    rec = start_recorder(bag, env=env, expect=expect_specs_from_interface())
+    try:
+        res = launch(LaunchOptions(days=DAYS, domain=DOMAIN, progress=False))
+    finally:
+        stats = stop_recorder(rec)
+    assert res.code == 0, res.message
+    return res, stats
+
+
+@pytest.fixture(scope="module")
+def runs(tmp_path_factory):
+    tmp = tmp_path_factory.mktemp("lockstep")
+    a = _run(tmp / "a")
+    b = _run(tmp / "b")
+    return tmp, a, b
+
+
+def test_lockstep_bag_fully_deserializes_with_rosbags_and_mcap(runs) -> None:
+    from mcap.reader import make_reader
+    from mcap_ros2.decoder import DecoderFactory
+    from rosbags.highlevel import AnyReader
+
+    tmp = runs[0]
+    with AnyReader([tmp / "a"]) as ar:
+        n = sum(1 for conn, _t, raw in ar.messages() if ar.deserialize(raw, conn.msgtype) is not None)
+        assert n == sum(c.msgcount for c in ar.connections) > 0
+    with open(next((tmp / "a").glob("*.mcap")), "rb") as f:
+        m = sum(1 for _ in make_reader(f, decoder_factories=[DecoderFactory()]).iter_decoded_messages())
+    assert m == n
+
+
+def test_schema_names_are_ros_names_and_match_the_interface_table(runs) -> None:
+    r = BagReader(runs[0] / "a")
+    table = {row["topic"]: row["type"] for row in TOPIC_TABLE if row["kind"] == "topic"}
+    for name, t in r.topics.items():
+        assert re.fullmatch(r"[a-z][a-z0-9_]*/msg/[A-Z][A-Za-z0-9]*", t.type), t.type
+        if name in table:
+            assert t.type == table[name]
+    assert CORE_TOPICS <= set(r.topics)
+
+
+@pytest.mark.parametrize("which", ["a", "b"])
+def test_message_counts_match_what_the_nodes_published(runs, which) -> None:
+    """In the bag + missed before the recorder matched (from the publishers' own sequence numbers) = the sum of
+    the graph nodes' publish counters; nothing lost after matching."""
+    tmp, (res_a, st_a), (res_b, st_b) = runs
+    res, stats = (res_a, st_a) if which == "a" else (res_b, st_b)
+    r = BagReader(tmp / which)
+    in_bag = sum(t.count for n, t in r.topics.items() if n not in IGNORED)
+    missed = sum(s["missed_before_subscribe"] for n, s in stats["topics"].items() if n not in IGNORED)
+    published = sum(int(res.stats[node]["pub"]) for node in GRAPH_NODES)
+    assert stats["lost"] == 0
+    assert in_bag + missed == published
+    # the lockstep streams are complete from step 0 (the recorder was subscribed before the graph started)
+    assert all(stats["topics"][t]["missed_before_subscribe"] == 0 for t in CORE_TOPICS)
+
+
+def test_two_lockstep_runs_give_the_same_digest(runs) -> None:
+    """Same seed, same config: every topic complete in both runs has the same payload digest. The status
+    streams are also emitted on wall-clock ticks, so they are left out."""
+    tmp, (_ra, st_a), (_rb, st_b) = runs
+    incomplete = {n for st in (st_a, st_b) for n, s in st["topics"].items()
+                  if s["missed_before_subscribe"] or s["lost"]}
+    exclude = IGNORED | incomplete | {n for n in BagReader(tmp / "a").topics if n.endswith("/status")}
+    da, db = bag_digest(tmp / "a", exclude=exclude), bag_digest(tmp / "b", exclude=exclude)
+    assert CORE_TOPICS <= set(da["topics"])
+    assert da["topics"] == db["topics"] and da["sha256"] == db["sha256"]
+
+
+def _substitute(bag: Path, *params: str) -> dict:
+    env = dict(os.environ, ROS_DOMAIN_ID=str(DOMAIN + 1), ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST")
+    args = [a for p in params for a in ("--param", p)]
+    out = subprocess.run([sys.executable, "-m", "magsat_ros.nodes.replay", str(bag), "--substitute", "fsw", "--json",
+                          *args], env=env, capture_output=True, text=True, timeout=180)
+    assert out.returncode in (0, 1), out.stderr[-800:]
+    report = json.loads(out.stdout[out.stdout.index("{"):])
+    assert out.returncode == (1 if report["diverged"] else 0)
+    return report
+
+
+def test_substituted_fsw_unchanged_reproduces_the_recorded_commands(runs) -> None:
+    r = _substitute(runs[0] / "a")
+    assert set(r["outputs"]) == {"/magsat/cmd/joints", "/magsat/cmd/coil_dipole"}
+    assert {"/magsat/sensors/ir", "/magsat/sensors/gyro", "/magsat/sensors/wheel_tach"} <= set(r["inputs"])
+    assert not r["diverged"] and r["first_divergence"] is None
+    assert all(c["recorded"] == c["live"] > 0 for c in r["counts"].values())
+
+
+def test_substituted_fsw_with_a_changed_gain_diverges_at_the_first_command(runs) -> None:
+    r = _substitute(runs[0] / "a", "pitch_loop_natural_frequency_rad_s=0.03")   # nominal 0.02
+    f = r["first_divergence"]
+    assert r["diverged"] and f["topic"] == "/magsat/cmd/joints" and f["field"] == "effort" and f["t_s"] == 0.0
+    # the pitch loop's wheel torque changes; a PD law with a higher natural frequency commands more torque
+    assert abs(f["live"][0]) > abs(f["recorded"][0])
+    assert r["channels"]["/magsat/cmd/joints/effort"]["max_abs_diff"] > 0
