@@ -283,3 +283,22 @@ def test_rigid_body_with_gravity_gradient_matches_basilisk() -> None:
     print(f"ours vs Basilisk after {n_steps} s: attitude {angle:.2e} rad, rate {np.abs(plant.x[4:7] - omega).max():.2e}")
     assert angle < 1e-6
     np.testing.assert_allclose(plant.x[dy.IW:dy.IW + 3], omega, atol=1e-9)
+
+
+def test_srp_torque_is_offset_cross_force_and_zero_in_eclipse() -> None:
+    """Cannonball SRP: F = -P A (1 + refl) s_hat_B at the cp offset d: T = d x F; nothing in the shadow."""
+    pv, geom = _pv(gravity_gradient_enabled=False, aero_enabled=False, magnetic_torque_enabled=False,
+                   srp_enabled=True, srp_cp_offset_x_m=0.2, srp_cp_offset_y_m=-0.1, srp_cp_offset_z_m=0.3)
+    p = load_params()
+    row = np.zeros(dy.NE)
+    row[0] = 7.0e6
+    row[4] = 7.5e3
+    sun = np.array([0.6, -0.64, 0.48])
+    row[14:17] = sun
+    x = np.zeros(dy.NX)
+    x[0:4] = quat_from_dcm(dcm_312(0.3, -0.2, 0.5))
+    f = -p["solar_pressure_N_m2"] * p["srp_area_m2"] * (1 + p["srp_reflectivity"]) * (dcm_from_quat(x[0:4]) @ sun)
+    expected = np.cross([0.2, -0.1, 0.3], f)
+    np.testing.assert_allclose(dy.external_torque_B(x, row, np.zeros(3), pv, geom), expected, rtol=1e-13)
+    row[17] = 1.0
+    assert np.all(dy.external_torque_B(x, row, np.zeros(3), pv, geom) == 0.0)
