@@ -1,0 +1,82 @@
+"""`ros2 run` layout: colcon builds the package, and every node executable resolves through the ament index.
+
+ros2run resolves `ros2 run PKG EXE` as ``get_package_prefix(PKG) + /lib/PKG/EXE`` (must be an executable file)
+after the install space is sourced (AMENT_PREFIX_PATH, PYTHONPATH). The test does exactly that with
+ament_index_python, runs each executable's --help from the install space (the entry point imports the
+installed package, not the source tree), and runs the resolved ``plant`` for real on its own ROS domain: it
+reads the installed share/magsat_ros/config/magsat.yaml through --params-file, builds the plant and, alone on
+the domain, stops after graph_wait_s naming its missing partners (exit status 3).
+"""
+from __future__ import annotations
+
+import os
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+REPO = Path(__file__).resolve().parents[1]
+NODES = ["plant", "ir_scanner", "gyro", "fsw", "ground", "recorder", "replay"]
+
+
+@pytest.fixture(scope="module")
+def install(tmp_path_factory):
+    colcon = shutil.which("colcon", path=str(Path(sys.executable).parent)) or shutil.which("colcon")
+    if colcon is None:
+        pytest.fail("colcon is not installed (requirements.txt pins colcon-core)")
+    work = tmp_path_factory.mktemp("colcon")
+    env = dict(os.environ, PATH=str(Path(sys.executable).parent) + os.pathsep + os.environ.get("PATH", ""))
+    res = subprocess.run([colcon, "--log-base", str(work / "log"), "build", "--base-paths", str(REPO),
+                          "--build-base", str(work / "build"), "--install-base", str(work / "install")],
+                         cwd=work, env=env, capture_output=True, text=True, timeout=300)
+    assert res.returncode == 0, res.stdout[-3000:] + res.stderr[-3000:]
+    return work / "install"
+
+
+def sourced_env(install: Path) -> dict[str, str]:
+    """What sourcing install/setup.sh gives a ros2-run process (for this one ament_python package)."""
+    prefix = install / "magsat_ros"
+    site = next(prefix.glob("lib/python3*/site-packages"))
+    env = dict(os.environ)
+    env["AMENT_PREFIX_PATH"] = str(prefix)
+    env["PYTHONPATH"] = str(site)
+    env["MAGSAT_CONFIG_DIR"] = str(prefix / "share" / "magsat_ros" / "config")
+    return env
+
+
+def resolve(env: dict[str, str], package: str, exe: str) -> Path:
+    code = ("import os, sys; from ament_index_python.packages import get_package_prefix; "
+            "p = os.path.join(get_package_prefix(sys.argv[1]), 'lib', sys.argv[1], sys.argv[2]); "
+            "assert os.path.isfile(p) and os.access(p, os.X_OK), p; print(p)")
+    out = subprocess.run([sys.executable, "-c", code, package, exe], env=env, capture_output=True, text=True,
+                         timeout=60)
+    assert out.returncode == 0, out.stderr
+    return Path(out.stdout.strip())
+
+
+def test_every_node_resolves_through_the_ament_index_and_runs_from_the_install_space(install):
+    env = sourced_env(install)
+    assert (install / "magsat_ros" / "share" / "ament_index" / "resource_index" / "packages" / "magsat_ros").is_file()
+    for exe in NODES:
+        path = resolve(env, "magsat_ros", exe)
+        assert path.parent == install / "magsat_ros" / "lib" / "magsat_ros"
+        res = subprocess.run([str(path), "--help"], env=env, capture_output=True, text=True, timeout=120)
+        assert res.returncode == 0, (exe, res.stderr[-2000:])
+        assert "usage" in res.stdout.lower()
+    # the installed package is the one that runs, not the source tree
+    where = subprocess.run([sys.executable, "-c", "import magsat_ros; print(magsat_ros.__file__)"], env=env,
+                           capture_output=True, text=True, timeout=60, cwd=install)
+    assert str(install) in where.stdout
+
+
+def test_resolved_plant_reads_the_installed_config_and_names_its_missing_partners(install):
+    env = sourced_env(install)
+    env.update(ROS_DOMAIN_ID="15", ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST")
+    plant = resolve(env, "magsat_ros", "plant")
+    cfg = install / "magsat_ros" / "share" / "magsat_ros" / "config" / "magsat.yaml"
+    res = subprocess.run([str(plant), "--ros-args", "--params-file", str(cfg), "-p", "graph_wait_s:=2.0"], env=env,
+                         capture_output=True, text=True, timeout=120, cwd=install)
+    assert res.returncode == 3, res.stderr[-2000:]
+    assert "missing node(s) ir_scanner, gyro, fsw" in res.stderr
