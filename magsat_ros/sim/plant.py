@@ -197,6 +197,8 @@ class Plant:
         """Integrate one control period with [wheel_torque_Nm, m_x, m_y, m_z (A m^2)(, boom_length_cmd_m)]."""
         self.measure()                              # sensors sample at t_k even if nobody asked
         a = np.asarray(actuator_cmds, dtype=float).ravel()
+        if a.size < 4 or not np.all(np.isfinite(a[:4])):
+            raise ParameterError(f"actuator command: expected finite [wheel_torque_Nm, m_x, m_y, m_z(, boom_m)], got {a!r}")
         act = np.zeros(NA)
         act[:min(NA, a.size)] = a[:NA]
         if a.size < NA or not math.isfinite(act[4]):
