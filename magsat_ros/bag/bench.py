@@ -7,7 +7,7 @@ Method (each trial is three real processes on one ROS domain, localhost discover
    a paced target rate for ``seconds`` and prints how many it sent per topic and the rate it achieved;
 3. stop the recorder with SIGINT and read the bag back with the project's reader: loss = sent - in the bag,
    per topic (an independent count, not the recorder's own counters, which are reported beside it).
-The target rate rises (x1.25) from ``start_rate`` until a trial loses a message or the publisher cannot reach its
+The target rate rises (x1.12) from ``start_rate`` until a trial loses a message or the publisher cannot reach its
 target; the figure is the highest *achieved* publish rate of a trial with zero loss. Bytes per message = size
 of the .mcap file (zstd chunks, index and summary included) / messages in it.
 """
@@ -97,7 +97,7 @@ def bench_bag(args: argparse.Namespace) -> tuple[dict[str, Any], str]:
     seconds = 1.5 if quick else 5.0
     topics = 4
     rate = 10000.0 if quick else 15000.0
-    max_trials = 3 if quick else 8
+    max_trials = 3 if quick else 9
     trials: list[dict[str, Any]] = []
     best: dict[str, Any] | None = None
     load_before = os.getloadavg()[0]
@@ -111,7 +111,7 @@ def bench_bag(args: argparse.Namespace) -> tuple[dict[str, Any], str]:
                     best = tr
             if tr["lost"] > 0 or not reached:
                 break
-            rate *= 1.25
+            rate *= 1.12
     figure = best["achieved_msg_s"] if best else 0.0
     report = {"sustained_msg_s_zero_loss": figure, "target_msg_s": TARGET_MSG_S, "meets_target": figure >= TARGET_MSG_S,
               "bytes_per_message": best["bytes_per_message"] if best else None,
