@@ -172,7 +172,7 @@ def substitute_fsw(bag: str, params: Params, overrides: dict[str, Any], params_f
     executor = SingleThreadedExecutor()
     executor.add_node(node)
     try:
-        iface = _discover(node, node_name, reader, fsw, timeout_s)
+        iface = _discover(node, node_name, reader, fsw, float(params["graph_wait_s"]))
         pubs = {t: node.create_publisher(message_class(reader.topics[t].type), t, qos_from_offered(reader.topics[t]))
                 for t in iface.inputs}
         # compared: the fsw's reliable outputs (actuator commands). Best-effort outputs (status) are sent on wall-clock
@@ -250,29 +250,33 @@ def _check_alive(fsw: subprocess.Popen[str]) -> None:
         raise SubstitutionError(f"the fsw node exited with status {fsw.returncode}: {err[-1] if err else 'no output'}")
 
 
-def _discover(node: Any, name: str, reader: BagReader, fsw: subprocess.Popen[str], timeout_s: float) -> _Interface:
-    """The fsw node's subscriptions and publications that are in the bag (stable for 0.5 s)."""
-    t_end = time.monotonic() + max(timeout_s, 20.0)
+def _discover(node: Any, name: str, reader: BagReader, fsw: subprocess.Popen[str], wait_s: float) -> _Interface:
+    """The fsw node's subscriptions and publications that are in the bag.
+
+    The node appears on the graph before it has created its own endpoints (it builds its tables first), so
+    the interface counts once it has at least one input and one output in the bag and has not changed for 0.5 s;
+    ``wait_s`` (``graph_wait_s``) bounds the wait.
+    """
+    t_end = time.monotonic() + wait_s
     last: tuple[tuple[str, ...], tuple[str, ...]] | None = None
     stable_since = 0.0
+    subs: tuple[str, ...] = ()
+    pubs: tuple[str, ...] = ()
     while time.monotonic() < t_end:
         _check_alive(fsw)
         found = [ns for n, ns in node.get_node_names_and_namespaces() if n == name]
         if found:
             subs = tuple(sorted(t for t, _ in node.get_subscriber_names_and_types_by_node(name, found[0])))
             pubs = tuple(sorted(t for t, _ in node.get_publisher_names_and_types_by_node(name, found[0])))
+            inputs = [t for t in subs if t in reader.topics and t not in IGNORED_TOPICS and t != "/clock"]
+            outputs = [t for t in pubs if t in reader.topics and t not in IGNORED_TOPICS]
             if (subs, pubs) != last:
                 last, stable_since = (subs, pubs), time.monotonic()
-            elif time.monotonic() - stable_since > 0.5 and subs:
-                inputs = [t for t in subs if t in reader.topics and t not in IGNORED_TOPICS]
-                outputs = [t for t in pubs if t in reader.topics and t not in IGNORED_TOPICS]
-                if not inputs or not outputs:
-                    raise SubstitutionError(
-                        f"the bag has none of the fsw node's {'inputs' if not inputs else 'outputs'} "
-                        f"(fsw subscribes {list(subs)}, publishes {list(pubs)}; bag topics {sorted(reader.topics)})")
-                return _Interface(inputs, outputs)
+            elif inputs and outputs and time.monotonic() - stable_since > 0.5:
+                return _Interface([t for t in subs if t in reader.topics and t not in IGNORED_TOPICS], outputs)
         time.sleep(0.1)
-    raise SubstitutionError(f"no node named {name!r} appeared on the graph within {max(timeout_s, 20.0):.0f} s")
+    raise SubstitutionError(f"the bag has no input and output of a node named {name!r} within {wait_s:.0f} s "
+                            f"(it subscribes {list(subs)}, publishes {list(pubs)}; bag topics {sorted(reader.topics)})")
 
 
 def _wait_matched(node: Any, executor: Any, pubs: dict[str, Any], subs: list[Any], timeout_s: float,
