@@ -27,10 +27,18 @@ def measure_lockstep(days: float, record: bool, domain: int) -> dict[str, Any]:
     run_wall = float(ps.get("run_wall_s", 0.0)) or res.run_wall_s
     steps = res.steps
     rec = res.recorder or {}
+    # CPU per cycle of each node process after its start-up (load-independent view of the cost)
+    cpu_ms = {}
+    for name, st in res.stats.items():
+        if st.get("cpu_s_at_first_step") is not None and steps > 0:
+            cpu_ms[name] = 1e3 * (float(st["cpu_s"]) - float(st["cpu_s_at_first_step"])) / steps
+
     return {"record": record, "exit_code": res.code, "message": res.message, "steps": steps,
             "run_wall_s": run_wall, "cycles_per_s": steps / run_wall if run_wall > 0 else 0.0,
             "startup_s": res.wall_s - run_wall, "messages_published": res.messages,
-            "recorder_written": rec.get("written"), "recorder_lost": rec.get("lost")}
+            "recorder_written": rec.get("written"), "recorder_lost": rec.get("lost"),
+            "lockstep_retries": ps.get("lockstep_retries"), "cpu_ms_per_cycle": cpu_ms,
+            "cpu_ms_per_cycle_total": sum(cpu_ms.values())}
 
 
 def bench_ros(args: Any) -> tuple[dict[str, Any], str]:
@@ -44,5 +52,8 @@ def bench_ros(args: Any) -> tuple[dict[str, Any], str]:
               "cpu_count": os.cpu_count(), "load_avg_1min": os.getloadavg()[0]}
     text = (f"lockstep graph: {best['cycles_per_s']:,.0f} cycles/s with the recorder "
             f"({runs[1]['cycles_per_s']:,.0f} without), {best['steps']} steps of {days} d; target 1,000; "
-            f"load average {os.getloadavg()[0]:.1f} on {os.cpu_count()} cores")
+            f"load average {os.getloadavg()[0]:.1f} on {os.cpu_count()} cores; CPU per cycle "
+            + ", ".join(f"{k} {v:.3f} ms" for k, v in runs[1]["cpu_ms_per_cycle"].items())
+            + f" (sum {runs[1]['cpu_ms_per_cycle_total']:.2f} ms of {os.cpu_count()} cores); lockstep re-sends "
+            f"{best['lockstep_retries']} / {runs[1]['lockstep_retries']}")
     return report, text

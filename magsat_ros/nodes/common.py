@@ -95,6 +95,7 @@ class MagsatNode(Node):
         self.n_pub = 0
         self.n_sub = 0
         self.sim_time_s = 0.0
+        self.cpu_at_first: float | None = None        # process CPU time when the lockstep work began
         self._stat_next = time.monotonic() + 1.0
 
     def param(self, key: str) -> Any:
@@ -109,7 +110,8 @@ class MagsatNode(Node):
     def print_stat(self, now: float, force: bool = False, **extra: Any) -> None:
         if force or now >= self._stat_next:
             self._stat_next = now + 1.0
-            rec = {"node": self.get_name(), "t_s": self.sim_time_s, "pub": self.n_pub, "sub": self.n_sub}
+            rec = {"node": self.get_name(), "t_s": self.sim_time_s, "pub": self.n_pub, "sub": self.n_sub,
+                   "cpu_s": time.process_time(), "cpu_s_at_first_step": self.cpu_at_first}
             rec.update(self.stat_fields())
             rec.update(extra)
             sys.stdout.write(STAT_PREFIX + json.dumps(rec) + "\n")
@@ -131,7 +133,7 @@ class MagsatNode(Node):
 class FastLoop:
     """Serve a node's hot subscriptions from a persistent wait set; the rest through an executor."""
 
-    def __init__(self, node: MagsatNode, service_period_s: float = 0.02) -> None:
+    def __init__(self, node: MagsatNode, service_period_s: float = 0.05) -> None:
         self.node = node
         self.service_period_s = service_period_s
         self.executor = SingleThreadedExecutor(context=node.context)
@@ -164,13 +166,15 @@ class FastLoop:
                                 if got is None:
                                     break
                                 node.n_sub += 1
+                                if node.cpu_at_first is None:
+                                    node.cpu_at_first = time.process_time()
                                 s.callback(got[0])
                 elif wait_s > 0.0:
                     self.executor.spin_once(timeout_sec=min(wait_s, 0.02))
                 now = time.monotonic()
                 if now >= next_service or not ready:
                     next_service = now + self.service_period_s
-                    self.service(3 if ready else 6)
+                    self.service(2 if ready else 6)
                 wait_s = node.tick(time.monotonic())
         except ExternalShutdownException:
             pass

@@ -67,7 +67,8 @@ def fill_truth(odom: Odometry, joints: JointState, x: np.ndarray, r_N_m: np.ndar
     tw.linear.x, tw.linear.y, tw.linear.z = float(v_N_m_s[0]), float(v_N_m_s[1]), float(v_N_m_s[2])
     tw.angular.x, tw.angular.y, tw.angular.z = float(x[IW]), float(x[IW + 1]), float(x[IW + 2])
     joints.header.stamp = odom.header.stamp
-    joints.name = [JOINT_WHEEL, JOINT_BOOM]
+    if len(joints.name) != 2:
+        joints.name = [JOINT_WHEEL, JOINT_BOOM]
     joints.position = [0.0, float(x[IL])]
     joints.velocity = [float(wheel_speed_rel_rad_s), 0.0]
     joints.effort = [float(wheel_torque_Nm), 0.0]

@@ -83,6 +83,10 @@ class PlantNode(MagsatNode):
         self.pub_wind = self.create_publisher(Vector3Stamped, TOPICS["wind"], TELEMETRY)
         self.pub_status = self.create_publisher(DiagnosticArray, TOPICS["status"], TELEMETRY)
         self.m_clock, self.m_truth, self.m_joints = Clock(), Odometry(), JointState()
+        self.m_euler, self.m_torque, self.m_field = Vector3Stamped(), WrenchStamped(), MagneticField()
+        self.m_density, self.m_wind = Float64(), Vector3Stamped()
+        self.m_euler.header.frame_id = cv.FRAME_O
+        self.m_torque.header.frame_id = self.m_field.header.frame_id = self.m_wind.header.frame_id = cv.FRAME_B
         # actuator commands (hot path)
         self.cmd_j: dict[int, JointState] = {}
         self.cmd_c: dict[int, Vector3Stamped] = {}
@@ -105,6 +109,7 @@ class PlantNode(MagsatNode):
         self.t_wait0 = 0.0
         self.t_retry = 0.0
         self.ready = False
+        self.n_retry = 0
         self.k_first = 0
         self.t_start = time.monotonic()
         self.wall_run0: float | None = None
@@ -193,26 +198,27 @@ class PlantNode(MagsatNode):
         env = pl.environment()
         st = self.m_truth.header.stamp
         c_bn = dcm_from_quat(np.ascontiguousarray(truth["q_BN"]))
-        e = Vector3Stamped()
-        e.header.stamp, e.header.frame_id = st, cv.FRAME_O
+        e = self.m_euler
+        e.header.stamp = st
         psi, phi, theta = truth["euler_BO_rad"]
         e.vector.x, e.vector.y, e.vector.z = float(phi), float(theta), float(psi)
         self.pub_euler.publish(e)
         m_b = delivered_dipole_B(np.ascontiguousarray(pl.last_act[1:4]), pl.pv)
         tq = external_torque_B(pl.x, np.ascontiguousarray(pl._rows()[0]), m_b, pl.pv, pl.geom)
-        w = WrenchStamped()
-        w.header.stamp, w.header.frame_id = st, cv.FRAME_B
+        w = self.m_torque
+        w.header.stamp = st
         w.wrench.torque.x, w.wrench.torque.y, w.wrench.torque.z = float(tq[0]), float(tq[1]), float(tq[2])
         self.pub_torque.publish(w)
         b_b = c_bn @ env["b_N_T"]
-        f = MagneticField()
-        f.header.stamp, f.header.frame_id = st, cv.FRAME_B
+        f = self.m_field
+        f.header.stamp = st
         f.magnetic_field.x, f.magnetic_field.y, f.magnetic_field.z = float(b_b[0]), float(b_b[1]), float(b_b[2])
         self.pub_field.publish(f)
-        self.pub_density.publish(Float64(data=float(env["density_kg_m3"])))
+        self.m_density.data = float(env["density_kg_m3"])
+        self.pub_density.publish(self.m_density)
         v_b = c_bn @ cv.relative_wind_N(env, self.superrot)
-        wd = Vector3Stamped()
-        wd.header.stamp, wd.header.frame_id = st, cv.FRAME_B
+        wd = self.m_wind
+        wd.header.stamp = st
         wd.vector.x, wd.vector.y, wd.vector.z = float(v_b[0]), float(v_b[1]), float(v_b[2])
         self.pub_wind.publish(wd)
         self.n_pub += 5
@@ -278,7 +284,8 @@ class PlantNode(MagsatNode):
     # ---------------------------------------------------------------- loop
     def stat_fields(self) -> dict[str, Any]:
         wall = (time.monotonic() - self.wall_run0) if self.wall_run0 else 0.0
-        return {"step": self.k, "paused": self._paused(), "done": self.done, "run_wall_s": wall}
+        return {"step": self.k, "paused": self._paused(), "done": self.done, "run_wall_s": wall,
+                "lockstep_retries": self.n_retry}
 
     def finished(self) -> bool:
         return self.done
@@ -291,6 +298,7 @@ class PlantNode(MagsatNode):
         if (self.count_subscribers(TOPICS["truth"]) >= 2 and self.count_publishers(TOPICS["cmd_joints"]) >= 1
                 and self.count_publishers(TOPICS["cmd_coil"]) >= 1 and not self._missing_partners()):
             self.ready = True
+            self.cpu_at_first = time.process_time()
             self.k_first = self.k
             self.wall_run0 = now
             self.next_step_wall = now
@@ -322,6 +330,7 @@ class PlantNode(MagsatNode):
                 if now >= self.t_retry:
                     self.t_retry = now + self.retry_s
                     self._publish_truth()      # re-send the awaited step (best-effort telemetry)
+                    self.n_retry += 1
             return 0.02
         # free running
         period = self.dt / self.rtf
