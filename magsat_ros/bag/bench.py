@@ -9,7 +9,9 @@ Method (each trial is three real processes on one ROS domain, localhost discover
    per topic (an independent count, not the recorder's own counters, which are reported beside it).
 The target rate rises (x1.12) from ``start_rate`` until a trial loses a message or the publisher cannot reach its
 target; the figure is the highest *achieved* publish rate of a trial with zero loss. Bytes per message = size
-of the .mcap file (zstd chunks, index and summary included) / messages in it.
+of the .mcap file (zstd chunks, index and summary included) / messages in it. The recorder's CPU time per
+message (user + system over all its threads, from /proc, during the trial) is reported beside it, with the
+rate one fully available CPU would sustain: on a shared machine the zero-loss figure measures the share.
 """
 from __future__ import annotations
 
@@ -33,6 +35,16 @@ BENCH_DOMAIN_ID = "68"   # bag engineer's range 40-69; tests use 40-67
 TARGET_MSG_S = 20000.0
 DEPTH = 1000   # recorder queue depth in the benchmark: 4 topics x 1000 = at most ~0.15 s of buffering at 25k msg/s,
                # so the figure is a sustained rate, not a burst absorbed by a deep queue
+
+
+def _cpu_s(pid: int) -> float:
+    """CPU seconds (user + system, all threads) a process has used so far (Linux /proc), -1 if unknown."""
+    try:
+        with open(f"/proc/{pid}/stat") as f:
+            fields = f.read().rsplit(")", 1)[1].split()
+        return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
+    except (OSError, IndexError, ValueError):
+        return -1.0
 
 
 def _env() -> dict[str, str]:
@@ -63,6 +75,7 @@ def run_trial(rate_msg_s: float, seconds: float, topics: int, workdir: Path, qos
                 break
         if "recorder ready" not in line:
             raise RuntimeError(f"recorder did not start: {''.join(lines)[-300:]!r}")
+        cpu0 = _cpu_s(rec.pid)
         pub = subprocess.run([sys.executable, "-m", "magsat_ros.bag.bench", "--flood", str(rate_msg_s),
                               str(seconds), str(topics), qos], capture_output=True, text=True, env=env,
                              timeout=seconds + 60)
@@ -70,6 +83,7 @@ def run_trial(rate_msg_s: float, seconds: float, topics: int, workdir: Path, qos
             raise RuntimeError(f"flood publisher failed: {pub.stderr.strip()[-300:]}")
         sent = json.loads([ln for ln in pub.stdout.splitlines() if ln.startswith("{")][-1])
         time.sleep(0.5)  # let the recorder drain its queues
+        cpu1 = _cpu_s(rec.pid)
     finally:
         if rec.poll() is None:
             rec.send_signal(signal.SIGINT)
@@ -89,6 +103,7 @@ def run_trial(rate_msg_s: float, seconds: float, topics: int, workdir: Path, qos
     return {"target_msg_s": rate_msg_s, "achieved_msg_s": sent["rate_msg_s"], "sent": sum(sent["sent"].values()),
             "in_bag": total, "lost": sum(lost.values()), "lost_per_topic": lost,
             "recorder_lost_counter": stats.get("lost"), "bytes_per_message": size / total if total else 0.0,
+            "recorder_cpu_us_per_message": (cpu1 - cpu0) / total * 1e6 if total and cpu0 >= 0 and cpu1 >= 0 else None,
             "payload_bytes_per_message": sent["payload_bytes"]}
 
 
@@ -113,6 +128,8 @@ def bench_bag(args: argparse.Namespace) -> tuple[dict[str, Any], str]:
                 break
             rate *= 1.12
     figure = best["achieved_msg_s"] if best else 0.0
+    cpu = [t["recorder_cpu_us_per_message"] for t in trials if t["recorder_cpu_us_per_message"]]
+    cpu_us = min(cpu) if cpu else None
     report = {"sustained_msg_s_zero_loss": figure, "target_msg_s": TARGET_MSG_S, "meets_target": figure >= TARGET_MSG_S,
               "bytes_per_message": best["bytes_per_message"] if best else None,
               "payload_bytes_per_message": best["payload_bytes_per_message"] if best else None,
@@ -121,12 +138,17 @@ def bench_bag(args: argparse.Namespace) -> tuple[dict[str, Any], str]:
               "limited_by": ("loss" if trials and trials[-1]["lost"] > 0 else "publisher rate"
                              if trials and trials[-1]["achieved_msg_s"] < 0.95 * trials[-1]["target_msg_s"]
                              else "trial count"),
+              "recorder_cpu_us_per_message": cpu_us,
+              "recorder_capacity_msg_s_per_cpu": 1e6 / cpu_us if cpu_us else None,
               "cpus": os.cpu_count(), "load_average_1min_before": load_before,
               "load_average_1min_after": os.getloadavg()[0]}
     lines = [f"recorder sustained {figure:,.0f} msg/s with zero loss (target {TARGET_MSG_S:,.0f}; "
              f"{'met' if report['meets_target'] else 'NOT met'}), "
              f"{report['bytes_per_message'] or 0:.1f} bytes/message on disk, limited by {report['limited_by']}; "
              f"machine load {load_before:.1f} on {os.cpu_count()} CPUs (the recorder shares them with the publisher)"]
+    if cpu_us:
+        lines.append(f"recorder CPU {cpu_us:.1f} us per message (all its threads, middleware included): "
+                     f"{1e6 / cpu_us:,.0f} msg/s per fully available CPU")
     for t in trials:
         lines.append(f"  target {t['target_msg_s']:>8,.0f}  achieved {t['achieved_msg_s']:>8,.0f} msg/s  "
                      f"sent {t['sent']:>7}  in bag {t['in_bag']:>7}  lost {t['lost']}")
