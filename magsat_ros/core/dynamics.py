@@ -258,7 +258,7 @@ def _panel_torque_packed(v_b: np.ndarray, rho: float, length_m: float, g: np.nda
                           cyl_diam, trim_root, trim_axis, g[o], g[o + 1], g[o + 2])
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _gg_part(c: tuple, env: np.ndarray, pv: np.ndarray, mats: np.ndarray, ws: np.ndarray) -> tuple:
     c00, c01, c02, c10, c11, c12, c20, c21, c22 = c
     rx, ry, rz = env[E_R], env[E_R + 1], env[E_R + 2]
@@ -269,7 +269,7 @@ def _gg_part(c: tuple, env: np.ndarray, pv: np.ndarray, mats: np.ndarray, ws: np
     return t[0], t[1], t[2]
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _aero_part(c: tuple, y: np.ndarray, env: np.ndarray, pv: np.ndarray, mats: np.ndarray, geom: tuple,
                ws: np.ndarray) -> tuple:
     c00, c01, c02, c10, c11, c12, c20, c21, c22 = c
@@ -310,7 +310,7 @@ def _aero_part(c: tuple, y: np.ndarray, env: np.ndarray, pv: np.ndarray, mats: n
     return tx, ty, tz
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _mag_part(c: tuple, env: np.ndarray, mb: np.ndarray, ws: np.ndarray) -> tuple:
     c00, c01, c02, c10, c11, c12, c20, c21, c22 = c
     bx, by, bz = env[E_B], env[E_B + 1], env[E_B + 2]
@@ -439,7 +439,7 @@ def _boom_at(l0: float, l_cmd: float, rate: float, tau: float) -> float:
     return l0 + min(s, max(-s, d))
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def rk4_into(x: np.ndarray, env_rows: np.ndarray, act: np.ndarray, pv: np.ndarray, mats: np.ndarray,
              geom: tuple, dt: float, substeps: int, ws: np.ndarray, kb: np.ndarray) -> None:
     """Advance x in place by one control period dt (s): ``substeps`` RK4 steps, quaternion renormalized.

@@ -114,7 +114,7 @@ def _wrap(a: float) -> float:
     return a - 2.0 * math.pi * math.ceil((a - math.pi) / (2.0 * math.pi))
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def fsw_step_member(meas: np.ndarray, ephem: np.ndarray, st: np.ndarray, fp: np.ndarray,
                     act: np.ndarray) -> None:
     """One control step of the logic for one member: updates ``st`` and writes ``act`` (NA,) in place."""

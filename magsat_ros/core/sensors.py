@@ -102,7 +102,7 @@ def quantize(v: float, step: float) -> float:
     return step * math.floor(v / step + 0.5)
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _measure_core(x: np.ndarray, o: tuple, noise: np.ndarray, sp: np.ndarray, k: int, hold: np.ndarray) -> None:
     if k % int(sp[S_IRHOLD]) == 0:
         c00, c01, c02, c10, c11, c12, c20, c21, c22 = _dcm_elems(x)
@@ -131,7 +131,7 @@ def measure(x: np.ndarray, c_on: np.ndarray, noise: np.ndarray, sp: np.ndarray, 
     _measure_core(x, o, noise, sp, k, hold)
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def measure_row(x: np.ndarray, env_row: np.ndarray, noise: np.ndarray, sp: np.ndarray, k: int,
                 hold: np.ndarray) -> None:
     """``measure`` with the orbit frame taken from a packed environment row (the simulator's path)."""

@@ -55,11 +55,18 @@ def _run_segment(envc, j0, j1, k_base, x, pv, mats, geom, sp, noise, n0, hold, f
         ws = np.zeros(NWS)
         kb = np.zeros((NKB, NX))
         xb = x[b]
+        pvb = pv[b]
+        matsb = mats[b]
+        spb = sp[b]
+        holdb = hold[b]
+        fstb = fst[b]
+        fpb = fp[b]
+        noiseb = noise[b]
         for j in range(j0, j1):
             k = k_base + j
-            was_dump = fst[b, F_DUMP]
-            member_step(xb, envc[r2 * j: r2 * j + r2 + 1], pv[b], mats[b], geom, sp[b], noise[b, k - n0], k, hold[b],
-                        fst[b], fp[b], dt, substeps, eph, act, ws, kb)
+            was_dump = fstb[F_DUMP]
+            member_step(xb, envc[r2 * j: r2 * j + r2 + 1], pvb, matsb, geom, spb, noiseb[k - n0], k, holdb,
+                        fstb, fpb, dt, substeps, eph, act, ws, kb)
             if k % rec_every == 0:
                 i = k // rec_every
                 if i < rec_x.shape[1]:

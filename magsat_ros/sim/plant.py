@@ -104,7 +104,7 @@ def initial_state(params: Any, wheel_speed_rpm: float | None = None, env_row: np
     return x
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def ephemeris_from_row(row: np.ndarray, eph: np.ndarray) -> None:
     """On-board ephemeris [arg_latitude, orbit rate |h|/r^2, b_O (T)] from one environment row."""
     rx, ry, rz = row[E_R], row[E_R + 1], row[E_R + 2]
@@ -119,7 +119,7 @@ def ephemeris_from_row(row: np.ndarray, eph: np.ndarray) -> None:
     eph[4] = o20 * bx + o21 * by + o22 * bz
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def member_step(x, rows, pv, mats, geom, sp, noise_row, k, hold, fst, fp, dt, substeps, eph, act, ws, kb):
     """One control step of one member (sense, logic, integrate); x, hold, fst, eph, act updated in place."""
     measure_row(x, rows[0], noise_row, sp, k, hold)
