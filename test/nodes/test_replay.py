@@ -4,8 +4,10 @@ Truths: the original bag (recorded from a deterministic publisher process) and i
 from __future__ import annotations
 
 import os
+import signal
 import subprocess
 import sys
+import time
 from pathlib import Path
 
 import numpy as np
@@ -57,7 +59,27 @@ def bags(tmp_path_factory):
                 "--remap", "/gen/float:=/other", "--start-offset", "10", "--duration", "20")
     finally:
         stop_recorder(rec)
+    rec = start_recorder(tmp / "loop", env=env2, extra_args=["--topics", "^/other$"])
+    try:
+        loop = subprocess.Popen([sys.executable, "-m", "magsat_ros.nodes.replay", str(tmp / "orig"), "--rate", str(RATE),
+                                 "--topics", "/gen/float", "--remap", "/gen/float:=/other", "--duration", "5", "--loop",
+                                 "--wait-subscribers"], env=env2, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE,
+                                text=True)
+        time.sleep(4.0)   # ~0.1 s per pass: many passes
+        loop.send_signal(signal.SIGINT)
+        _out, err = loop.communicate(timeout=30)
+        assert loop.returncode == 0, err[-500:]
+    finally:
+        stop_recorder(rec)
     return tmp
+
+
+def test_loop_repeats_the_window_until_interrupted(bags) -> None:
+    vals = load_bag(bags / "loop")["/other"]["data"]
+    window = 0.25 * np.arange(0, 11)          # 5 s of log time from the start: steps 0..10
+    passes = len(vals) // len(window)
+    assert passes >= 2
+    np.testing.assert_array_equal(vals[: passes * len(window)], np.tile(window, passes))
 
 
 def test_replay_reproduces_every_recorded_topic_byte_for_byte(bags) -> None:
