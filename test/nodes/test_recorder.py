@@ -44,11 +44,13 @@ def runs(tmp_path_factory):
     tmp = tmp_path_factory.mktemp("rec")
     env = _env(44)
     p1 = start_recorder(tmp / "run1", env=env, extra_args=["--expect", "/gen/imu:sensor_msgs/msg/Imu:best_effort"])
+    pw = start_recorder(tmp / "wall", env=env, extra_args=["--clock", "wall", "--topics", "^/gen/float$"])
     try:
         sent1 = _publish(env)
     finally:
         p1.send_signal(signal.SIGTERM)
         stats1 = stop_recorder(p1)
+        stop_recorder(pw)
     p2 = start_recorder(tmp / "run2", env=env, extra_args=["--param", "bag_flush_period_s=0.2"])
     try:
         sent2 = _publish(env)
@@ -118,6 +120,13 @@ def test_log_time_is_simulation_time_from_clock(runs) -> None:
     # receive (wall) time is kept too: increasing, in the Unix epoch
     rt = d["/gen/float"]["receive_time_ns"]
     assert np.all(np.diff(rt) > 0) and abs(rt[0] / 1e9 - time.time()) < 3600
+
+
+def test_clock_wall_logs_the_receive_time(runs) -> None:
+    d = load_bag(runs[0] / "wall")["/gen/float"]
+    assert len(d["data"]) == STEPS
+    np.testing.assert_array_equal(d["log_time_ns"], d["receive_time_ns"])
+    assert abs(d["t_s"][0] - time.time()) < 3600
 
 
 def test_same_sequence_gives_the_same_digest_and_sigkill_loses_nothing_flushed(runs) -> None:
