@@ -36,6 +36,16 @@ def _replay(env, *args: str) -> None:
     assert out.returncode == 0, out.stderr[-800:]
 
 
+def _count_in_metadata(bag: Path, topic: str) -> int:
+    import yaml
+
+    try:
+        meta = yaml.safe_load((bag / "metadata.yaml").read_text())["rosbag2_bagfile_information"]
+    except (OSError, KeyError, TypeError, yaml.YAMLError):
+        return 0
+    return sum(t["message_count"] for t in meta["topics_with_message_count"] if t["topic_metadata"]["name"] == topic)
+
+
 @pytest.fixture(scope="module")
 def bags(tmp_path_factory):
     tmp = tmp_path_factory.mktemp("replay")
@@ -65,7 +75,11 @@ def bags(tmp_path_factory):
                                  "--topics", "/gen/float", "--remap", "/gen/float:=/other", "--duration", "5", "--loop",
                                  "--wait-subscribers"], env=env2, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE,
                                 text=True)
-        time.sleep(4.0)   # ~0.1 s per pass: many passes
+        # ~0.1 s of wall time per pass once started; the recorder's metadata.yaml (rewritten every flush) shows
+        # when at least three passes are in
+        deadline = time.monotonic() + 30.0
+        while time.monotonic() < deadline and _count_in_metadata(tmp / "loop", "/other") < 33:
+            time.sleep(0.2)
         loop.send_signal(signal.SIGINT)
         _out, err = loop.communicate(timeout=30)
         assert loop.returncode == 0, err[-500:]
@@ -78,7 +92,7 @@ def test_loop_repeats_the_window_until_interrupted(bags) -> None:
     vals = load_bag(bags / "loop")["/other"]["data"]
     window = 0.25 * np.arange(0, 11)          # 5 s of log time from the start: steps 0..10
     passes = len(vals) // len(window)
-    assert passes >= 2
+    assert passes >= 3
     np.testing.assert_array_equal(vals[: passes * len(window)], np.tile(window, passes))
 
 
