@@ -134,25 +134,6 @@ def mv3(c: np.ndarray, v: np.ndarray) -> np.ndarray:
 
 
 @njit(cache=True)
-def mtv3(c: np.ndarray, v: np.ndarray) -> np.ndarray:
-    """Transposed 3x3 matrix times 3-vector."""
-    out = np.empty(3)
-    for i in range(3):
-        out[i] = c[0, i] * v[0] + c[1, i] * v[1] + c[2, i] * v[2]
-    return out
-
-
-@njit(cache=True)
-def mmt3(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """a times b-transposed for 3x3 matrices."""
-    out = np.empty((3, 3))
-    for i in range(3):
-        for j in range(3):
-            out[i, j] = a[i, 0] * b[j, 0] + a[i, 1] * b[j, 1] + a[i, 2] * b[j, 2]
-    return out
-
-
-@njit(cache=True)
 def rigid_body_rhs(x: np.ndarray, inertia: np.ndarray, inertia_inv: np.ndarray, torque_ext_B: np.ndarray,
                    h_dot: float) -> np.ndarray:
     """Gyrostat derivative for a given external torque (N m, B) and wheel momentum rate h_dot (N m)."""
