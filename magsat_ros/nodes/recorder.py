@@ -195,7 +195,7 @@ class Recorder(Node):
                          else ReliabilityPolicy.RELIABLE,
                          durability=DurabilityPolicy.TRANSIENT_LOCAL if "transient_local" in flags
                          else DurabilityPolicy.VOLATILE)
-        if name not in self._subs:
+        if name not in self._subs and self._wanted(name):
             self._subscribe(name, type_name, [], qos)
 
     def _register(self, name: str, type_name: str) -> TopicInfo:
@@ -531,20 +531,22 @@ def expect_specs_from_interface() -> list[str]:
 
 def start_recorder(bag: str | os.PathLike[str], *, extra_args: Sequence[str] = (),
                    env: Mapping[str, str] | None = None, ready_timeout_s: float = 20.0,
-                   expect: Sequence[str] = ()) -> subprocess.Popen[str]:
+                   expect: Sequence[str] | None = None) -> subprocess.Popen[str]:
     """Start a recorder process on ``bag`` and return once it has made its first discovery pass.
 
     For ``magsat launch --record BAG``: call it *before* starting the graph's nodes, with the same ``env``
     (ROS_DOMAIN_ID etc.) as the nodes; stop it with :func:`stop_recorder` after the nodes have finished.
-    ``expect``: ``--expect`` specs (see :func:`expect_specs`) of the graph's topics. A lockstep graph runs its
+    ``expect``: ``--expect`` specs (see :func:`expect_specs`) of the graph's topics; None (default) = every topic
+    of the magsat interface table (:func:`expect_specs_from_interface`), ``()`` = none. A lockstep graph runs its
     first steps within milliseconds of its publishers appearing, faster than discovery, so without them the
-    first messages of late-discovered topics are missed (counted as ``missed_before_subscribe``).
+    first messages of late-discovered topics are missed (counted as ``missed_before_subscribe``). Expected
+    topics that never get a publisher leave no trace in the bag.
     Raises BagExistsError if ``bag`` exists and MagsatError if the recorder does not come up in time.
     """
     if Path(bag).exists():
         raise BagExistsError(f"{bag} exists already, not overwriting")
     cmd = [sys.executable, "-m", "magsat_ros.nodes.recorder", str(bag), "--stats-json", *extra_args]
-    for spec in expect:
+    for spec in (expect_specs_from_interface() if expect is None else expect):
         cmd += ["--expect", spec]
     proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
                             env=dict(env) if env is not None else None)

@@ -17,9 +17,8 @@ from magsat_ros.bag.digest import bag_digest
 from magsat_ros.bag.reader import BagReader
 
 pytest.importorskip("magsat_ros.launcher")
-from magsat_ros.launcher import LaunchOptions, graph_env, launch  # noqa: E402
+from magsat_ros.launcher import LaunchOptions, launch  # noqa: E402
 from magsat_ros.nodes.interface import TOPIC_TABLE  # noqa: E402
-from magsat_ros.nodes.recorder import expect_specs_from_interface, start_recorder, stop_recorder  # noqa: E402
 
 DAYS = 0.001            # 86 control steps of 1 s
 DOMAIN = 53
@@ -30,14 +29,12 @@ CORE_TOPICS = {"/magsat/sensors/ir", "/magsat/sensors/gyro", "/magsat/sensors/wh
 
 
 def _run(bag: Path) -> tuple[object, dict]:
-    env = graph_env(DOMAIN)
-    rec = start_recorder(bag, env=env, expect=expect_specs_from_interface())
-    try:
-        res = launch(LaunchOptions(days=DAYS, domain=DOMAIN, progress=False))
-    finally:
-        stats = stop_recorder(rec)
+    """``magsat launch --record BAG`` as the CLI runs it (the launcher starts the recorder through
+    ``start_recorder``, pre-subscribed to the interface table by default)."""
+    res = launch(LaunchOptions(days=DAYS, domain=DOMAIN, record=str(bag), progress=False))
     assert res.code == 0, res.message
-    return res, stats
+    assert res.recorder is not None
+    return res, res.recorder
 
 
 @pytest.fixture(scope="module")

@@ -43,15 +43,15 @@ def runs(tmp_path_factory):
     """Run 1: recorder stopped by SIGTERM. Run 2: the same sequence, recorder SIGKILLed after a flush."""
     tmp = tmp_path_factory.mktemp("rec")
     env = _env(44)
-    p1 = start_recorder(tmp / "run1", env=env, extra_args=["--expect", "/gen/imu:sensor_msgs/msg/Imu:best_effort"])
-    pw = start_recorder(tmp / "wall", env=env, extra_args=["--clock", "wall", "--topics", "^/gen/float$"])
+    p1 = start_recorder(tmp / "run1", env=env, expect=(), extra_args=["--expect", "/gen/imu:sensor_msgs/msg/Imu:best_effort"])
+    pw = start_recorder(tmp / "wall", env=env, expect=(), extra_args=["--clock", "wall", "--topics", "^/gen/float$"])
     try:
         sent1 = _publish(env)
     finally:
         p1.send_signal(signal.SIGTERM)
         stats1 = stop_recorder(p1)
         stop_recorder(pw)
-    p2 = start_recorder(tmp / "run2", env=env, extra_args=["--param", "bag_flush_period_s=0.2"])
+    p2 = start_recorder(tmp / "run2", env=env, expect=(), extra_args=["--param", "bag_flush_period_s=0.2"])
     try:
         sent2 = _publish(env)
         time.sleep(1.0)   # > flush period: everything received is in closed chunks

@@ -50,7 +50,7 @@ def _count_in_metadata(bag: Path, topic: str) -> int:
 def bags(tmp_path_factory):
     tmp = tmp_path_factory.mktemp("replay")
     env = _env(45)
-    rec = start_recorder(tmp / "orig", env=env, extra_args=["--exclude", "^/(rosout|parameter_events)$"])
+    rec = start_recorder(tmp / "orig", env=env, expect=(), extra_args=["--exclude", "^/(rosout|parameter_events)$"])
     try:
         out = subprocess.run([sys.executable, str(GEN), str(STEPS), "--period", "0.005"], env=env,
                              capture_output=True, text=True, timeout=60)
@@ -58,18 +58,18 @@ def bags(tmp_path_factory):
     finally:
         stop_recorder(rec)
     env2 = _env(46)
-    rec = start_recorder(tmp / "replayed", env=env2, extra_args=["--exclude", "^/(rosout|parameter_events)$"])
+    rec = start_recorder(tmp / "replayed", env=env2, expect=(), extra_args=["--exclude", "^/(rosout|parameter_events)$"])
     try:
         _replay(env2, str(tmp / "orig"), "--rate", str(RATE))
     finally:
         stop_recorder(rec)
-    rec = start_recorder(tmp / "window", env=env2, extra_args=["--topics", "^/(clock|other)$"])
+    rec = start_recorder(tmp / "window", env=env2, expect=(), extra_args=["--topics", "^/(clock|other)$"])
     try:
         _replay(env2, str(tmp / "orig"), "--rate", str(RATE), "--topics", "/clock", "/gen/float",
                 "--remap", "/gen/float:=/other", "--start-offset", "10", "--duration", "20")
     finally:
         stop_recorder(rec)
-    rec = start_recorder(tmp / "loop", env=env2, extra_args=["--topics", "^/other$"])
+    rec = start_recorder(tmp / "loop", env=env2, expect=(), extra_args=["--topics", "^/other$"])
     try:
         loop = subprocess.Popen([sys.executable, "-m", "magsat_ros.nodes.replay", str(tmp / "orig"), "--rate", str(RATE),
                                  "--topics", "/gen/float", "--remap", "/gen/float:=/other", "--duration", "5", "--loop",
