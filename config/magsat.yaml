@@ -168,8 +168,10 @@
     paper_Ixz_figures_kg_m2: -1.0           # *assumed*, inside the ref's -2..+2 sweep: any Ixz < -0.79 kg m^2 gives the
                                             # seed's Fig. 6 signs (theta_e > 0 before May 1980, < 0 after)
     # ---------------------------------------------------------------- engine (owner: engine): flight-logic detail
-    rollyaw_min_authority_ratio: 0.5        # *assumed* (best of 0, 0.5, 1, 2 in a 1-day sweep): the Y coil fires for an error only if it moves that error at
-                                            # least this many times faster than the other one (flight_logic.py)
+    rollyaw_min_authority_ratio: 0.0        # *assumed*: the Y coil fires for an error only if it moves that error at
+                                            # least this many times faster than the other one (flight_logic.py);
+                                            # 0 = no gate: best in a 1-day nominal sweep (mean pitch-axis error
+                                            # 9.7 deg vs 12.4 at 0.25 and 16.4 at 0.5; equal without aero)
     # ---------------------------------------------------------------- campaign (owner: campaign): Monte Carlo dispersions
     campaign_probe_duration_s: 600.0        # *assumed*: a run this long must change (bitwise) between the smallest and largest draw of each dispersed key
     campaign_dask_connect_timeout_s: 10.0   # *assumed*: --scheduler gives up connecting after this long
