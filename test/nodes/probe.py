@@ -72,13 +72,12 @@ def main() -> None:
         return f
 
     qos_be = QoSProfile(depth=2000, reliability=ReliabilityPolicy.BEST_EFFORT)
-    qos_rel = QoSProfile(depth=2000, reliability=ReliabilityPolicy.RELIABLE)
     for row in TOPIC_TABLE:
         if row["kind"] != "topic" or row["topic"].startswith("/magsat/ground/"):
             continue
         if ns.only and not re.search(ns.only, row["topic"]):
             continue
-        q = qos_rel if row["qos"].startswith("reliable") else qos_be
+        q = qos_be                                   # best effort matches reliable writers too, never throttles them
         node.create_subscription(message_type(row["type"]), row["topic"], cb(row["topic"]), q)
     inject = None
     if ns.inject:
