@@ -58,7 +58,10 @@ def resolve(env: dict[str, str], package: str, exe: str) -> Path:
 
 def test_every_node_resolves_through_the_ament_index_and_runs_from_the_install_space(install):
     env = sourced_env(install)
-    assert (install / "magsat_ros" / "share" / "ament_index" / "resource_index" / "packages" / "magsat_ros").is_file()
+    share = install / "magsat_ros" / "share"
+    assert (share / "ament_index" / "resource_index" / "packages" / "magsat_ros").is_file()
+    assert (share / "magsat_ros" / "package.xml").is_file()
+    assert (share / "magsat_ros" / "launch" / "magsat.launch.py").is_file()      # for `ros2 launch` users
     for exe in NODES:
         path = resolve(env, "magsat_ros", exe)
         assert path.parent == install / "magsat_ros" / "lib" / "magsat_ros"
