@@ -5,8 +5,9 @@ Definition (so two tools can agree): for each topic, sorted by name, excluding `
 CDR bytes. The bag digest is the SHA-256 of the lines ``name type count topic_hexdigest\\n`` in name order.
 Log and receive times are not hashed (only payloads), and the order across topics does not matter (only the
 order within each topic), so two deterministic runs with the same seed give the same digest even though the
-middleware interleaves topics differently. ``/rosout`` and ``/parameter_events`` are excluded by default:
-they carry wall-clock stamps and node-specific events.
+middleware interleaves topics differently. Excluded by default: ``/rosout`` and ``/parameter_events`` (wall-clock
+stamps, node-specific events) and the graph's status streams ``/magsat/plant/status`` and ``/magsat/fsw/status``
+(also sent on wall-clock seconds).
 
 ``collapse_repeats`` (default on): a message whose payload equals the previous one on the same topic counts
 once. The lockstep graph re-sends the awaited step's messages byte for byte when a step is slow (retries), so
@@ -24,7 +25,10 @@ from .reader import BagReader
 
 __all__ = ["bag_digest", "DEFAULT_DIGEST_EXCLUDE"]
 
-DEFAULT_DIGEST_EXCLUDE: tuple[str, ...] = ("/rosout", "/parameter_events")
+# /rosout, /parameter_events: wall-clock stamps, node-specific events. The magsat graph's status streams
+# (docs/ROS_INTERFACE.md) are also sent on wall-clock seconds, so their number and content vary between
+# otherwise identical lockstep runs.
+DEFAULT_DIGEST_EXCLUDE: tuple[str, ...] = ("/rosout", "/parameter_events", "/magsat/plant/status", "/magsat/fsw/status")
 
 
 def bag_digest(path: str | os.PathLike[str] | BagReader, exclude: Iterable[str] = DEFAULT_DIGEST_EXCLUDE,

@@ -86,13 +86,12 @@ def test_message_counts_match_what_the_nodes_published(runs, which) -> None:
 
 
 def test_two_lockstep_runs_give_the_same_digest(runs) -> None:
-    """Same seed, same config: every topic complete in both runs has the same payload digest. The status
-    streams are also emitted on wall-clock ticks, so they are left out."""
+    """Same seed, same config, both recorded by ``magsat launch --record``: the default ``--digest`` agrees."""
     tmp, (_ra, st_a), (_rb, st_b) = runs
-    incomplete = {n for st in (st_a, st_b) for n, s in st["topics"].items()
-                  if s["missed_before_subscribe"] or s["lost"]}
-    exclude = IGNORED | incomplete | {n for n in BagReader(tmp / "a").topics if n.endswith("/status")}
-    da, db = bag_digest(tmp / "a", exclude=exclude), bag_digest(tmp / "b", exclude=exclude)
+    for st in (st_a, st_b):
+        assert all(s["missed_before_subscribe"] == 0 and s["lost"] == 0 for n, s in st["topics"].items()
+                   if n not in IGNORED), st
+    da, db = bag_digest(tmp / "a"), bag_digest(tmp / "b")
     assert CORE_TOPICS <= set(da["topics"])
     assert da["topics"] == db["topics"] and da["sha256"] == db["sha256"]
 
