@@ -138,7 +138,8 @@ diagnosis:
   max_effects: 2           # at most "effects X and Y"
   ambiguity_lr: 10.8       # chi2(1) at p = 0.001: a smaller likelihood-ratio gap between X and Y is "ambiguous"
   min_library_share: 0.7   # below this share of the structured residual explained, "not explained by the library"
-  pair_collinearity: 0.98  # two selected effects with signatures this collinear: "ambiguous", their split undetermined
+  pair_collinearity: 0.98  # signatures this collinear (canonical correlation) on the data: "ambiguous between X and Y"
+  min_second_share: 0.05   # a second effect must explain >= 5% of the whitened residual left by the refitted first
   prior_margin: 1.0        # fitted values more than one prior width outside the prior are not credible
   refit_max_nfev: 8        # scipy least_squares evaluations in the nonlinear refit (each one batched simulator pass)
   holdout_fraction: 0.4    # default share of the span held out when --train/--holdout are not given

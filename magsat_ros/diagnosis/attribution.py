@@ -37,7 +37,8 @@ class Settings:
     ambiguity_lr: float = 10.8            # chi2(1) at p = 0.001: below it the data do not prefer X over Y
     min_library_share: float = 0.7        # share of the structured residual the chosen effects must explain
     prior_margin: float = 1.0             # a fitted value more than this many prior widths outside is not credible
-    pair_collinearity: float = 0.98       # two selected effects this collinear are "ambiguous", not "X and Y"
+    pair_collinearity: float = 0.98       # signatures this collinear on the data: "ambiguous", not "X" or "X and Y"
+    min_second_share: float = 0.05        # a second effect must explain this share of the residual left by the first
 
     @classmethod
     def from_mapping(cls, m: Mapping[str, Any]) -> "Settings":
@@ -146,8 +147,9 @@ def select_effects(system: ArcSystem, groups: Mapping[str, Sequence[int]], libra
         for r in ranking:
             if r.name in selected:
                 continue
-            att.collinearity[r.name] = canonical_correlation(system, groups[best], groups[r.name])
-            if f_best - r.ss < settings.ambiguity_lr and r.p_holm < settings.alpha:
+            rho = canonical_correlation(system, groups[best], groups[r.name])
+            att.collinearity[r.name] = rho
+            if r.p_holm < settings.alpha and (f_best - r.ss < settings.ambiguity_lr or rho > settings.pair_collinearity):
                 att.ambiguous_with.append(r.name)
     return att
 

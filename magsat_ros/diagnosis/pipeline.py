@@ -437,6 +437,10 @@ def diagnose(flight: FlightData, model: Params, library: Mapping[str, Effect], c
                                   Settings(**{**st.__dict__, "max_effects": 1}), base=[i for n in sel for i in eff_idx[n]])
             extra = [n for n in attF.selected if n not in sel]
             if extra:
+                share2 = next((r.share for r in attF.ranking if r.name == extra[0]), 0.0)
+                if share2 < st.min_second_share:
+                    extra = []     # significant but negligible: what the first effect's refit leaves is noise-like
+            if extra:
                 sel.append(extra[0])
                 theta = _theta_after(d, theta, extra[:1], attF.beta)
                 theta, refit, runs_fit = nonlinear_refit(d, theta, sel, arF)
@@ -475,12 +479,15 @@ def diagnose(flight: FlightData, model: Params, library: Mapping[str, Effect], c
             t_alone, rf, runs_alone = nonlinear_refit(d, t_alone, [n], ar)
             sys_a, _ = _system_at(d, runs_alone, runs0, pids)
             f_a = _subsystem(sys_a, all_eff).fit(eff_idx[n])
-            alternatives[n] = {**_fit_entry(d, n, t_alone, f_a.sigma), "refit": rf}
-            if n == v["effects"][0]:
-                theta = t_alone
-        if v["effects"][0] not in att.selected[:1]:
-            pass
-        att.selected = [v["effects"][0]]
+            alternatives[n] = {**_fit_entry(d, n, t_alone, f_a.sigma), "refit": rf, "_theta": t_alone}
+        # the better hypothesis first: the lower cost after its own nonlinear refit
+        order = sorted(v["effects"], key=lambda n: alternatives[n]["refit"].get("cost_end", math.inf))
+        v["effects"] = order
+        v["verdict"] = f"ambiguous between {order[0]} and {order[1]}"
+        theta = alternatives[order[0]].pop("_theta")
+        alternatives[order[1]].pop("_theta")
+        alternatives = {n: alternatives[n] for n in order}
+        att.selected = [order[0]]
     # ---- how far it shrinks (held-out)
     shrink = holdout_shrinkage(d, theta, arF) if d.holdout else None
     oracle_shrink = None
@@ -513,6 +520,11 @@ def diagnose(flight: FlightData, model: Params, library: Mapping[str, Effect], c
     }
     if keep_traces:
         report["_traces"] = traces(d, theta)
+        if shrink is not None:
+            report["_traces"]["series"] = shrink["_series"]
+    for sh in (shrink, oracle_shrink):
+        if sh is not None:
+            sh.pop("_series", None)
     return report
 
 
@@ -601,7 +613,9 @@ def nonlinear_refit(d: Diagnoser, theta: Theta, selected: Sequence[str],
     mf = [n for n in selected if d.library[n].kind == "model_form"]
     if not keys:
         runs = d.run_all(d.train, theta, mf, "at the fit")
-        return theta, {"method": "linear (model-form amplitude)", "nfev": 0}, runs
+        arcs, _, _, _ = d.make_arcs(d.train, runs, FIT_IDX, [], struct=False)
+        r, _ = _whitened_vector(arcs, ar)
+        return theta, {"method": "linear (model-form amplitude)", "nfev": 0, "cost_end": float(0.5 * r @ r)}, runs
     lo = np.array([_limits(k)[0] for k in keys])
     hi = np.array([_limits(k)[1] for k in keys])
     x0 = np.clip(np.array([theta.values.get(k, 0.0) for k in keys]), lo, hi)
@@ -802,6 +816,9 @@ def holdout_shrinkage(d: Diagnoser, theta: Theta, ar: Sequence[stats.ArModel]) -
     bsb = np.sqrt(wb[idx].sum(axis=1) / np.maximum(n_all[idx].sum(axis=1), 1))
     bsa = np.sqrt(wa[idx].sum(axis=1) / np.maximum(n_all[idx].sum(axis=1), 1))
     bs = np.array([_closed(x, y, 1.0) for x, y in zip(bsb, bsa)])
+    out["_series"] = {"bin_s": d.cfg.bin_s, "channels": list(FIT_CHANNELS),
+                      "before": [[sb[k][c] * d.scale[FIT_IDX[c]] for c in range(C)] for k in range(K)],
+                      "after": [[sa[k][c] * d.scale[FIT_IDX[c]] for c in range(C)] for k in range(K)]}
     out["all"] = {"rms_before_noise_units": rb, "rms_after_noise_units": ra, "gap_closed_share": _closed(rb, ra, 1.0),
                   "gap_closed_ci": stats.percentile_ci(bs, d.cfg.ci_level)}
     return out

@@ -122,31 +122,40 @@ def write_figures(rep: Mapping[str, Any], out_dir: str | Path) -> list[str]:
     tr = rep.get("_traces")
     if tr is not None:
         names = list(tr["channels"])
-        t = tr["t_s"]
-        # 2. residual spectrum (periodogram of the binned residual, gaps filled by zero after demeaning per arc)
-        fig, ax = plt.subplots(figsize=(9, 4.5))
-        dt = float(np.median(np.diff(t)))
-        for name in ("ra_deg", "dec_deg", "pitch_deg"):
-            j = names.index(name)
-            for which, ls in (("nominal", "-"), ("corrected", "--")):
-                r = (tr["flight"][:, j] - tr[which][:, j]) * 3600.0
-                r = np.where(np.isfinite(r), r - np.nanmean(r), 0.0)
-                fr = np.fft.rfftfreq(r.size, dt)
-                p = np.abs(np.fft.rfft(r)) ** 2 * 2 * dt / r.size
-                ax.loglog(fr[1:] * 86400.0, p[1:], ls, lw=0.8, label=f"{name.replace('_deg', '')} {which}")
-        rev_day = 86400.0 / (rep["flight"]["orbit_period_min"] * 60.0)
-        for k, lab in ((1, "1/rev"), (2, "2/rev")):
-            ax.axvline(k * rev_day, color="grey", lw=0.6, ls=":")
-            ax.text(k * rev_day, 0.95, lab, fontsize=8, transform=ax.get_xaxis_transform())
-        ax.set_xlabel("frequency (cycles/day)")
-        ax.set_ylabel("PSD (arcsec^2 day)")
-        ax.set_title("Residual spectrum, held-out arcs: flight - nominal (solid) and flight - corrected (dashed)")
-        ax.legend(fontsize=7, ncol=3)
-        fig.tight_layout()
-        f = out / "residual_spectrum.png"
-        fig.savefig(f, dpi=110)
-        plt.close(fig)
-        files.append(str(f))
+        # 2. residual spectrum: periodogram of each held-out arc's residual (nuisance fitted, gaps as zeros after
+        #    demeaning), averaged over the arcs (Welch with one segment per arc)
+        ser = tr.get("series")
+        if ser is not None:
+            fig, ax = plt.subplots(figsize=(9, 4.5))
+            dt = float(ser["bin_s"])
+            for j, name in enumerate(ser["channels"]):
+                if name == "wheel_rpm":
+                    continue
+                for which, ls in (("before", "-"), ("after", "--")):
+                    segs = [np.asarray(a[j], dtype=float) for a in ser[which]]
+                    n = min(x.size for x in segs)
+                    ps = []
+                    for x in segs:
+                        x = x[:n] * 3600.0
+                        x = np.where(np.isfinite(x), x - np.nanmean(x), 0.0)
+                        ps.append(np.abs(np.fft.rfft(x)) ** 2 * 2 * dt / n)
+                    fr = np.fft.rfftfreq(n, dt) * 86400.0
+                    ax.semilogy(fr[1:], np.mean(ps, axis=0)[1:], ls, lw=0.9,
+                                label=f"{name.replace('_deg', '')} {'nominal' if which == 'before' else 'corrected'}")
+            rev_day = 86400.0 / (rep["flight"]["orbit_period_min"] * 60.0)
+            for k, lab in ((1, "1/rev"), (2, "2/rev")):
+                ax.axvline(k * rev_day, color="grey", lw=0.6, ls=":")
+                ax.text(k * rev_day, 0.95, lab, fontsize=8, transform=ax.get_xaxis_transform())
+            ax.set_xlim(0, 12 * rev_day)
+            ax.set_xlabel("frequency (cycles/day)")
+            ax.set_ylabel("PSD (arcsec^2 s)")
+            ax.set_title("Residual spectrum, held-out arcs: flight - nominal (solid), flight - corrected (dashed)")
+            ax.legend(fontsize=7, ncol=3)
+            fig.tight_layout()
+            f = out / "residual_spectrum.png"
+            fig.savefig(f, dpi=110)
+            plt.close(fig)
+            files.append(str(f))
         # 3. pitch-axis trace on the celestial sphere vs NON
         fig, ax = plt.subplots(figsize=(7, 6))
         ia, idl = names.index("ra_deg"), names.index("dec_deg")

@@ -2,8 +2,7 @@
 
 Cases (``make_cases``): at least 25% nulls; every library effect at several amplitudes (fractions of its prior
 half-width; model-form effects switched fully on); pairs; and effects outside the library, made from physics the
-core has but the library does not name (a product of inertia Iyz, an error of the coefficient model's pitch bias
-term N0_y, an on-board pitch-loop gain different from the model's). Each case: ``flight.generate_flight`` -> bag ->
+core has but the library does not name (products of inertia Iyz and Ixy, a 3% error of the yaw moment of inertia). Each case: ``flight.generate_flight`` -> bag ->
 ``bagio.read_flight_bag`` -> ``diagnose`` blind; the manifest is read only afterwards, for scoring and for the
 oracle (the same held-out arcs simulated with the true effect).
 
@@ -31,11 +30,12 @@ __all__ = ["make_cases", "run_case", "score", "validate", "OUT_OF_LIBRARY", "AMP
 
 #: fractions of an effect's prior half-width (from its nominal) used for single-effect cases
 AMPLITUDES = (0.05, 0.25, 1.0)
-#: out-of-library effects: label -> truth overrides (keys of config/magsat.yaml the library does not fit)
+#: out-of-library effects: label -> truth overrides (keys of config/magsat.yaml the library does not fit): mass-
+#: property errors the library has no switch for (products of inertia other than Ixz, a 3% yaw moment error)
 OUT_OF_LIBRARY: dict[str, dict[str, Any]] = {
     "ool_inertia_Iyz": {"inertia_Iyz_kg_m2": 1.5},
-    "ool_aero_N0_pitch": {"aero_N0_m3": [0.0, 0.02, 0.7593]},
-    "ool_pitch_loop_gain": {"pitch_loop_natural_frequency_rad_s": 0.03},
+    "ool_inertia_Izz": {"inertia_Izz_kg_m2": 309.0},
+    "ool_inertia_Ixy": {"inertia_Ixy_kg_m2": 1.5},
 }
 #: the fixed subset the test suite runs (label, truth overrides, seed)
 SMOKE_CASES: tuple[tuple[str, dict[str, Any], int], ...] = (
@@ -67,7 +67,9 @@ def make_cases(n: int, seed: int, library: Mapping[str, Effect]) -> list[dict[st
     n_single = max(n - n_null - n_ool - n_pair, 0)
     cases: list[dict[str, Any]] = []
     names = list(library)
-    order = [(e, a) for a in AMPLITUDES[::-1] for e in names]      # full amplitude for every effect first
+    # every effect once (amplitudes interleaved so that a short run still spans the SNR range), then again
+    order = [(e, AMPLITUDES[::-1][(i + r) % len(AMPLITUDES)]) for r in range(len(AMPLITUDES))
+             for i, e in enumerate(names)]
     for i in range(n_single):
         e, a = order[i % len(order)]
         cases.append({"label": e, "truth": _single(library[e], a, rng), "effects": [e],
