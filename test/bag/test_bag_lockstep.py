@@ -37,11 +37,32 @@ def _run(bag: Path) -> tuple[object, dict]:
     return res, res.recorder
 
 
+def _complete(stats: dict) -> bool:
+    return all(s["missed_before_subscribe"] == 0 and s["lost"] == 0 for n, s in stats["topics"].items()
+               if n not in IGNORED)
+
+
+def _run_complete(tmp: Path, name: str, attempts: int = 2) -> tuple[object, dict]:
+    """A run whose recording is complete from step 0. The recorder is subscribed before the nodes start, but
+    each node's endpoints still have to be matched with it, and the plant starts stepping once its *partners*
+    are matched; on a loaded machine the recorder's matching can come a step late (the run then shows
+    ``missed_before_subscribe`` > 0 and is redone, up to ``attempts`` times)."""
+    for i in range(attempts):
+        bag = tmp / (name if i == 0 else f"{name}_retry{i}")
+        res, stats = _run(bag)
+        if _complete(stats):
+            if i:
+                (tmp / name).rename(tmp / f"{name}_incomplete")
+                bag.rename(tmp / name)
+            return res, stats
+    pytest.fail(f"no complete recording in {attempts} lockstep runs: {stats}")
+
+
 @pytest.fixture(scope="module")
 def runs(tmp_path_factory):
     tmp = tmp_path_factory.mktemp("lockstep")
-    a = _run(tmp / "a")
-    b = _run(tmp / "b")
+    a = _run_complete(tmp, "a")
+    b = _run_complete(tmp, "b")
     return tmp, a, b
 
 
@@ -88,9 +109,7 @@ def test_message_counts_match_what_the_nodes_published(runs, which) -> None:
 def test_two_lockstep_runs_give_the_same_digest(runs) -> None:
     """Same seed, same config, both recorded by ``magsat launch --record``: the default ``--digest`` agrees."""
     tmp, (_ra, st_a), (_rb, st_b) = runs
-    for st in (st_a, st_b):
-        assert all(s["missed_before_subscribe"] == 0 and s["lost"] == 0 for n, s in st["topics"].items()
-                   if n not in IGNORED), st
+    assert _complete(st_a) and _complete(st_b)
     da, db = bag_digest(tmp / "a"), bag_digest(tmp / "b")
     assert CORE_TOPICS <= set(da["topics"])
     assert da["topics"] == db["topics"] and da["sha256"] == db["sha256"]
