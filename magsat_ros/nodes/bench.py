@@ -15,14 +15,15 @@ from typing import Any
 __all__ = ["bench_ros", "measure_lockstep"]
 
 
-def measure_lockstep(days: float, record: bool, domain: int) -> dict[str, Any]:
+def measure_lockstep(days: float, record: bool, domain: int, ros_params: dict[str, Any] | None = None
+                     ) -> dict[str, Any]:
     from ..launcher import LaunchOptions, launch
 
     with tempfile.TemporaryDirectory(prefix="magsat_bench_ros_") as tmp:
         bag = str(Path(tmp) / "bench_bag") if record else None
         with open(os.devnull, "w") as devnull:
             res = launch(LaunchOptions(days=days, lockstep=True, record=bag, domain=domain, progress=False,
-                                       stream=devnull))
+                                       stream=devnull, ros_params=dict(ros_params or {})))
     ps = res.stats.get("plant", {})
     run_wall = float(ps.get("run_wall_s", 0.0)) or res.run_wall_s
     steps = res.steps
@@ -33,7 +34,7 @@ def measure_lockstep(days: float, record: bool, domain: int) -> dict[str, Any]:
         if st.get("cpu_s_at_first_step") is not None and steps > 0:
             cpu_ms[name] = 1e3 * (float(st["cpu_s"]) - float(st["cpu_s_at_first_step"])) / steps
 
-    return {"record": record, "exit_code": res.code, "message": res.message, "steps": steps,
+    return {"record": record, "ros_params": dict(ros_params or {}), "exit_code": res.code, "message": res.message, "steps": steps,
             "run_wall_s": run_wall, "cycles_per_s": steps / run_wall if run_wall > 0 else 0.0,
             "startup_s": res.wall_s - run_wall, "messages_published": res.messages,
             "recorder_written": rec.get("written"), "recorder_lost": rec.get("lost"),
@@ -42,16 +43,20 @@ def measure_lockstep(days: float, record: bool, domain: int) -> dict[str, Any]:
 
 
 def bench_ros(args: Any) -> tuple[dict[str, Any], str]:
-    days = 0.02 if getattr(args, "quick", False) else 0.1
+    days = 0.02 if getattr(args, "quick", False) else 0.05
     domain = 30 + os.getpid() % 10
-    runs = [measure_lockstep(days, record=True, domain=domain), measure_lockstep(days, record=False, domain=domain)]
+    runs = [measure_lockstep(days, record=True, domain=domain), measure_lockstep(days, record=False, domain=domain),
+            measure_lockstep(days, record=False, domain=domain, ros_params={"telemetry_every_n_steps": 10})]
     best = runs[0]
     report = {"metric": "lockstep control cycles per wall second, full graph (4 node processes + recorder)",
               "cycles_per_s": best["cycles_per_s"], "target_cycles_per_s": 1000.0,
-              "cycles_per_s_without_recorder": runs[1]["cycles_per_s"], "days": days, "runs": runs,
+              "cycles_per_s_without_recorder": runs[1]["cycles_per_s"],
+              "cycles_per_s_without_recorder_telemetry_every_10_steps": runs[2]["cycles_per_s"],
+              "days": days, "runs": runs,
               "cpu_count": os.cpu_count(), "load_avg_1min": os.getloadavg()[0]}
     text = (f"lockstep graph: {best['cycles_per_s']:,.0f} cycles/s with the recorder "
-            f"({runs[1]['cycles_per_s']:,.0f} without), {best['steps']} steps of {days} d; target 1,000; "
+            f"({runs[1]['cycles_per_s']:,.0f} without; {runs[2]['cycles_per_s']:,.0f} without and with plant "
+            f"telemetry every 10th step), {best['steps']} steps of {days} d; target 1,000; "
             f"load average {os.getloadavg()[0]:.1f} on {os.cpu_count()} cores; CPU per cycle "
             + ", ".join(f"{k} {v:.3f} ms" for k, v in runs[1]["cpu_ms_per_cycle"].items())
             + f" (sum {runs[1]['cpu_ms_per_cycle_total']:.2f} ms of {os.cpu_count()} cores); lockstep re-sends "

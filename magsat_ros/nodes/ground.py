@@ -264,6 +264,7 @@ def execute(console: GroundConsole, cmd: Command, out: Any = sys.stdout) -> bool
         out.write(help_text())
         return True
     if cmd.word == "status":
+        console.wait_for(lambda: bool(console.fsw), 3.0)      # the fsw reports at least once per wall second
         with console.cond:
             f = dict(console.fsw)
         out.write("\n".join(f"  {k} = {v}" for k, v in f.items()) + "\n" if f else "  no fsw status yet\n")
@@ -272,7 +273,8 @@ def execute(console: GroundConsole, cmd: Command, out: Any = sys.stdout) -> bool
         ok, msg = console.trigger(cmd.word, cmd.value)
     else:
         ok, msg = console.send(cmd)
-        msg = f"{cmd.word} {cmd.value}: {'accepted' if ok else 'REJECTED'}: {msg}"
+        shown = ("on" if cmd.value else "off") if isinstance(cmd.value, bool) else cmd.value
+        msg = f"{cmd.word} {shown}: {'accepted' if ok else 'REJECTED'}: {msg}"
     out.write(msg + "\n")
     out.flush()
     return ok
