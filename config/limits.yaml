@@ -162,3 +162,35 @@ campaign_member_overrides:
   boom_length_cmd_m: [0.0, 12.0]          # trim boom length command (capped at trim_boom_length_max_m)
   srp_scale: [0.0, 10.0]                  # multiplier on the SRP torque
   wheel_speed_initial_rpm: [0.0, 10000.0] # wheel speed relative to the body at t = 0
+# faults engineer: valid ranges of the fault catalogue's parameters (core/faults.py, docs/FAULTS.md);
+# [min, max] for numbers, a list for choices. `at` and `for` (s) must be >= 0 and within fault_time_max_s.
+fault_parameters:
+  fault_time_max_s: [0.0, 34560000.0]     # 400 days, simulate()'s longest run
+  coil_stuck_on:
+    axis: [x, y, z]
+    dipole_A_m2: [-200.0, 200.0]          # stuck dipole (coil_dipole_max_* upper range)
+  coil_stuck_off:
+    axis: [x, y, z]
+  gyro_bias_step:
+    step_deg_s: [-1.0, 1.0]               # added to gyro_bias_deg_s (its own range)
+  gyro_drift:
+    rate_deg_s_per_s: [-0.001, 0.001]     # bias ramp from the fault start
+  ir_bias:
+    roll_deg: [-5.0, 5.0]                 # added to ir_roll_bias_deg / ir_pitch_bias_deg (their range)
+    pitch_deg: [-5.0, 5.0]
+  dropout:
+    sensor: [ir, gyro, tach]
+  ir_interference:
+    roll_deg: [-30.0, 30.0]               # Sun/Moon in the scanner's field of view: peak of the spike
+    pitch_deg: [-30.0, 30.0]
+    shape: [square, triangle, half_sine]
+  wheel_friction_rise:
+    viscous_Nm_s: [0.0, 0.01]             # added to wheel_friction_viscous_Nm_s / _coulomb_Nm (their range)
+    coulomb_Nm: [0.0, 0.01]
+  wheel_stuck: {}
+  boom_jam: {}
+  command_loss: {}
+  command_delay:
+    delay_s: [0.0, 86400.0]
+  node_restart:
+    node: [plant, fsw, ir_scanner, gyro, ground]

@@ -56,13 +56,15 @@ E_R, E_V, E_RHO, E_LAM, E_WXR, E_B, E_SUN, E_ECL = 0, 3, 6, 7, 8, 11, 14, 17
 # physics vector layout
 PV = dict(I=0, IINV=9, JW=18, TWMAX=19, FVISC=20, FCOUL=21, WMAX=22, MMAX=23, GERR=26, MRES=27,
           BOOMRATE=30, DENS=31, SUPER=32, GG=33, AERO=34, MAG=35, SRP=36, MU=37, N0=38, NL=41, NJ=44,
-          NLLIN=53, ROOT=56, CDA=57, DCOM=58, SRPA=61, SRPREFL=62, SRPCP=63, PSRP=66)
-NPV = 67
+          NLLIN=53, ROOT=56, CDA=57, DCOM=58, SRPA=61, SRPREFL=62, SRPCP=63, PSRP=66, STUCK=67)
+NPV = 68
 P_I, P_IINV, P_JW, P_TWMAX, P_FVISC, P_FCOUL, P_WMAX = 0, 9, 18, 19, 20, 21, 22
 P_MMAX, P_GERR, P_MRES, P_BOOMRATE, P_DENS, P_SUPER = 23, 26, 27, 30, 31, 32
 P_GG, P_AERO, P_MAG, P_SRP, P_MU = 33, 34, 35, 36, 37
 P_N0, P_NL, P_NJ, P_NLLIN, P_ROOT, P_CDA, P_DCOM = 38, 41, 44, 53, 56, 57, 58
 P_SRPA, P_SRPREFL, P_SRPCP, P_PSRP = 61, 62, 63, 66
+# fault injection (core/faults.py): 1 = wheel stuck to the body (mats[1] then holds (I + J_w a a^T)^-1)
+P_STUCK = 67
 
 RPM_PER_RAD_S = 60.0 / (2.0 * math.pi)
 
@@ -374,7 +376,8 @@ def deriv_into(y: np.ndarray, env: np.ndarray, mb: np.ndarray, motor: float, pv:
     tx, ty, tz = torque_into(y, env, mb, pv, mats, geom, ws)
     wx, wy, wz = y[IW], y[IW + 1], y[IW + 2]
     h = y[IH]
-    hdot = _wheel_rate(h, wy, motor, pv)
+    stuck = pv[P_STUCK] > 0.5
+    hdot = 0.0 if stuck else _wheel_rate(h, wy, motor, pv)
     im = mats[0]
     hbx = im[0, 0] * wx + im[0, 1] * wy + im[0, 2] * wz
     hby = im[1, 0] * wx + im[1, 1] * wy + im[1, 2] * wz - h          # + a h, a = -y_B
@@ -386,6 +389,10 @@ def deriv_into(y: np.ndarray, env: np.ndarray, mb: np.ndarray, motor: float, pv:
     out[IW] = ii[0, 0] * rx + ii[0, 1] * ry + ii[0, 2] * rz
     out[IW + 1] = ii[1, 0] * rx + ii[1, 1] * ry + ii[1, 2] * rz
     out[IW + 2] = ii[2, 0] * rx + ii[2, 1] * ry + ii[2, 2] * rz
+    if stuck:
+        # wheel locked to the body (fault wheel_stuck): h = J_w a.w = -J_w w_y, so
+        # (I + J_w a a^T) w' = T - w x (I w + a h) (mats[1] holds that inverse) and h' = -J_w w_y'
+        hdot = -pv[P_JW] * out[IW + 1]
     q0, q1, q2, q3 = y[0], y[1], y[2], y[3]                          # q' = 1/2 q (x) [w, 0]
     out[0] = 0.5 * (q3 * wx + q1 * wz - q2 * wy)
     out[1] = 0.5 * (q3 * wy + q2 * wx - q0 * wz)

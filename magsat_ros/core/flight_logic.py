@@ -65,7 +65,9 @@ F_MODE, F_COILS, F_BIAS, F_BAND, F_BOUND, F_BOOM, F_DUMP, F_FIREX, F_FIREY, F_FI
 F_RSUM, F_RIDX, F_RCOUNT, F_RFILT = 12, 13, 14, 15
 F_RING = 16                 # ring buffer of IR roll samples (nutation-period moving average) starts here
 RING_MAX = 600
-NFS = F_RING + RING_MAX
+# last valid measurement of each sensor (a NaN measurement = invalid, e.g. fault dropout): held in its place
+F_LROLL, F_LPITCH, F_LGYRO, F_LTACH = F_RING + RING_MAX, F_RING + RING_MAX + 1, F_RING + RING_MAX + 2, F_RING + RING_MAX + 3
+NFS = F_RING + RING_MAX + 4
 # constant per-member logic parameters
 P_WN, P_ZETA, P_IYY, P_STOP, P_GAIN, P_EQWIN, P_POLEWIN, P_NOM, P_JW, P_MX, P_MY, P_MZ, P_SINI, P_AUTH, P_NAVG = range(15)
 NFP = 15
@@ -106,6 +108,7 @@ def initial_state_vector(params: Any, boom_cmd_m: float | None = None) -> np.nda
     st[F_BAND] = params["dump_band_rpm"]
     st[F_BOUND] = params["rollyaw_error_bound_deg"] * d2r
     st[F_BOOM] = params["trim_boom_length_initial_m"] if boom_cmd_m is None else boom_cmd_m
+    st[F_LTACH] = params["wheel_speed_nominal_rpm"]
     return st
 
 
@@ -119,18 +122,36 @@ def fsw_step_member(meas: np.ndarray, ephem: np.ndarray, st: np.ndarray, fp: np.
                     act: np.ndarray) -> None:
     """One control step of the logic for one member: updates ``st`` and writes ``act`` (NA,) in place."""
     roll, pitch, gyro, tach = meas[0], meas[1], meas[2], meas[3]
+    # invalid (NaN) measurements: the last valid value is held; no roll average update and no roll-yaw firing
+    # on an IR gap (docs/FAULTS.md, "dropout")
+    ir_ok = roll == roll and pitch == pitch
+    if ir_ok:
+        st[F_LROLL] = roll
+        st[F_LPITCH] = pitch
+    else:
+        roll = st[F_LROLL]
+        pitch = st[F_LPITCH]
+    if gyro == gyro:
+        st[F_LGYRO] = gyro
+    else:
+        gyro = st[F_LGYRO]
+    if tach == tach:
+        st[F_LTACH] = tach
+    else:
+        tach = st[F_LTACH]
     u, w0 = ephem[0], ephem[1]
     mode = int(st[F_MODE])
     # IR roll averaged over one nutation period (the nutation excited by coil switching averages out)
     n_avg = int(fp[P_NAVG])
-    idx = int(st[F_RIDX])
-    if st[F_RCOUNT] >= n_avg:
-        st[F_RSUM] -= st[F_RING + idx]
-    else:
-        st[F_RCOUNT] += 1.0
-    st[F_RING + idx] = roll
-    st[F_RSUM] += roll
-    st[F_RIDX] = float((idx + 1) % n_avg)
+    if ir_ok:
+        idx = int(st[F_RIDX])
+        if st[F_RCOUNT] >= n_avg:
+            st[F_RSUM] -= st[F_RING + idx]
+        else:
+            st[F_RCOUNT] += 1.0
+        st[F_RING + idx] = roll
+        st[F_RSUM] += roll
+        st[F_RIDX] = float((idx + 1) % n_avg)
     roll_avg = st[F_RSUM] / st[F_RCOUNT]
     st[F_RFILT] = roll_avg
     act[:] = 0.0
@@ -185,8 +206,8 @@ def fsw_step_member(meas: np.ndarray, ephem: np.ndarray, st: np.ndarray, fp: np.
         du_pole = min(abs(_wrap(u - 0.5 * math.pi)), abs(_wrap(u + 0.5 * math.pi)))
         err = 0.0
         kind = 0
-        if st[F_RCOUNT] < n_avg:
-            kind = 0               # no full nutation period of roll samples yet
+        if st[F_RCOUNT] < n_avg or not ir_ok:
+            kind = 0               # no full nutation period of roll samples yet, or no valid IR now
         elif du_node < fp[P_EQWIN]:
             err = roll_avg / (fp[P_SINI] * math.cos(u))
             kind = 1

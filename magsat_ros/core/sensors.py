@@ -38,7 +38,11 @@ NM = 4
 NOISE_CHUNK = 16384
 # sensor parameter vector layout
 S_IRSIG, S_ROLLB, S_PITCHB, S_IRQ, S_IRHOLD, S_GSIG, S_GB, S_GHOLD, S_TQ, S_JW = range(10)
-NSP = 10
+# fault injection (core/faults.py; all 0 when no fault is active): gyro bias drift (rad/s per control step)
+# from step S_GK0; IR interference spike of peak (S_SPKR, S_SPKP) rad over S_SPKN steps from step S_SPK0 with
+# shape S_SPKSH (0 square, 1 triangle, 2 half sine); S_DROP dropout bit mask (1 IR, 2 gyro, 4 tach) -> NaN
+S_GDR, S_GK0, S_SPKR, S_SPKP, S_SPK0, S_SPKN, S_SPKSH, S_DROP = range(10, 18)
+NSP = 18
 
 
 def sensor_vector(params: Any) -> np.ndarray:
@@ -103,6 +107,18 @@ def quantize(v: float, step: float) -> float:
 
 
 @njit(cache=True, inline="always")
+def _spike_shape(u: float, shape: float) -> float:
+    """Unit spike profile at phase u in [0, 1) of the interference window: square, triangle, half sine."""
+    if u < 0.0 or u >= 1.0:
+        return 0.0
+    if shape < 0.5:
+        return 1.0
+    if shape < 1.5:
+        return 1.0 - abs(2.0 * u - 1.0)
+    return math.sin(math.pi * u)
+
+
+@njit(cache=True, inline="always")
 def _measure_core(x: np.ndarray, o: tuple, noise: np.ndarray, sp: np.ndarray, k: int, hold: np.ndarray) -> None:
     if k % int(sp[S_IRHOLD]) == 0:
         c00, c01, c02, c10, c11, c12, c20, c21, c22 = _dcm_elems(x)
@@ -112,12 +128,27 @@ def _measure_core(x: np.ndarray, o: tuple, noise: np.ndarray, sp: np.ndarray, k:
         b22 = c20 * o20 + c21 * o21 + c22 * o22
         phi = math.asin(min(1.0, max(-1.0, b12)))
         theta = math.atan2(-b02, b22)
+        if sp[S_SPKN] > 0.0:
+            f = _spike_shape((k - sp[S_SPK0]) / sp[S_SPKN], sp[S_SPKSH])
+            phi = phi + sp[S_SPKR] * f
+            theta = theta + sp[S_SPKP] * f
         hold[M_ROLL] = quantize(phi + sp[S_ROLLB] + sp[S_IRSIG] * noise[0], sp[S_IRQ])
         hold[M_PITCH] = quantize(theta + sp[S_PITCHB] + sp[S_IRSIG] * noise[1], sp[S_IRQ])
     if k % int(sp[S_GHOLD]) == 0:
         hold[M_GYRO] = x[IW + 1] + sp[S_GB] + sp[S_GSIG] * noise[2]
+        if sp[S_GDR] != 0.0:
+            hold[M_GYRO] += sp[S_GDR] * (k - sp[S_GK0])
     omega_rel = x[IH] / sp[S_JW] + x[IW + 1]
     hold[M_TACH] = quantize(omega_rel * RPM_PER_RAD_S, sp[S_TQ])
+    if sp[S_DROP] != 0.0:
+        bits = int(sp[S_DROP])
+        if bits & 1:
+            hold[M_ROLL] = math.nan
+            hold[M_PITCH] = math.nan
+        if bits & 2:
+            hold[M_GYRO] = math.nan
+        if bits & 4:
+            hold[M_TACH] = math.nan
 
 
 @njit(cache=True)

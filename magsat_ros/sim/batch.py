@@ -27,6 +27,7 @@ from numba import njit, prange
 
 from ..core.dynamics import NA, NE, NKB, NWS, NX, mats_from_pv, panel_geometry, physics_vector
 from ..core.errors import ParameterError
+from ..core.faults import FaultSchedule, VectorFaults, filter_commands, parse_faults
 from ..core.flight_logic import F_BIAS, F_DUMP, F_FIREX, F_FIREY, F_FIREZ, FlightLogic
 from ..core.sensors import NM, NoiseStream, sensor_vector
 from .plant import CHUNK_STEPS, SPECIAL_OVERRIDES, EnvironmentChunks, initial_state, member_step
@@ -120,13 +121,17 @@ def member_params_list(params: Any, n: int, member_overrides: Mapping[str, Any] 
 
 def simulate(params: Any, days: float, seeds: Sequence[int] = (0,), member_overrides: Mapping[str, Any] | None = None,
              record_every: int = 1, commands: Iterable[tuple[float, str, Any]] = (),
-             progress: Callable[[float], None] | None = None, batch: int | None = None) -> SimResult:
+             progress: Callable[[float], None] | None = None, batch: int | None = None,
+             faults: FaultSchedule | Sequence[Any] | None = None) -> SimResult:
     """Run the closed loop for ``days`` days at ``control_period_s``; see module docstring.
 
     ``seeds``: one per member (a single seed is broadcast to ``batch`` members or the overrides' length).
     ``commands``: ground commands (t_s, name, value), applied to every member through
     ``FlightLogic.apply_command`` before the first control step with t >= t_s; verdicts are in the result.
     ``record_every``: keep every N-th control step (state at t_k = k dt for k = 0, N, 2N, ...).
+    ``faults``: a ``core.faults.FaultSchedule`` (or a list of entries as in the scenario YAML), applied to
+    every member at the boundary steps (kernel segments split there; docs/FAULTS.md); the fault start/end
+    events are in ``SimResult.meta["fault_events"]``, commands lost in the uplink in the verdicts.
     """
     if not (isinstance(days, (int, float)) and 0.0 < float(days) <= 400.0):
         raise ParameterError(f"days: {days!r} is out of range (0, 400]")
@@ -171,9 +176,15 @@ def simulate(params: Any, days: float, seeds: Sequence[int] = (0,), member_overr
     acc[:, A_RPM_MAX] = -np.inf
     rec_env = np.zeros((n_rec, NE))
 
+    fsched = faults if isinstance(faults, FaultSchedule) else (parse_faults(list(faults)) if faults else None)
+    vf = None
+    lost: list[dict[str, Any]] = []
+    if fsched:
+        commands, lost = filter_commands(commands, fsched, dt)
+        vf = VectorFaults(fsched, pv, sp, mats, dt)
     sched = sorted(((max(0, int(math.ceil(t / dt - 1e-9))), name, value) for t, name, value in commands),
                    key=lambda c: c[0])
-    verdicts: list[dict[str, Any]] = []
+    verdicts: list[dict[str, Any]] = list(lost)
     ci = 0
     n_chunks = (n_steps + CHUNK_STEPS - 1) // CHUNK_STEPS
     r2 = 2 * substeps
@@ -198,6 +209,8 @@ def simulate(params: Any, days: float, seeds: Sequence[int] = (0,), member_overr
             n0 = k_base + jb
             j = jb
             while j < jb_end:
+                if vf is not None and vf.next_step <= k_base + j:
+                    vf.apply(k_base + j, x, pv, sp, mats)
                 while ci < len(sched) and sched[ci][0] <= k_base + j:
                     _, name, value = sched[ci]
                     ok, reason = fl.apply_command(name, value)
@@ -207,6 +220,8 @@ def simulate(params: Any, days: float, seeds: Sequence[int] = (0,), member_overr
                 j_stop = jb_end
                 if ci < len(sched):
                     j_stop = min(jb_end, max(j + 1, sched[ci][0] - k_base))
+                if vf is not None and vf.next_step < math.inf:
+                    j_stop = min(j_stop, max(j + 1, int(vf.next_step) - k_base))
                 t3 = time.perf_counter()
                 _run_segment(envc, j, j_stop, k_base, x, pv, mats, geom, sp, noise, n0, hold, fl.state, fl.fp, dt,
                              substeps, record_every, rec_x, rec_meas, rec_act, rec_flags, acc)
@@ -225,4 +240,7 @@ def simulate(params: Any, days: float, seeds: Sequence[int] = (0,), member_overr
         verdicts=verdicts, final_x=x.copy(), fsw_state=fl.state.copy(), dt=dt, n_steps=n_steps,
         record_every=record_every)
     res.meta["timing"] = timing
+    res.meta["fault_events"] = [] if vf is None else list(vf.log)
+    if lost:
+        res.command_verdicts.sort(key=lambda v: v["t_s"])
     return res

@@ -24,6 +24,7 @@ from ..core.dynamics import (E_B, E_R, E_V, IH, IL, IQ, IW, NA, NE, NKB, NWS, NX
                              delivered_dipole_B, mats_from_pv, orbit_frame_elems, panel_geometry, physics_vector,
                              rk4_into)
 from ..core.errors import ParameterError
+from ..core.faults import Fault, FaultSchedule, VectorFaults, parse_faults
 from ..core.flight_logic import fsw_step_member
 from ..core.frames import dcm_312, dcm_from_quat, dcm_ON, quat_from_dcm
 from ..core.sensors import NM, NOISE_CHUNK, NoiseStream, measure_row, sensor_vector
@@ -132,9 +133,14 @@ class Plant:
     """One member's physics + sensors stepped one control period at a time (see module docstring).
 
     ``overrides``: per-member values as in ``simulate``'s member_overrides (scalars here).
+    ``faults``: a ``core.faults.FaultSchedule`` (or list of entries), honoured exactly as ``simulate`` does
+    (bit-identical); ``add_fault`` adds one at run time; ``fault_events`` lists every start/end so far
+    (``pop_fault_events`` hands out the new ones). Uplink faults (command_loss/delay) concern the caller
+    that delivers ground commands (``core.faults.filter_commands``).
     """
 
-    def __init__(self, params: Any, seed: int = 0, overrides: dict[str, Any] | None = None) -> None:
+    def __init__(self, params: Any, seed: int = 0, overrides: dict[str, Any] | None = None,
+                 faults: FaultSchedule | list | None = None) -> None:
         ov = dict(overrides or {})
         special = {k: ov.pop(k) for k in SPECIAL_OVERRIDES if k in ov}
         self.params = params.replace(**ov) if ov else params
@@ -156,6 +162,45 @@ class Plant:
         self.boom_cmd_m = float(special.get("boom_length_cmd_m", p["trim_boom_length_initial_m"]))
         self.last_act = np.zeros(NA)
         self.last_act[4] = self.boom_cmd_m
+        sched = faults if isinstance(faults, FaultSchedule) else parse_faults(list(faults or []))
+        # 2-D views (batch of one) so the fault layer treats Plant and simulate alike
+        self._pv2, self._sp2 = self.pv.reshape(1, -1), self.sp.reshape(1, -1)
+        self._mats2 = self.mats.reshape((1,) + self.mats.shape)
+        self._faults = VectorFaults(sched, self._pv2, self._sp2, self._mats2, self.dt)
+        self._fault_next = self._faults.next_step
+        self._events_out = 0
+
+    # ---------------------------------------------------------------- faults
+    @property
+    def faults(self) -> FaultSchedule:
+        return self._faults.schedule
+
+    @property
+    def fault_events(self) -> list[dict[str, Any]]:
+        return list(self._faults.log)
+
+    def pop_fault_events(self) -> list[dict[str, Any]]:
+        """Fault start/end events since the previous call."""
+        ev = self._faults.log[self._events_out:]
+        self._events_out = len(self._faults.log)
+        return list(ev)
+
+    def add_fault(self, fault: Fault) -> None:
+        """Schedule a fault at run time (a start in the past starts at the current step)."""
+        if fault.at_s < self.time_s:
+            end = None if fault.for_s is None else max(0.0, fault.at_s + fault.for_s - self.time_s)
+            fault = Fault(fault.name, self.time_s, end, dict(fault.params), fault.label)
+        self._faults.replace_schedule(self._faults.schedule.add(fault), self.k)
+        self._fault_next = self._faults.next_step
+        if self._meas_k == self.k and self._fault_next <= self.k:
+            self._meas_k = -1           # not sampled with the new fault yet: sample again
+
+    def _update_faults(self) -> None:
+        x2 = self.x.reshape(1, -1)
+        self._faults.apply(self.k, x2, self._pv2, self._sp2, self._mats2)
+        if not np.shares_memory(x2, self.x):
+            self.x = x2.reshape(-1)
+        self._fault_next = self._faults.next_step
 
     # ---------------------------------------------------------------- time and rows
     @property
@@ -171,6 +216,8 @@ class Plant:
     # ---------------------------------------------------------------- API
     def measure(self) -> np.ndarray:
         """Sensor outputs at the current time [ir_roll_rad, ir_pitch_rad, gyro_rate_y_rad_s, tach_rpm]."""
+        if self._fault_next <= self.k:
+            self._update_faults()
         if self._meas_k != self.k:
             c, j = divmod(self.k, CHUNK_STEPS)
             noise_row = np.ascontiguousarray(self.noise.chunk(c)[j])
