@@ -14,7 +14,7 @@ MAX_BATCH = 4096
 
 
 def run_sim(days: float, seed: int, config: str | None, batch: int, out: str | None, record_every: int,
-            show_progress: bool = True) -> dict[str, Any]:
+            show_progress: bool = True, faults: str | None = None) -> dict[str, Any]:
     """Run ``batch`` members (seeds seed, seed+1, ...) for ``days``; returns the summary report."""
     if not 0.0 < days <= 400.0:
         raise MagsatError(f"--days: {days!r} is out of range (0, 400]")
@@ -30,6 +30,11 @@ def run_sim(days: float, seed: int, config: str | None, batch: int, out: str | N
     from ..sim import simulate
 
     params = load_params(config)
+    schedule = None
+    if faults is not None:
+        from ..core.faults import load_faults
+
+        schedule = load_faults(faults)
     seeds = [seed + i for i in range(batch)]
     if show_progress:
         from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn, TimeRemainingColumn
@@ -37,13 +42,17 @@ def run_sim(days: float, seed: int, config: str | None, batch: int, out: str | N
         with Progress(TextColumn("magsat sim"), BarColumn(), TextColumn("{task.percentage:>5.1f}%"),
                       TimeElapsedColumn(), TimeRemainingColumn(), transient=True) as bar:
             task = bar.add_task("sim", total=1.0)
-            res = simulate(params, days, seeds=seeds, record_every=record_every,
+            res = simulate(params, days, seeds=seeds, record_every=record_every, faults=schedule,
                            progress=lambda f: bar.update(task, completed=f))
     else:
-        res = simulate(params, days, seeds=seeds, record_every=record_every)
+        res = simulate(params, days, seeds=seeds, record_every=record_every, faults=schedule)
     report = res.summary()
     report["config"] = params.source
     report["timing"] = res.meta.get("timing", {})
+    if schedule is not None:
+        report["faults"] = faults
+        report["fault_events"] = [{k: e[k] for k in ("t_s", "fault", "phase", "spec")}
+                                  for e in res.meta.get("fault_events", [])]
     if out is not None:
         report["out"] = str(res.save_npz(Path(out)))
     return report
@@ -67,6 +76,9 @@ def summary_text(rep: dict[str, Any]) -> str:
         if len(rep["members"]) > 8 and m is rep["members"][7]:
             lines.append(f"  ... {len(rep['members']) - 8} more members in --json")
             break
+    if "fault_events" in rep:
+        lines.append(f"  fault events ({rep['faults']}): {len(rep['fault_events'])}")
+        lines += [f"    t = {e['t_s']:9.1f} s  {e['phase']:5s}  {e['spec']}" for e in rep["fault_events"][:20]]
     if "out" in rep:
         lines.append(f"  arrays written to {rep['out']}")
     return "\n".join(lines)
@@ -74,7 +86,7 @@ def summary_text(rep: dict[str, Any]) -> str:
 
 def _cmd(args: argparse.Namespace) -> int:
     rep = run_sim(args.days, args.seed, args.config, args.batch, args.out, args.record_every,
-                  show_progress=not args.json)
+                  show_progress=not args.json, faults=args.faults)
     emit(rep, args.json, summary_text(rep))
     return 0
 
@@ -88,5 +100,7 @@ def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
     p.add_argument("--batch", type=int, default=1, help="members, seeds seed .. seed+N-1 (default 1)")
     p.add_argument("--record-every", type=int, default=10, help="keep every N-th control step (default 10)")
     p.add_argument("--out", default=None, help="write the arrays to FILE.npz")
+    p.add_argument("--faults", default=None, metavar="FILE",
+                   help="fault scenario YAML (docs/FAULTS.md), applied to every member")
     p.add_argument("--json", action="store_true", help="print the summary as JSON")
     p.set_defaults(func=_cmd)

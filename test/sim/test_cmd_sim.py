@@ -35,3 +35,26 @@ def test_sim_bad_arguments_one_line_exit_2() -> None:
         assert r.returncode == 2
         lines = r.stderr.strip().splitlines()
         assert len(lines) == 1 and key in lines[0], r.stderr
+
+
+def test_sim_faults_option(tmp_path, capsys) -> None:
+    """--faults FILE: the same arrays as simulate(faults=...); a bad entry: one line naming it, exit 2."""
+    good = tmp_path / "f.yaml"
+    good.write_text("faults:\n  - {at: 100.0, for: 50.0, fault: boom_jam}\n"
+                    "  - {at: 120.0, fault: coil_stuck_off, axis: x}\n")
+    out = tmp_path / "run.npz"
+    assert main(["sim", "--days", "0.003", "--seed", "1", "--record-every", "1", "--faults", str(good),
+                 "--out", str(out), "--json"]) == 0
+    rep = json.loads(capsys.readouterr().out)
+    assert [(e["t_s"], e["fault"], e["phase"]) for e in rep["fault_events"]] == [
+        (100.0, "boom_jam", "start"), (120.0, "coil_stuck_off", "start"), (150.0, "boom_jam", "end")]
+    from magsat_ros.core.faults import load_faults
+    direct = simulate(load_params(), 0.003, seeds=[1], record_every=1, faults=load_faults(good))
+    with np.load(out) as z:
+        assert np.array_equal(z["q_BN"], direct.q_BN)
+    bad = tmp_path / "bad.yaml"
+    bad.write_text("faults:\n  - {at: 10.0, for: -3.0, fault: wheel_stuck}\n")
+    r = subprocess.run([sys.executable, "-m", "magsat_ros.cli.main", "sim", "--faults", str(bad)],
+                       capture_output=True, text=True, timeout=300)
+    lines = r.stderr.strip().splitlines()
+    assert r.returncode == 2 and len(lines) == 1 and "entry 1 (wheel_stuck): negative duration" in lines[0], r.stderr

@@ -59,3 +59,40 @@ def test_batch_member_equals_single_run() -> None:
         assert np.array_equal(batch.meas[i], one.meas[0], equal_nan=True)
         assert np.array_equal(batch.final_x[i], one.final_x[0])
     assert not np.array_equal(batch.meas[0], batch.meas[1], equal_nan=True)
+
+
+def test_plant_loop_with_faults_is_bit_identical_to_simulate() -> None:
+    """The same fault schedule (every kind that acts on the vectors or the state) in Plant and simulate."""
+    p = load_params()
+    n = 1500
+    faults = [{"at": 50.0, "for": 200.0, "fault": "gyro_drift", "rate_deg_s_per_s": 1e-5},
+              {"at": 100.0, "for": 100.0, "fault": "coil_stuck_on", "axis": "y", "dipole_A_m2": 30.0},
+              {"at": 150.0, "for": 60.0, "fault": "ir_interference", "pitch_deg": 2.0, "shape": "triangle"},
+              {"at": 300.0, "for": 40.0, "fault": "dropout", "sensor": "ir"},
+              {"at": 320.0, "for": 30.0, "fault": "dropout", "sensor": "tach"},
+              {"at": 400.0, "for": 300.0, "fault": "wheel_friction_rise", "viscous_Nm_s": 0.002},
+              {"at": 500.0, "for": 200.0, "fault": "boom_jam"},
+              {"at": 800.0, "for": 300.0, "fault": "wheel_stuck"},
+              {"at": 1200.0, "fault": "ir_bias", "pitch_deg": 0.5},
+              {"at": 1300.0, "for": 50.0, "fault": "gyro_bias_step", "step_deg_s": 0.01}]
+    commands = [(450.0, "boom_length_m", 4.9)]
+    res = simulate(p, n / 86400.0, seeds=[4], commands=commands, faults=faults)
+    plant = Plant(p, seed=4, faults=faults)
+    fl = FlightLogic(p)
+    sched = list(commands)
+    q = np.empty((n + 1, 4))
+    meas = np.empty((n, 4))
+    for k in range(n):
+        q[k] = plant.x[0:4]
+        while sched and sched[0][0] <= plant.time_s:
+            _, name, value = sched.pop(0)
+            fl.apply_command(name, value)
+        meas[k] = plant.measure()
+        plant.step(fl.step(plant.time_s, meas[k][None], plant.ephemeris()[None])[0])
+    q[n] = plant.x[0:4]
+    assert np.array_equal(res.q_BN[0], q)
+    assert np.array_equal(res.meas[0, :n], meas, equal_nan=True)
+    assert np.isnan(meas[300:340, 1]).all() and np.isnan(meas[320:350, 3]).all()
+    assert np.array_equal(res.final_x[0], plant.x)
+    assert res.meta["fault_events"] == plant.fault_events
+    assert len(plant.fault_events) == 2 * len(faults) - 1
