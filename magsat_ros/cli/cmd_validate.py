@@ -17,6 +17,8 @@ def format_validation(rep: dict) -> str:
     lines = [f"magsat validate-diagnosis: {rep['cases']} blind cases of {rep['days_per_case']} d, seed {rep['seed']} "
              f"({rep['counts']}), {rep['wall_s']:.0f} s"]
     lines.append(f"  top-1 accuracy at SNR >= 2: {_pct(rep['top1_at_snr_ge_2'])} (target >= 90%)")
+    lines.append(f"  truth named or in an 'ambiguous between' pair at SNR >= 2: "
+                 f"{_pct(rep.get('named_or_ambiguous_at_snr_ge_2', float('nan')))}")
     lines.append(f"  false-positive rate on nulls: {_pct(rep['false_positive_rate'])} (target <= 5%)")
     lines.append(f"  out-of-library flagged 'not explained': {_pct(rep['out_of_library_flagged'])} (target >= 80%)")
     lines.append(f"  held-out shrinkage / oracle's (median): {_pct(rep['shrinkage_over_oracle_median'])} "

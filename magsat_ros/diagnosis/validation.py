@@ -163,6 +163,13 @@ def score(results: Sequence[Mapping[str, Any]], library: Mapping[str, Effect],
         by_snr.append({"snr_range": [lo, hi], "cases": len(sel), "top1_correct": ok,
                        "top1_accuracy": ok / len(sel) if sel else float("nan")})
     hi_snr = [r for r in singles if math.isfinite(r["snr"]) and r["snr"] >= 2.0]
+
+    def named(r: Mapping[str, Any]) -> bool:
+        """The truth is the verdict's effect, or one of the two of an "ambiguous between X and Y" verdict."""
+        v = str(r["verdict"])
+        if v.startswith("ambiguous between "):
+            return r["label"] in v[len("ambiguous between "):].split(" and ")
+        return r["predicted"] == r["label"]
     nulls = [r for r in results if r["kind"] == "null"]
     ool = [r for r in results if r["kind"] == "out_of_library"]
     pairs = [r for r in results if r["kind"] == "pair"]
@@ -176,6 +183,8 @@ def score(results: Sequence[Mapping[str, Any]], library: Mapping[str, Effect],
         "confusion": {"labels": labels, "matrix": conf},
         "top1_by_snr": by_snr,
         "top1_at_snr_ge_2": (sum(1 for r in hi_snr if r["predicted"] == r["label"]) / len(hi_snr)) if hi_snr else
+        float("nan"),
+        "named_or_ambiguous_at_snr_ge_2": (sum(1 for r in hi_snr if named(r)) / len(hi_snr)) if hi_snr else
         float("nan"),
         "false_positive_rate": (sum(1 for r in nulls if r["predicted"] != "none") / len(nulls)) if nulls else
         float("nan"),
