@@ -53,6 +53,7 @@ class LaunchOptions:
     config: str | None = None
     domain: int | None = None
     script: str | None = None
+    faults: str | None = None               # fault scenario YAML (docs/FAULTS.md): -p faults_file:= every node
     ros_params: dict[str, Any] = field(default_factory=dict)   # extra -p key:=value for every node
     progress: bool = True
     stop_timeout_s: float = 10.0
@@ -149,6 +150,10 @@ def launch(opt: LaunchOptions) -> LaunchResult:
     out = opt.stream or sys.stderr
     config = str(Path(opt.config).resolve()) if opt.config else str(default_config_path())
     params = load_params(config)                 # a bad config fails here, in one line, before any process
+    if opt.faults:
+        from .core.faults import load_faults
+
+        load_faults(opt.faults)                      # a bad fault scenario too
     if not 0.0 < float(opt.days) <= 400.0:
         raise MagsatError(f"--days: {opt.days!r} is out of range (0, 400]")
     if not opt.lockstep and not 0.0 < float(opt.rate) <= 1.0e6:
@@ -186,6 +191,8 @@ def launch(opt: LaunchOptions) -> LaunchResult:
 
             recorder = rec_mod.start_recorder(opt.record, env=env, extra_args=["--params", config])
         common = dict(opt.ros_params)
+        if opt.faults:
+            common["faults_file"] = str(Path(opt.faults).resolve())
         for name in NODE_ORDER:
             p = dict(common)
             if name == "plant":

@@ -12,7 +12,8 @@ def run(args: argparse.Namespace) -> int:
     from ..launcher import LaunchOptions, launch
 
     opt = LaunchOptions(days=args.days, lockstep=args.rate is None, rate=args.rate or 1.0, record=args.record,
-                        config=args.config, domain=args.domain, script=args.script, progress=not args.json)
+                        config=args.config, domain=args.domain, script=args.script, progress=not args.json,
+                        faults=args.faults)
     res = launch(opt)
     if args.json:
         emit(res.as_dict(), True)
@@ -33,6 +34,8 @@ def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
     p.add_argument("--config", default=None, metavar="FILE", help="parameter file (default config/magsat.yaml)")
     p.add_argument("--script", default=None, metavar="FILE",
                    help="ground command script ('at <sim time s> <command>' lines) run by the ground console")
+    p.add_argument("--faults", default=None, metavar="FILE",
+                   help="fault scenario YAML (docs/FAULTS.md); starts/ends published on /magsat/events")
     p.add_argument("--domain", type=int, default=None, help="ROS_DOMAIN_ID (default $ROS_DOMAIN_ID or 100 + pid %% 100)")
     p.add_argument("--json", action="store_true", help="print the run's summary as JSON")
     p.set_defaults(func=run)

@@ -48,6 +48,8 @@ DROPOUT_BITS = {"ir": 1, "gyro": 2, "tach": 4}
 SHAPES = ("square", "triangle", "half_sine")
 # faults that may not overlap another of the same name (one kernel slot each)
 EXCLUSIVE = ("gyro_drift", "ir_interference", "wheel_stuck")
+SENSOR_FAULTS = ("gyro_bias_step", "gyro_drift", "ir_bias", "ir_interference", "dropout")
+PLANT_FAULTS = ("coil_stuck_on", "coil_stuck_off", "wheel_friction_rise", "wheel_stuck", "boom_jam")
 # faults that need a duration
 NEED_FOR = ("ir_interference",)
 
@@ -267,11 +269,14 @@ class VectorFaults:
     copies of their nominal values; ``x (B, NX)`` gets the wheel-lock impulse at a ``wheel_stuck`` start.
     """
 
-    def __init__(self, schedule: FaultSchedule, pv: np.ndarray, sp: np.ndarray, mats: np.ndarray, dt: float,
-                 start_step: int = 0) -> None:
+    def __init__(self, schedule: FaultSchedule, pv: np.ndarray | None, sp: np.ndarray | None,
+                 mats: np.ndarray | None, dt: float, start_step: int = 0) -> None:
         self.schedule = schedule
         self.dt = float(dt)
-        self.pv0, self.sp0, self.mats0 = pv.copy(), sp.copy(), mats.copy()
+        # None: that part is not handled here (the ROS sensor nodes hold only sp, the plant only pv/mats)
+        self.pv0 = None if pv is None else pv.copy()
+        self.sp0 = None if sp is None else sp.copy()
+        self.mats0 = None if mats is None else mats.copy()
         self.events = schedule.events(self.dt)
         self.i = 0
         while self.i < len(self.events) and self.events[self.i][0] < start_step:
@@ -310,13 +315,18 @@ class VectorFaults:
         if not happened:
             return happened
         d2r = math.pi / 180.0
-        was_stuck = pv[:, P_STUCK].copy()
-        pv[:] = self.pv0
-        sp[:] = self.sp0
-        mats[:] = self.mats0
+        has_pv, has_sp = self.pv0 is not None, self.sp0 is not None
+        if has_pv:
+            was_stuck = pv[:, P_STUCK].copy()
+            pv[:] = self.pv0
+            mats[:] = self.mats0
+        if has_sp:
+            sp[:] = self.sp0
         for f in self.schedule.active(k, self.dt):
             p = f.params
             k0 = f.start_step(self.dt)
+            if f.name in SENSOR_FAULTS and not has_sp or f.name in PLANT_FAULTS and not has_pv:
+                continue
             if f.name in ("coil_stuck_on", "coil_stuck_off"):
                 a = AXES.index(p["axis"])
                 pv[:, P_MMAX + a] = 0.0

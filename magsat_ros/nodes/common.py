@@ -230,13 +230,21 @@ class SensorNode(MagsatNode):
     needs_joints = True
 
     def __init__(self, name: str) -> None:
-        super().__init__(name)
+        super().__init__(name, {"faults_file": ""})
         from ..core.sensors import NoiseStream, sensor_vector
         from ..sim.plant import CHUNK_STEPS
 
         self.dt = float(self.params["control_period_s"])
         self.jw = float(self.params["wheel_inertia_kg_m2"])
         self.sp = sensor_vector(self.params)
+        # sensor faults of the scenario file (docs/FAULTS.md), applied to this node's sensor vector exactly as
+        # the headless simulator does (the plant's vectors are the plant's)
+        self._faults = None
+        ff = str(self.param("faults_file"))
+        if ff:
+            from ..core.faults import VectorFaults, load_faults
+
+            self._faults = VectorFaults(load_faults(ff), None, self.sp.reshape(1, -1), None, self.dt)
         self.noise = NoiseStream(int(self.params["seed"]))
         self.chunk_steps = CHUNK_STEPS
         from ..core.dynamics import NE
@@ -302,6 +310,8 @@ class SensorNode(MagsatNode):
         row = self.noise.chunk(c)[j]
         if c > 0:
             self.noise.drop_before(c)
+        if self._faults is not None and self._faults.next_step <= k:
+            self._faults.apply(k, None, None, self.sp.reshape(1, -1), None)
         measure_row(x, self._env_row, row, self.sp, k, self.hold)
         self.last_k = k
         self.sim_time_s = k * self.dt

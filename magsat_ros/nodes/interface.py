@@ -49,6 +49,11 @@ TOPIC_TABLE: list[dict[str, str]] = [
     _row("topic", "/magsat/plant/status", "diagnostic_msgs/msg/DiagnosticArray", "-", "-",
          "1 per wall s + on pause/resume", _T, "plant", "ground", "keys: mode (lockstep|free_running), paused, "
          "step, t_s, done, real_time_factor, real_time_factor_target, wheel_speed_rpm"),
+    _row("topic", "/magsat/events", "diagnostic_msgs/msg/DiagnosticArray", "-", "s", "at step 0 + on each fault "
+         "start/end/scheduling", _C, "plant", "-", "one status per event: name fault/NAME (fault/schedule at step 0: "
+         "the loaded scenario in message), level WARN (start, scheduled) or OK (end, loaded), message = the "
+         "one-line spec; keys fault, phase (loaded|scheduled|start|end), t_s, step, start, end (s; empty = until "
+         "the end), params (JSON); stamp = sim time of the event (docs/FAULTS.md)"),
     _row("topic", "/magsat/sensors/ir", "geometry_msgs/msg/Vector3Stamped", "B", "rad", "every step", _T,
          "ir_scanner", "fsw", "x = roll, y = pitch (IR horizon scanner, noise/bias/quantization from config), "
          "z = 0"),
@@ -89,8 +94,12 @@ TOPIC_TABLE: list[dict[str, str]] = [
     _row("service", "/magsat/plant/run_until", "std_srvs/srv/Trigger", "-", "s", "-", "services default", "plant",
          "ground", "set parameter run_until_s on node /plant first (rcl_interfaces SetParameters, e.g. "
          "`ros2 param set /plant run_until_s 600.0`), then call: runs and pauses at the first step t >= it"),
-    _row("parameter", "/plant: lockstep, real_time_factor, days, run_until_s, start_paused", "bool, double, "
-         "double, double, bool", "-", "-, x, d, s, -", "-", "-", "plant", "launcher, ground",
+    _row("service", "/magsat/plant/fault", "std_srvs/srv/Trigger", "-", "-", "-", "services default", "plant",
+         "ground", "set parameter fault_spec on node /plant first (`ros2 param set /plant fault_spec \"boom_jam "
+         "for=60\"`), then call: schedules it (plant-side faults: coil_stuck_on/off, wheel_friction_rise, "
+         "wheel_stuck, boom_jam; default start = the next step); refusals name the reason"),
+    _row("parameter", "/plant: lockstep, real_time_factor, days, run_until_s, start_paused, "
+         "faults_file, fault_spec", "bool, double, double, double, bool, string, string", "-", "-, x, d, s, -", "-", "-", "plant", "launcher, ground",
          "plus every key of config/magsat.yaml via --params-file (all nodes)"),
 ]
 

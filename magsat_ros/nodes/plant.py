@@ -16,9 +16,16 @@ Run control (std_srvs/Trigger): /magsat/plant/pause, /resume, /step (one control
 /run_until: set this node's parameter ``run_until_s`` (sim seconds, standard parameter service), then call
 the Trigger; the plant runs and pauses at the first step with t >= run_until_s. ``start_paused:=true`` holds
 at t = 0 until resumed (scripted ground sessions use it).
+
+Faults (docs/FAULTS.md): ``faults_file:=FILE`` (a scenario YAML; ``magsat launch --faults FILE`` passes it to
+every node: the plant honours the dynamics faults, the sensor nodes the sensor faults); runtime faults: set
+this node's parameter ``fault_spec`` to a one-line spec (``NAME key=value ... [at=S] [for=S]``), then call
+/magsat/plant/fault (std_srvs/Trigger). Every fault start and end (and every runtime scheduling) is
+published on /magsat/events (diagnostic_msgs/DiagnosticArray), stamped with its sim time.
 """
 from __future__ import annotations
 
+import json
 import math
 import time
 from typing import Any
@@ -33,6 +40,8 @@ from std_msgs.msg import Float64
 from std_srvs.srv import Trigger
 
 from ..core.dynamics import IH, IW, delivered_dipole_B, external_torque_B
+from ..core.errors import MagsatError
+from ..core.faults import load_faults, parse_fault_spec
 from ..core.frames import dcm_from_quat
 from ..sim.plant import Plant
 from . import conversions as cv
@@ -46,15 +55,17 @@ TOPICS = {
     "torque": "/magsat/truth/external_torque", "field": "/magsat/environment/magnetic_field",
     "density": "/magsat/environment/density", "wind": "/magsat/environment/relative_wind",
     "status": "/magsat/plant/status", "cmd_joints": "/magsat/cmd/joints", "cmd_coil": "/magsat/cmd/coil_dipole",
-    "ir": "/magsat/sensors/ir", "gyro": "/magsat/sensors/gyro", "tach": "/magsat/sensors/wheel_tach",
+    "events": "/magsat/events", "ir": "/magsat/sensors/ir", "gyro": "/magsat/sensors/gyro", "tach": "/magsat/sensors/wheel_tach",
 }
 PARTNERS = ("ir_scanner", "gyro", "fsw")
+# faults the plant alone realizes (so they can start at any step of a running graph)
+RUNTIME_FAULTS = ("coil_stuck_on", "coil_stuck_off", "wheel_friction_rise", "wheel_stuck", "boom_jam")
 
 
 class PlantNode(MagsatNode):
     def __init__(self) -> None:
         super().__init__("plant", {"lockstep": True, "real_time_factor": 1.0, "days": 1.0, "run_until_s": -1.0,
-                                   "start_paused": False})
+                                   "start_paused": False, "faults_file": "", "fault_spec": ""})
         p = self.params
         self.dt = float(p["control_period_s"])
         self.lockstep = bool(self.param("lockstep"))
@@ -66,7 +77,8 @@ class PlantNode(MagsatNode):
         if not 0.0 <= days <= 400.0:
             raise NodeFailure(f"days: {days!r} is out of range [0, 400] (0 = run until stopped)")
         self.n_steps = int(round(days * 86400.0 / self.dt)) if days > 0 else -1
-        self.plant = Plant(p, seed=int(p["seed"]))
+        ff = str(self.param("faults_file"))
+        self.plant = Plant(p, seed=int(p["seed"]), faults=load_faults(ff) if ff else None)
         self.tel_every = int(p["telemetry_every_n_steps"])
         self.retry_s = float(p["lockstep_retry_s"])
         self.timeout_s = float(p["lockstep_timeout_s"])
@@ -82,6 +94,8 @@ class PlantNode(MagsatNode):
         self.pub_density = self.create_publisher(Float64, TOPICS["density"], TELEMETRY)
         self.pub_wind = self.create_publisher(Vector3Stamped, TOPICS["wind"], TELEMETRY)
         self.pub_status = self.create_publisher(DiagnosticArray, TOPICS["status"], TELEMETRY)
+        self.pub_events = self.create_publisher(DiagnosticArray, TOPICS["events"], COMMAND)
+        self._schedule_sent = False
         self.m_clock, self.m_truth, self.m_joints = Clock(), Odometry(), JointState()
         self.m_euler, self.m_torque, self.m_field = Vector3Stamped(), WrenchStamped(), MagneticField()
         self.m_density, self.m_wind = Float64(), Vector3Stamped()
@@ -103,6 +117,7 @@ class PlantNode(MagsatNode):
         self.create_service(Trigger, "/magsat/plant/resume", self._srv_resume)
         self.create_service(Trigger, "/magsat/plant/step", self._srv_step)
         self.create_service(Trigger, "/magsat/plant/run_until", self._srv_run_until)
+        self.create_service(Trigger, "/magsat/plant/fault", self._srv_fault)
         # loop state
         self.k = 0
         self.published_k = -1
@@ -168,7 +183,37 @@ class PlantNode(MagsatNode):
             self._publish_truth()          # the final state, for listeners
             self._publish_status()
 
+    def _publish_events(self) -> None:
+        """Fault starts/ends due at this step (and, once, the loaded schedule) on /magsat/events."""
+        pl = self.plant
+        pl.update_faults()
+        events = pl.pop_fault_events()
+        if not self._schedule_sent:
+            self._schedule_sent = True
+            events.insert(0, {"t_s": self.k * self.dt, "step": self.k, "fault": "schedule", "phase": "loaded",
+                              "start_s": None, "end_s": None, "params": {},
+                              "spec": "; ".join(f.spec() for f in pl.faults.faults)})
+        if events:
+            self._send_events(events)
+
+    def _send_events(self, events: list[dict[str, Any]]) -> None:
+        msg = DiagnosticArray()
+        cv.stamp(self.k, self.dt, msg.header.stamp)
+        for ev in events:
+            st = DiagnosticStatus(name=f"fault/{ev['fault']}", hardware_id="magsat", message=ev["spec"])
+            st.level = DiagnosticStatus.WARN if ev["phase"] in ("start", "scheduled") else DiagnosticStatus.OK
+            vals = {"fault": ev["fault"], "phase": ev["phase"], "t_s": repr(float(ev["t_s"])),
+                    "step": str(ev["step"]),
+                    "start": "" if ev["start_s"] is None else repr(float(ev["start_s"])),
+                    "end": "" if ev["end_s"] is None else repr(float(ev["end_s"])),
+                    "params": json.dumps(ev["params"], sort_keys=True)}
+            st.values = [KeyValue(key=k, value=v) for k, v in vals.items()]
+            msg.status.append(st)
+        self.pub_events.publish(msg)
+        self.n_pub += 1
+
     def _publish_truth(self) -> None:
+        self._publish_events()
         pl = self.plant
         env_row = pl._rows()[0]
         x = pl.x
@@ -279,6 +324,35 @@ class PlantNode(MagsatNode):
             return res
         self._resume_with(int(math.ceil((t_until - t_now) / self.dt - 1e-9)))
         res.success, res.message = True, f"running until t = {t_until:.3f} s"
+        return res
+
+    def _srv_fault(self, req: Trigger.Request, res: Trigger.Response) -> Trigger.Response:
+        """Schedule the fault in parameter ``fault_spec`` (default start: the next step not yet sensed)."""
+        spec = str(self.param("fault_spec")).strip()
+        k0 = self.k + 1 if self.published_k == self.k else self.k
+        try:
+            f = parse_fault_spec(spec, now_s=k0 * self.dt)
+        except MagsatError as exc:
+            res.success, res.message = False, str(exc)
+            return res
+        if f.name not in RUNTIME_FAULTS:
+            res.success = False
+            res.message = (f"fault: {f.name} cannot be injected at run time (the sensor nodes and the uplink take "
+                           f"it from --faults FILE); at run time: {', '.join(RUNTIME_FAULTS)}")
+            return res
+        if f.at_s < k0 * self.dt:
+            res.success = False
+            res.message = f"fault: at = {f.at_s!r} s is in the past; valid: at >= {k0 * self.dt!r} s (next step)"
+            return res
+        try:
+            self.plant.add_fault(f)
+        except MagsatError as exc:
+            res.success, res.message = False, str(exc)
+            return res
+        end = None if f.for_s is None else f.at_s + f.for_s
+        self._send_events([{"t_s": self.k * self.dt, "step": self.k, "fault": f.name, "phase": "scheduled",
+                            "start_s": f.at_s, "end_s": end, "params": dict(f.params), "spec": f.spec()}])
+        res.success, res.message = True, f"fault scheduled: {f.spec()}"
         return res
 
     # ---------------------------------------------------------------- loop

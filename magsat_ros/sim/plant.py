@@ -195,6 +195,11 @@ class Plant:
         if self._meas_k == self.k and self._fault_next <= self.k:
             self._meas_k = -1           # not sampled with the new fault yet: sample again
 
+    def update_faults(self) -> None:
+        """Process the fault events due at the current step now (``measure``/``step`` do it anyway)."""
+        if self._fault_next <= self.k:
+            self._update_faults()
+
     def _update_faults(self) -> None:
         x2 = self.x.reshape(1, -1)
         self._faults.apply(self.k, x2, self._pv2, self._sp2, self._mats2)

@@ -1,0 +1,71 @@
+"""Faults in the ROS graph: a short lockstep run with ``magsat launch --faults FILE --record BAG``. The
+recorded /magsat/events carry every start and end at the scheduled sim times, and the graph with the faults
+equals the headless simulator with the same schedule (plant-side coil fault, sensor-node gyro fault)."""
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+pytest.importorskip("magsat_ros.launcher")
+from magsat_ros.bag.load import typestore_for  # noqa: E402
+from magsat_ros.bag.reader import BagReader  # noqa: E402
+from magsat_ros.core.errors import MagsatError  # noqa: E402
+from magsat_ros.core.faults import load_faults  # noqa: E402
+from magsat_ros.core.params import load_params  # noqa: E402
+from magsat_ros.launcher import LaunchOptions, launch  # noqa: E402
+from magsat_ros.sim import simulate  # noqa: E402
+
+DOMAIN = 71
+DAYS = 0.001            # 86 control steps of 1 s
+SCENARIO = """faults:
+  - {at: 10.0, for: 30.0, fault: gyro_bias_step, step_deg_s: 0.05}
+  - {at: 20.0, fault: coil_stuck_on, axis: y, dipole_A_m2: 60.0}
+  - {at: 30.0, for: 20.0, fault: dropout, sensor: ir}
+"""
+# graph vs headless: the wheel momentum rebuilt from the wire costs an ulp per step (test_graph.EQUIV_ATOL)
+EQUIV_ATOL = 1e-9
+
+
+def _messages(bag: Path, topic: str) -> list:
+    rd = BagReader(bag)
+    store = typestore_for(rd.topics.values())
+    typ = rd.topics[topic].type
+    return [store.deserialize_cdr(m.data, typ) for m in rd.messages([topic])]
+
+
+def test_faults_file_events_in_bag_and_graph_equals_headless(tmp_path: Path) -> None:
+    f = tmp_path / "faults.yaml"
+    f.write_text(SCENARIO)
+    bag = tmp_path / "bag"
+    res = launch(LaunchOptions(days=DAYS, domain=DOMAIN, record=str(bag), faults=str(f), progress=False))
+    assert res.code == 0, res.message
+    events = []
+    for msg in _messages(bag, "/magsat/events"):
+        for st in msg.status:
+            kv = {v.key: v.value for v in st.values}
+            events.append((float(kv["t_s"]), kv["fault"], kv["phase"], msg.header.stamp.sec))
+    assert events[0][1:3] == ("schedule", "loaded")
+    assert events[1:] == [(10.0, "gyro_bias_step", "start", 10), (20.0, "coil_stuck_on", "start", 20),
+                          (30.0, "dropout", "start", 30), (40.0, "gyro_bias_step", "end", 40),
+                          (50.0, "dropout", "end", 50)]
+    sim = simulate(load_params(), DAYS, seeds=[0], faults=load_faults(f))
+    gyro = {m.header.stamp.sec: m.angular_velocity.y for m in _messages(bag, "/magsat/sensors/gyro")}
+    ir = {m.header.stamp.sec: m.vector.y for m in _messages(bag, "/magsat/sensors/ir")}
+    ks = np.array(sorted(k for k in gyro if k < 86))
+    assert len(ks) >= 80
+    np.testing.assert_allclose([gyro[k] for k in ks], sim.meas[0, ks, 2], rtol=0, atol=EQUIV_ATOL)
+    assert all(np.isnan(ir[k]) for k in range(30, 50) if k in ir)
+    odom = {m.header.stamp.sec: m.pose.pose.orientation for m in _messages(bag, "/magsat/truth/odom")}
+    q = np.array([[odom[k].x, odom[k].y, odom[k].z, odom[k].w] for k in ks])
+    qs = sim.q_BN[0, ks]
+    q *= np.sign(np.sum(q * qs, axis=1))[:, None]
+    np.testing.assert_allclose(q, qs, rtol=0, atol=EQUIV_ATOL)
+
+
+def test_launch_refuses_a_bad_fault_file(tmp_path: Path) -> None:
+    f = tmp_path / "bad.yaml"
+    f.write_text("faults:\n  - {at: 5.0, fault: gyro_bias_step, step_deg_s: 7.0}\n")
+    with pytest.raises(MagsatError, match=r"entry 1 \(gyro_bias_step\): step_deg_s = 7.0 is out of range"):
+        launch(LaunchOptions(days=DAYS, domain=DOMAIN, faults=str(f), progress=False))
