@@ -21,6 +21,9 @@ from magsat_ros.core.params import load_params
 
 HERE = Path(__file__).resolve().parent
 PY = sys.executable
+# Our range is 10-39; a block of 5 picked from the pid, so two suites running at once (a CI clone next to a
+# working tree) do not share a domain. Graph tests use BASE + 0..3, the colcon layout test BASE + 4.
+BASE = 10 + 5 * (os.getpid() % 6)
 
 
 def graph_env(domain: int) -> dict[str, str]:
@@ -87,7 +90,7 @@ def test_lockstep_graph_equals_headless_simulator_and_every_topic_carries_messag
     from magsat_ros.sim.batch import simulate
 
     days = 0.015                                       # 1,296 steps
-    rec = run_graph(tmp_path, 11, days, probe_args=("--inject", "boom_length_m=50.0@200"))
+    rec = run_graph(tmp_path, BASE, days, probe_args=("--inject", "boom_length_m=50.0@200"))
     # every documented topic (ground commands excepted: nobody sends them here) carried messages
     documented = [r["topic"] for r in TOPIC_TABLE if r["kind"] == "topic" and not r["topic"].startswith("/magsat/ground")]
     silent = [t for t in documented if rec["counts"].get(t, 0) == 0]
@@ -121,7 +124,7 @@ def test_ground_script_boom_command_changes_yaw_torque_and_attitude_as_core_pred
     script = tmp_path / "boom.txt"
     script.write_text("# boom extension\nat 300 boom 8.0\n")
     days = 0.009                                        # 777 steps; the boom reaches 8.0 m at t = 630 s
-    rec = run_graph(tmp_path, 12, days, launch_args=("--script", str(script)),
+    rec = run_graph(tmp_path, BASE + 1, days, launch_args=("--script", str(script)),
                     probe_args=("--only", "truth|relative_wind|fsw/status"))
     acks = rec["acks"]
     assert acks and acks[0]["last_verdict.accepted"] == "true" and acks[0]["last_command.name"] == "boom_length_m"
@@ -183,7 +186,7 @@ def test_momentum_dump_triggers_when_wheel_speed_leaves_its_band(tmp_path):
     script = tmp_path / "dump.txt"
     script.write_text("at 100 dump_band 10\nat 100 pitch_bias 10\n")
     days = 0.004                                        # 345 steps
-    rec = run_graph(tmp_path, 13, days, launch_args=("--script", str(script)),
+    rec = run_graph(tmp_path, BASE + 2, days, launch_args=("--script", str(script)),
                     probe_args=("--only", "truth/odom|truth/joints|fsw/status"))
     assert [a["last_verdict.accepted"] for a in rec["acks"][:2]] == ["true", "true"]
     res = simulate(load_params(), days, seeds=[0], commands=[(100.0, "dump_band_rpm", 10.0),
@@ -201,7 +204,7 @@ def test_momentum_dump_triggers_when_wheel_speed_leaves_its_band(tmp_path):
 
 
 def test_killing_a_node_makes_the_launcher_exit_nonzero_and_name_it(tmp_path):
-    proc = start_launch(14, 1.0)
+    proc = start_launch(BASE + 3, 1.0)
     deadline = time.monotonic() + 90
     gyro_pid = None
     while time.monotonic() < deadline and gyro_pid is None:
