@@ -201,7 +201,10 @@ def parse_fault_spec(line: str, now_s: float = 0.0) -> Fault:
         if "=" not in w:
             raise FaultError(f"fault spec {line!r}: {w!r} is not key=value")
         k, v = w.split("=", 1)
-        entry[k] = yaml.safe_load(v) if v else v
+        try:
+            entry[k] = yaml.safe_load(v) if v else v
+        except yaml.YAMLError:
+            entry[k] = v            # not a YAML scalar: kept as text (the range check names it)
     return parse_fault(entry, f"fault spec {line!r}")
 
 

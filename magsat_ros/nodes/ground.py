@@ -7,7 +7,7 @@
 
 Commands (operator units; sent in SI on /magsat/ground/*, see conversions.GROUND_COMMANDS):
   boom <m>  pitch_bias <deg>  rollyaw_bound <deg>  dump_band <rpm>  coils on|off  mode mission|pitch_only|standby
-Run control (plant services): pause, resume, step, run_until <t_s>; and status, help, quit.
+Run control (plant services): pause, resume, step, run_until <t_s>, fault <spec> (docs/FAULTS.md); and status, help, quit.
 
 Every command is checked for type and range (config/limits.yaml, the flight logic's own limits) before it is
 sent; the console then waits for the fsw's acknowledgement in /magsat/fsw/status (``command_count`` moves on)
@@ -42,7 +42,9 @@ WORDS: dict[str, tuple[str, str, str]] = {
     "mode": ("fsw_mode", "mission|pitch_only|standby", "flight-logic mode"),
 }
 CONTROL_WORDS = {"pause": "pause the plant", "resume": "resume the plant", "step": "one control step (paused)",
-                 "run_until": "run_until <t_s>: run, then pause at sim time t_s", "status": "show fsw status",
+                 "run_until": "run_until <t_s>: run, then pause at sim time t_s",
+                 "fault": "fault NAME key=value ... [at=S] [for=S]: inject a plant fault (docs/FAULTS.md)",
+                 "status": "show fsw status",
                  "help": "this list", "quit": "leave the console"}
 
 
@@ -81,6 +83,15 @@ def parse_command(line: str, params: Params) -> Command | None:
             if t < 0:
                 raise CommandError(f"run_until: {t!r} s must be >= 0")
             return Command(word, word, t)
+        if word == "fault":
+            from ..core.faults import FaultError, parse_fault_spec
+
+            spec = " ".join(args)
+            try:
+                parse_fault_spec(spec)          # checked here; the plant sets the start (default: next step)
+            except FaultError as exc:
+                raise CommandError(str(exc)) from None
+            return Command(word, word, spec)
         if args:
             raise CommandError(f"{word}: takes no argument")
         return Command(word, word)
@@ -165,7 +176,7 @@ class GroundConsole:
         self.node.create_subscription(DiagnosticArray, "/magsat/plant/status", self._on_plant, TELEMETRY)
         self.node.create_subscription(Clock, "/clock", self._on_clock, CLOCK)
         self.trig = {w: self.node.create_client(Trigger, f"/magsat/plant/{w}")
-                     for w in ("pause", "resume", "step", "run_until")}
+                     for w in ("pause", "resume", "step", "run_until", "fault")}
         self.set_params = self.node.create_client(SetParameters, "/plant/set_parameters")
         self.executor = SingleThreadedExecutor(context=self.node.context)
         self.executor.add_node(self.node)
@@ -221,7 +232,8 @@ class GroundConsole:
             at = self.fsw.get("last_command_t_s", "?")
         return accepted, f"{reason} (applied from t = {at} s)" if accepted else reason
 
-    def trigger(self, word: str, run_until_s: float | None = None) -> tuple[bool, str]:
+    def trigger(self, word: str, run_until_s: Any = None) -> tuple[bool, str]:
+        """Call /magsat/plant/<word>; run_until_s: run_until's time (s), or fault's one-line spec."""
         from rcl_interfaces.msg import Parameter, ParameterType, ParameterValue
         from rcl_interfaces.srv import SetParameters
         from std_srvs.srv import Trigger
@@ -234,6 +246,14 @@ class GroundConsole:
             res = self._call(self.set_params, req)
             if res is None or not res.results[0].successful:
                 return False, "could not set the plant's run_until_s"
+        if word == "fault":
+            if not self.set_params.wait_for_service(timeout_sec=self.ack_timeout_s):
+                return False, "plant parameter service not available"
+            req = SetParameters.Request(parameters=[Parameter(name="fault_spec", value=ParameterValue(
+                type=ParameterType.PARAMETER_STRING, string_value=str(run_until_s)))])
+            res = self._call(self.set_params, req)
+            if res is None or not res.results[0].successful:
+                return False, "could not set the plant's fault_spec"
         cli = self.trig[word]
         if not cli.wait_for_service(timeout_sec=self.ack_timeout_s):
             return False, f"/magsat/plant/{word} not available (is the plant up?)"

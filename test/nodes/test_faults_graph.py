@@ -69,3 +69,36 @@ def test_launch_refuses_a_bad_fault_file(tmp_path: Path) -> None:
     f.write_text("faults:\n  - {at: 5.0, fault: gyro_bias_step, step_deg_s: 7.0}\n")
     with pytest.raises(MagsatError, match=r"entry 1 \(gyro_bias_step\): step_deg_s = 7.0 is out of range"):
         launch(LaunchOptions(days=DAYS, domain=DOMAIN, faults=str(f), progress=False))
+
+
+def test_console_fault_command_parses_and_refuses_bad_specs() -> None:
+    from magsat_ros.nodes.ground import CommandError, parse_command
+
+    p = load_params()
+    cmd = parse_command("fault coil_stuck_on axis=z dipole_A_m2=40 for=60", p)
+    assert (cmd.word, cmd.is_control, cmd.value) == ("fault", True, "coil_stuck_on axis=z dipole_A_m2=40 for=60")
+    with pytest.raises(CommandError, match=r"dipole_A_m2 = 400 is out of range \[-200.0, 200.0\]"):
+        parse_command("fault coil_stuck_on axis=z dipole_A_m2=400", p)
+    with pytest.raises(CommandError, match=r"unknown fault 'meltdown'"):
+        parse_command("fault meltdown", p)
+
+
+def test_runtime_fault_from_the_console_jams_the_boom_and_lands_in_the_bag(tmp_path: Path) -> None:
+    """Script: boom command at 10 s, ``fault boom_jam for=30`` at 20 s through /magsat/plant/fault."""
+    script = tmp_path / "s.txt"
+    script.write_text("at 10 boom 5.5\nat 20 fault boom_jam for=30\n")
+    bag = tmp_path / "bag"
+    res = launch(LaunchOptions(days=DAYS, domain=DOMAIN + 1, record=str(bag), script=str(script), progress=False))
+    assert res.code == 0, res.message
+    ev = [({v.key: v.value for v in st.values}) for m in _messages(bag, "/magsat/events") for st in m.status]
+    jam = [e for e in ev if e["fault"] == "boom_jam"]
+    assert [e["phase"] for e in jam] == ["scheduled", "start", "end"]
+    t0, t1 = float(jam[1]["t_s"]), float(jam[2]["t_s"])
+    assert t0 in (20.0, 21.0) and t1 == t0 + 30.0 and float(jam[0]["start"]) == t0
+    boom = {m.header.stamp.sec: m.position[1] for m in _messages(bag, "/magsat/truth/joints")}
+    rate = load_params()["trim_boom_rate_m_s"]
+    k0, k1 = int(t0), int(t1)
+    # the boom ramps at its rate toward 5.5 m, stops for exactly the jam window, then ramps on
+    assert boom[k0 - 1] < boom[k0]
+    assert all(boom[k] == boom[k0] for k in range(k0, k1 + 1) if k in boom)
+    assert boom[k1 + 5] == pytest.approx(boom[k0] + 5 * rate, abs=1e-12)
