@@ -6,10 +6,14 @@ times are seconds since the flight's epoch, like the graph's sim time t_k = k * 
 | topic | type | content |
 |---|---|---|
 | ``/magsat/attitude/definitive`` | geometry_msgs/msg/QuaternionStamped | definitive attitude q_BN (frame_id N) |
-| ``/magsat/sensors/tach`` | sensor_msgs/msg/JointState | joint ``wheel``: velocity = wheel speed relative to the body, rad/s |
-| ``/magsat/actuators/coil_firing`` | geometry_msgs/msg/Vector3Stamped | coil on/off flag per body axis x, y, z (1 = firing) |
+| ``/magsat/sensors/wheel_tach`` | sensor_msgs/msg/JointState | joint ``wheel``: velocity = wheel speed relative to the body, rad/s |
+| ``/magsat/cmd/coil_dipole`` | geometry_msgs/msg/Vector3Stamped | commanded coil dipole x, y, z, A m^2 (non-zero = firing) |
 | ``/magsat/trim_boom`` | sensor_msgs/msg/JointState | joint ``trim_boom``: position = boom length, m |
 | ``/magsat/ground/<command>`` | std_msgs Float64 / Bool / String | ground commands, SI (the graph's command topics) |
+
+The tachometer and coil topics are the ROS graph's own (docs/ROS_INTERFACE.md). A bag recorded from the graph has
+no definitive-attitude topic: the reader then takes q_BN from the graph's truth odometry ``/magsat/truth/odom``
+(exact, no star-camera noise) and the boom length from ``/magsat/truth/joints`` (joint ``trim_boom`` position).
 
 The flight's UTC epoch is stored in the bag's rosbag2 ``custom_data`` as ``epoch_utc`` (no label of any effect
 is ever written to a bag). A bag recorded from the ROS graph carries the same topic names when the graph publishes
@@ -32,11 +36,13 @@ __all__ = ["TOPICS", "GROUND_TOPICS", "write_flight_bag", "read_flight_bag", "re
 RPM_PER_RAD_S = 60.0 / (2.0 * math.pi)
 TOPICS = {
     "attitude": ("/magsat/attitude/definitive", "geometry_msgs/msg/QuaternionStamped"),
-    "tach": ("/magsat/sensors/tach", "sensor_msgs/msg/JointState"),
-    "coil": ("/magsat/actuators/coil_firing", "geometry_msgs/msg/Vector3Stamped"),
+    "tach": ("/magsat/sensors/wheel_tach", "sensor_msgs/msg/JointState"),
+    "coil": ("/magsat/cmd/coil_dipole", "geometry_msgs/msg/Vector3Stamped"),
     "boom": ("/magsat/trim_boom", "sensor_msgs/msg/JointState"),
 }
 # ground command name (operator units) -> (topic, type, operator -> SI factor or None for non-numeric)
+GRAPH_TRUTH = {"odom": ("/magsat/truth/odom", "nav_msgs/msg/Odometry"),
+               "joints": ("/magsat/truth/joints", "sensor_msgs/msg/JointState")}
 GROUND_TOPICS = {
     "boom_length_m": ("/magsat/ground/boom_length", "std_msgs/msg/Float64", 1.0),
     "pitch_bias_deg": ("/magsat/ground/pitch_bias", "std_msgs/msg/Float64", math.pi / 180.0),
@@ -129,10 +135,17 @@ def read_flight_bag(path: str | Path, default_epoch_utc: str | None = None) -> F
     epoch = parse_utc(epoch_text)
     names = {v[0] for v in TOPICS.values()}
     need = TOPICS["attitude"][0]
-    if need not in reader.topics:
-        raise FlightDataError(f"{path}: no definitive attitude topic {need} (topics: {', '.join(sorted(reader.topics))})")
+    odom = GRAPH_TRUTH["odom"][0]
+    if need not in reader.topics and odom not in reader.topics:
+        raise FlightDataError(f"{path}: no definitive attitude topic {need} nor the graph's {odom} "
+                              f"(topics: {', '.join(sorted(reader.topics))})")
     ground = {v[0]: k for k, v in GROUND_TOPICS.items()}
-    wanted = [n for n in reader.topics if n in names or n in ground]
+    extra = set()
+    if need not in reader.topics:
+        extra.add(odom)
+    if TOPICS["boom"][0] not in reader.topics and GRAPH_TRUTH["joints"][0] in reader.topics:
+        extra.add(GRAPH_TRUTH["joints"][0])
+    wanted = [n for n in reader.topics if n in names or n in ground or n in extra]
     data = load_bag(reader, wanted)
 
     def stamp_s(d: dict[str, np.ndarray]) -> np.ndarray:
@@ -140,9 +153,14 @@ def read_flight_bag(path: str | Path, default_epoch_utc: str | None = None) -> F
             return d["header.stamp.sec"].astype(float) + d["header.stamp.nanosec"].astype(float) * 1e-9
         return d["t_s"].astype(float)
 
-    a = data[need]
+    if need in data:
+        a = data[need]
+        pre = "quaternion."
+    else:
+        a = data[odom]
+        pre = "pose.pose.orientation."
     t = stamp_s(a)
-    q = np.stack([a["quaternion.x"], a["quaternion.y"], a["quaternion.z"], a["quaternion.w"]], axis=1).astype(float)
+    q = np.stack([a[pre + "x"], a[pre + "y"], a[pre + "z"], a[pre + "w"]], axis=1).astype(float)
     order = np.argsort(t, kind="stable")
     t, q = t[order], q[order]
     keep = np.concatenate([[True], np.diff(t) > 0])
@@ -159,11 +177,17 @@ def read_flight_bag(path: str | Path, default_epoch_utc: str | None = None) -> F
 
     tt, w = joint(TOPICS["tach"][0], "velocity")
     tb, L = joint(TOPICS["boom"][0], "position")
+    if tb.size == 0 and GRAPH_TRUTH["joints"][0] in data and data[GRAPH_TRUTH["joints"][0]]["t_s"].size:
+        d = data[GRAPH_TRUTH["joints"][0]]
+        names_j = list(d["name"][0])
+        j = names_j.index("trim_boom") if "trim_boom" in names_j else 1
+        tb = stamp_s(d)
+        L = np.array([float(np.asarray(v)[j]) for v in d["position"]])
     ctopic = TOPICS["coil"][0]
     if ctopic in data and data[ctopic]["t_s"].size:
         c = data[ctopic]
         tc = stamp_s(c)
-        coil = (np.abs(np.stack([c["vector.x"], c["vector.y"], c["vector.z"]], axis=1).astype(float)) > 0).astype(float)
+        coil = np.stack([c["vector.x"], c["vector.y"], c["vector.z"]], axis=1).astype(float)
     else:
         tc, coil = np.zeros(0), np.zeros((0, 3))
     commands: list[tuple[float, str, Any]] = []

@@ -86,7 +86,8 @@ def generate_flight(effects: Mapping[str, Any], days: float, epoch_utc: str | No
     q_def = rot.as_quat()
     q_def *= np.sign(q_def[:, 3:4] + 1e-300)
     tach = np.asarray(res.meas[0, :, 3], dtype=float)
-    coil = np.asarray(res.coil_firing[0], dtype=float)
+    coil = np.asarray(res.act[0, :, 1:4], dtype=float)          # commanded coil dipole, A m^2 (0 = off)
+    coil = np.where(np.isfinite(coil), coil, 0.0)
     boom = np.asarray(res.boom_length_m[0], dtype=float)
     keep = _gap_mask(t, rng, float(st.get("gaps_per_day", 0.0)), float(st.get("gap_min_s", 300.0)),
                      float(st.get("gap_max_s", 2400.0)))

@@ -12,7 +12,8 @@ CSV form (for flight data from elsewhere), one file, comma separated, ``#`` line
     t_s,q_x,q_y,q_z,q_w,wheel_speed_rpm,coil_x,coil_y,coil_z,boom_length_m
     0.0,0.0012,...
 
-``q_*`` is the definitive attitude quaternion q_BN (scalar last, docs/INTERFACES.md), ``coil_*`` 0/1 flags.
+``q_*`` is the definitive attitude quaternion q_BN (scalar last, docs/INTERFACES.md), ``coil_*`` the commanded
+coil dipoles in A m^2 (0 = off; on/off flags 0/1 work as well).
 A missing value is an empty field (a gap).
 """
 from __future__ import annotations
@@ -45,7 +46,7 @@ class FlightData:
     tach_t_s: np.ndarray
     wheel_speed_rpm: np.ndarray
     coil_t_s: np.ndarray
-    coil_on: np.ndarray                # (M, 3) 0/1
+    coil_on: np.ndarray                # (M, 3) commanded coil dipole per body axis, A m^2 (non-zero = firing)
     boom_t_s: np.ndarray
     boom_length_m: np.ndarray
     commands: list[tuple[float, str, Any]] = field(default_factory=list)
@@ -96,7 +97,7 @@ def write_flight_csv(fd: FlightData, path: str | Path) -> None:
         w.writerow(CSV_COLUMNS)
         for k in range(fd.t_s.size):
             w.writerow([repr(float(fd.t_s[k]))] + [repr(float(v)) for v in fd.q_BN[k]] +
-                       [repr(float(wheel[k]))] + [int(c) for c in coil[k]] + [repr(float(boom[k]))])
+                       [repr(float(wheel[k]))] + [repr(float(c)) for c in coil[k]] + [repr(float(boom[k]))])
 
 
 def read_flight_csv(path: str | Path) -> FlightData:

@@ -91,7 +91,7 @@ def flight_binned(flight: FlightData, model: Params, edges: np.ndarray) -> dict[
     for name in ("ra_deg", "dec_deg", "roll_deg", "pitch_deg", "yaw_deg"):
         out[name], _ = bin_average(flight.t_s, att[name], edges)
     out["wheel_rpm"], _ = bin_average(flight.tach_t_s, flight.wheel_speed_rpm, edges)
-    duty = np.any(flight.coil_on > 0.5, axis=1).astype(float) if flight.coil_on.size else np.zeros(0)
+    duty = np.any(np.abs(flight.coil_on) > 0.0, axis=1).astype(float) if flight.coil_on.size else np.zeros(0)
     out["coil_duty"], _ = bin_average(flight.coil_t_s, duty, edges)
     tc = 0.5 * (edges[:-1] + edges[1:])
     env_c = build_environment(model, tc)
