@@ -128,6 +128,8 @@ def read_flight_bag(path: str | Path, default_epoch_utc: str | None = None) -> F
         reader = BagReader(path)
     except BagError as exc:
         raise FlightDataError(f"{path}: {exc}") from None
+    if reader.truncated:    # a half-written bag is refused (docs/ROBUSTNESS.md), not diagnosed in part
+        raise FlightDataError(f"{path}: truncated bag (no summary, unreadable tail); run `magsat bag repair` first")
     cd = reader.custom_data()
     epoch_text = cd.get("epoch_utc") or default_epoch_utc
     if not epoch_text:

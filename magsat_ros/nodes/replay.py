@@ -222,7 +222,9 @@ def run(argv: Sequence[str]) -> int:
                          start_offset_s=args.start_offset, duration_s=args.duration, loop=args.loop,
                          clock=not args.no_clock, wait_subscribers=args.wait_subscribers)
     opts.validate()
-    BagReader(args.bag)   # bad input fails here, before ROS starts
+    reader = BagReader(args.bag)   # bad input fails here, before ROS starts
+    if reader.truncated:           # a half-written bag is refused (docs/ROBUSTNESS.md), not replayed in part
+        raise BagError(f"{args.bag}: truncated bag (no summary, unreadable tail); run `magsat bag repair` first")
     rclpy.init(args=None, signal_handler_options=SignalHandlerOptions.NO)
     node = Replayer(args.bag, opts, params)
 
