@@ -122,7 +122,8 @@ def member_params_list(params: Any, n: int, member_overrides: Mapping[str, Any] 
 def simulate(params: Any, days: float, seeds: Sequence[int] = (0,), member_overrides: Mapping[str, Any] | None = None,
              record_every: int = 1, commands: Iterable[tuple[float, str, Any]] = (),
              progress: Callable[[float], None] | None = None, batch: int | None = None,
-             faults: FaultSchedule | Sequence[Any] | None = None) -> SimResult:
+             faults: FaultSchedule | Sequence[Any] | None = None,
+             initial_x: np.ndarray | None = None) -> SimResult:
     """Run the closed loop for ``days`` days at ``control_period_s``; see module docstring.
 
     ``seeds``: one per member (a single seed is broadcast to ``batch`` members or the overrides' length).
@@ -132,6 +133,8 @@ def simulate(params: Any, days: float, seeds: Sequence[int] = (0,), member_overr
     ``faults``: a ``core.faults.FaultSchedule`` (or a list of entries as in the scenario YAML), applied to
     every member at the boundary steps (kernel segments split there; docs/FAULTS.md); the fault start/end
     events are in ``SimResult.meta["fault_events"]``, commands lost in the uplink in the verdicts.
+    ``initial_x``: each member's state at t = 0, shape (B, NX) (q_BN, omega_BN_B, wheel momentum, boom length;
+    core.dynamics layout); None (default) builds it from each member's Params (``plant.initial_state``).
     """
     if not (isinstance(days, (int, float)) and 0.0 < float(days) <= 400.0):
         raise ParameterError(f"days: {days!r} is out of range (0, 400]")
@@ -160,7 +163,12 @@ def simulate(params: Any, days: float, seeds: Sequence[int] = (0,), member_overr
     w0 = special.get("wheel_speed_initial_rpm")
     env = EnvironmentChunks(p0)
     row0 = env.chunk(0)[0].copy()
-    x = np.stack([initial_state(p, None if w0 is None else float(w0[i]), row0) for i, p in enumerate(plist)])
+    if initial_x is None:
+        x = np.stack([initial_state(p, None if w0 is None else float(w0[i]), row0) for i, p in enumerate(plist)])
+    else:
+        x = np.array(initial_x, dtype=float, copy=True)
+        if x.shape != (n, NX) or not np.all(np.isfinite(x)):
+            raise ParameterError(f"initial_x: expected a finite ({n}, {NX}) state array, got shape {x.shape}")
     boom_cmd = special.get("boom_length_cmd_m")
     fl = FlightLogic(p0, batch=n, member_params=plist, boom_cmd_m=boom_cmd)
     hold = np.zeros((n, NM))
