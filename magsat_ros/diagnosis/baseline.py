@@ -183,24 +183,6 @@ def perturbed_state(x0: np.ndarray, member: Mapping[str, float]) -> np.ndarray:
     return x
 
 
-class _InitialStates:
-    """Replaces the simulator's per-member initial state (``sim.batch.initial_state``) for one call.
-
-    The batch simulator builds each member's state from its Params at t = 0 (attitude from 3-1-2 angles, body at
-    rest in O, nominal wheel speed); an arc restarted mid-flight needs the flight's own rates and wheel momentum,
-    which no config key carries. This hands the simulator the states in member order.
-    """
-
-    def __init__(self, states: Sequence[np.ndarray]) -> None:
-        self.states = list(states)
-        self.i = 0
-
-    def __call__(self, params: Any, *args: Any, **kwargs: Any) -> np.ndarray:
-        x = self.states[self.i % len(self.states)]
-        self.i += 1
-        return x.copy()
-
-
 def _settings_params(p: Params, settings: Mapping[str, Any]) -> Params:
     ov = {}
     for k, v in settings.items():
@@ -228,15 +210,9 @@ def run_arc_members(simulate: SimulateFn, model: Params, arc: ArcPlan, members: 
     days = span_s / 86400.0
     if arc.x0 is None:
         raise MagsatError(f"arc at t = {arc.t0_s:.0f} s: no definitive attitude within reach to start from")
-    states = [perturbed_state(arc.x0, m) for m in members]
-    from ..sim import batch as _batch
-    saved = _batch.initial_state
-    _batch.initial_state = _InitialStates(states)
-    try:
-        res = simulate(p, days, seeds=[0] * B, member_overrides=mo, record_every=record_every,
-                       commands=list(arc.commands))
-    finally:
-        _batch.initial_state = saved
+    states = np.stack([perturbed_state(arc.x0, m) for m in members])
+    res = simulate(p, days, seeds=[0] * B, member_overrides=mo, record_every=record_every,
+                   commands=list(arc.commands), initial_x=states)
     return sim_channels(res, arc.edges - arc.t0_s)
 
 
