@@ -1,0 +1,154 @@
+"""The lockstep graph as real processes: soak counts and memory, a node killed mid-run, two graphs side by side.
+
+ROS domains 85-99 (each test its own; two for the side-by-side test), localhost discovery; every process is
+started through `magsat launch` / `magsat soak`, whose teardown stops every node; the test kills what is left.
+Independent truths: the message count the plant's publish schedule predicts from the step count (one
+message per step plus the step-0 state), the node we killed ourselves, the domain each graph was given.
+"""
+from __future__ import annotations
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+from magsat_ros.bag.info import bag_info
+from magsat_ros.core.params import load_params
+from magsat_ros.robustness.soak import child_processes, predicted_counts
+
+PY = sys.executable
+BASE = 85 + 5 * (os.getpid() % 3)          # 85-89, 90-94 or 95-99
+DT = float(load_params()["control_period_s"])
+
+
+def _env(domain: int) -> dict[str, str]:
+    env = dict(os.environ)
+    env.update(ROS_DOMAIN_ID=str(domain), ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST", PYTHONUNBUFFERED="1")
+    return env
+
+
+def _start(domain: int, *args: str) -> subprocess.Popen[str]:
+    return subprocess.Popen([PY, "-m", "magsat_ros.cli.main", *args, "--domain", str(domain), "--json"],
+                            env=_env(domain), stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+
+
+def _finish(p: subprocess.Popen[str], timeout: float) -> tuple[int, dict, str]:
+    try:
+        out, err = p.communicate(timeout=timeout)
+    except subprocess.TimeoutExpired:
+        p.send_signal(signal.SIGINT)
+        try:
+            out, err = p.communicate(timeout=30)
+        except subprocess.TimeoutExpired:
+            p.kill()
+            out, err = p.communicate()
+        pytest.fail(f"did not finish within {timeout} s: {err[-2000:]}")
+    try:
+        rep = json.loads(out)
+    except json.JSONDecodeError:
+        rep = {}
+    return p.returncode, rep, err
+
+
+# Memory bound of the short soak: no process may grow by more than 8 MiB between the first and the last window
+# of a 0.01-day run. A leak of one 80-byte message per step would add ~35 kB here, so this short run cannot
+# see small leaks (the 5-day `magsat soak` figure in docs/ROBUSTNESS.md does); it catches a per-step leak of a
+# buffer-sized object (> ~20 kB a step) and unbounded queues in the recorder (a bag's worth of messages).
+RSS_GROWTH_BOUND_KB = 8 * 1024
+
+
+def test_soak_count_equals_the_step_prediction_and_memory_is_flat(tmp_path: Path) -> None:
+    days = 0.01
+    n = int(round(days * 86400 / DT))
+    for attempt in range(3):        # the recorder's subscription-matching race can miss the first steps
+        code, rep, err = _finish(_start(BASE, "soak", "--days", str(days), "--sample-s", "0.25"), 300)
+        assert rep, err[-3000:]
+        assert rep["steps"] == n
+        if rep["all_predicted_match"]:
+            break
+        print("soak attempt", attempt, {k: v for k, v in rep["topics"].items() if v["match"] is False})
+    assert code == 0 and rep["all_predicted_match"], rep["topics"]
+    pred = predicted_counts(n, int(load_params()["telemetry_every_n_steps"]))
+    for name, want in pred.items():
+        assert rep["topics"][name]["recorded"] == want
+    assert rep["bag_complete"] and rep["recorder_lost"] == 0
+    assert {"plant", "fsw", "gyro", "ir_scanner", "recorder", "launcher"} <= set(rep["memory"])
+    for name, m in rep["memory"].items():
+        assert m["growth_kB"] is not None and m["growth_kB"] <= RSS_GROWTH_BOUND_KB, (name, m)
+        assert m["peak_rss_kB"] > 10_000                 # a real Python process was sampled
+
+
+def _wait_stepping(bag: Path, proc: subprocess.Popen[str], timeout: float) -> None:
+    """Until the recorder has flushed a chunk of the run (the plant is stepping)."""
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        assert proc.poll() is None, "launch ended before the kill"
+        files = list(bag.glob("*.mcap"))
+        if files and files[0].stat().st_size > 60_000:
+            return
+        time.sleep(0.2)
+    pytest.fail("graph did not start stepping")
+
+
+@pytest.mark.parametrize("victim", ["gyro", "fsw"])
+def test_a_node_killed_mid_run_is_named_and_the_bag_is_finalized(tmp_path: Path, victim: str) -> None:
+    bag = tmp_path / "bag"
+    dom = BASE + 1 + (victim == "fsw")
+    p = _start(dom, "launch", "--days", "0.2", "--record", str(bag))
+    try:
+        _wait_stepping(bag, p, 120)
+        kids = {name: pid for pid, name in child_processes(p.pid).items()}
+        assert victim in kids, kids
+        os.kill(kids[victim], signal.SIGKILL)
+        t_kill = time.monotonic()
+        code, rep, err = _finish(p, 120)
+        t_end = time.monotonic()
+    finally:
+        if p.poll() is None:
+            p.kill()
+            p.wait()
+    assert code == 1, err[-3000:]
+    assert rep["failed_node"] == victim and f"'{victim}'" in rep["message"] and "SIGKILL" in rep["message"]
+    # noticed within the launcher's stop timeout (10 s) plus the recorder's finalization, not at the run's end
+    assert t_end - t_kill < 60.0
+    assert rep["steps"] < int(round(0.2 * 86400 / DT))
+    info = bag_info(bag)                                  # opens with no repair
+    assert not info["truncated"] and all(f["complete"] for f in info["files"])
+    rec = info["recorder"]
+    assert rec["received"] == rec["written"] == info["message_count"]
+    assert sum(t["count"] for t in info["topics"]) == info["message_count"]
+    odom = next(t for t in info["topics"] if t["name"] == "/magsat/truth/odom")
+    assert 0 < odom["count"] <= rep["steps"] + 1
+
+
+def test_two_graphs_side_by_side_do_not_cross_talk(tmp_path: Path) -> None:
+    script = tmp_path / "a.script"
+    script.write_text("at 60 boom 6.0\n")
+    da, db = 0.004, 0.006
+    for attempt in range(2):
+        bags = {"a": tmp_path / f"a{attempt}", "b": tmp_path / f"b{attempt}"}
+        pa = _start(BASE + 3, "launch", "--days", str(da), "--record", str(bags["a"]), "--script", str(script))
+        pb = _start(BASE + 4, "launch", "--days", str(db), "--record", str(bags["b"]))
+        (ca, ra, ea), (cb, rb, eb) = _finish(pa, 300), _finish(pb, 300)
+        assert ca == 0, ea[-3000:]
+        assert cb == 0, eb[-3000:]
+        info = {k: bag_info(v) for k, v in bags.items()}
+        cnt = {k: {t["name"]: t for t in i["topics"]} for k, i in info.items()}
+        if all(cnt[k]["/magsat/truth/odom"]["count"] == n + 1
+               for k, n in (("a", round(da * 86400 / DT)), ("b", round(db * 86400 / DT)))):
+            break
+    na, nb = round(da * 86400 / DT), round(db * 86400 / DT)
+    assert ra["steps"] == na and rb["steps"] == nb
+    for k, n in (("a", na), ("b", nb)):
+        c = cnt[k]
+        assert c["/magsat/truth/odom"]["count"] == n + 1       # exactly its own steps, none of the other's
+        assert c["/clock"]["count"] <= n + 1
+        assert info[k]["end_ns"] == n * int(round(DT * 1e9))
+    # the ground command of graph a is in a's bag only
+    assert cnt["a"]["/magsat/ground/boom_length"]["count"] == 1
+    assert cnt["b"].get("/magsat/ground/boom_length", {"count": 0})["count"] == 0
