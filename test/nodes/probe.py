@@ -89,7 +89,7 @@ def main() -> None:
     deadline = time.monotonic() + ns.timeout
     injected = False
     while time.monotonic() < deadline and state["max_k"] < ns.until_step:
-        if "last" in state and time.monotonic() - state["last"] > 5.0:
+        if "last" in state and time.monotonic() - state["last"] > 20.0:
             break                                  # the graph has ended (its last sample may be lost)
         rclpy.spin_once(node, timeout_sec=0.05)
         if inject and not injected and state["max_k"] >= inject[2]:
