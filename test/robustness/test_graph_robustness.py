@@ -152,3 +152,47 @@ def test_two_graphs_side_by_side_do_not_cross_talk(tmp_path: Path) -> None:
     # the ground command of graph a is in a's bag only
     assert cnt["a"]["/magsat/ground/boom_length"]["count"] == 1
     assert cnt["b"].get("/magsat/ground/boom_length", {"count": 0})["count"] == 0
+
+
+def test_recorder_sigkilled_during_a_launch_loses_at_most_one_flush_and_repair_recovers_the_rest(
+        tmp_path: Path) -> None:
+    """SIGKILL the recorder of a real `magsat launch --record` run; `magsat bag repair` gives a complete bag.
+
+    Truth: the plant's own step count. What the recorder had not yet closed into a chunk (at most
+    ``bag_flush_period_s`` of data) is lost; the plant keeps stepping until the launcher, polling every 50 ms,
+    stops it. Tolerance: lost odometry messages <= the measured step rate x (bag_flush_period_s + 1 s for the
+    launcher to notice and the plant to stop), and what is recovered is one gap-free run of steps.
+    """
+    import numpy as np
+
+    from magsat_ros.bag.load import load_bag
+
+    bag = tmp_path / "bag"
+    p = _start(BASE + 3, "launch", "--days", "0.2", "--record", str(bag))
+    try:
+        _wait_stepping(bag, p, 120)
+        time.sleep(1.5)
+        kids = {name: pid for pid, name in child_processes(p.pid).items()}
+        assert "recorder" in kids, kids
+        os.kill(kids["recorder"], signal.SIGKILL)
+        code, rep, err = _finish(p, 120)
+    finally:
+        if p.poll() is None:
+            p.kill()
+            p.wait()
+    assert code == 1 and rep["failed_node"] == "recorder" and "SIGKILL" in rep["message"], err[-2000:]
+    before = bag_info(bag)
+    assert before["truncated"]                         # killed: no summary, no footer
+    rp = subprocess.run([PY, "-m", "magsat_ros.cli.main", "bag", "repair", str(bag), "--json"],
+                        capture_output=True, text=True, timeout=120)
+    assert rp.returncode == 0, rp.stderr[-2000:]
+    after = bag_info(bag)
+    assert not after["truncated"] and all(f["complete"] for f in after["files"])
+    assert after["message_count"] >= before["message_count"]
+    odom = load_bag(bag, ["/magsat/truth/odom"])["/magsat/truth/odom"]
+    k = np.round((odom["header.stamp.sec"] + odom["header.stamp.nanosec"] * 1e-9) / DT).astype(int)
+    assert k.size > 0 and np.all(np.diff(k) == 1)     # one gap-free run of steps
+    rate = rep["steps"] / max(rep["run_wall_s"], 1e-9)
+    lost = rep["steps"] + 1 - (k[-1] + 1)
+    flush = float(load_params()["bag_flush_period_s"])
+    assert 0 <= lost <= rate * (flush + 1.0), (lost, rate)
