@@ -11,7 +11,10 @@ Reported:
   simulated time (one hour, or half the run if it is shorter than two hours); the difference is the growth
   figure (flat memory: growth ~ 0). Samples taken before the first step (imports, JIT, discovery) are not in
   either window but are in the overall peak.
-- per topic: messages in the bag vs the number the step count predicts (``predicted_counts``), and the
+- per topic: distinct messages in the bag vs the number the step count predicts (``predicted_counts``);
+  a lockstep re-send (the plant re-publishing a step's truth after ``lockstep`` retry, the sensors and fsw
+  answering it again) is a byte-identical repeat of the previous message on its topic and is counted apart
+  (``resent``, found as in ``bag_digest(collapse_repeats=True)``); ``in_bag`` = distinct + resent. Also the
   recorder's own counters of what it did not get (missed before its subscription matched + lost), so a
   mismatch is either accounted for by the recorder or not (``accounted``);
 - wall time of the whole run and of the stepping part.
@@ -135,6 +138,7 @@ class SoakOptions:
 
 def soak(opt: SoakOptions) -> dict[str, Any]:
     """Run the soak (module docstring); returns the report dict (JSON-ready)."""
+    from ..bag.digest import bag_digest
     from ..bag.info import bag_info
     from ..core.params import load_params
     from ..launcher import LaunchOptions, launch
@@ -185,6 +189,7 @@ def soak(opt: SoakOptions) -> dict[str, Any]:
     wall_s = time.monotonic() - t_wall0
     try:
         info = bag_info(bag)
+        dig = bag_digest(bag, exclude=())["topics"] if info["message_count"] else {}
     finally:
         if tmp is not None:
             shutil.rmtree(tmp, ignore_errors=True)
@@ -206,7 +211,9 @@ def soak(opt: SoakOptions) -> dict[str, Any]:
     pred = predicted_counts(res.steps, int(params["telemetry_every_n_steps"]))
     topics = {}
     for name in sorted(set(counts) | set(pred)):
-        row = {"recorded": int(counts.get(name, 0)), "predicted": pred.get(name)}
+        rep = int(dig.get(name, {}).get("repeats", 0))
+        row = {"recorded": int(counts.get(name, 0)) - rep, "predicted": pred.get(name), "resent": rep,
+               "in_bag": int(counts.get(name, 0))}
         row["match"] = None if row["predicted"] is None else row["recorded"] == row["predicted"]
         row["missed_or_lost"] = missed.get(name, 0)        # the recorder's own count of what it did not get
         row["accounted"] = None if row["predicted"] is None else \
@@ -237,10 +244,11 @@ def format_soak(r: dict[str, Any]) -> str:
                      f"{f(m['last_window_peak_kB']):>9s} {f(m['growth_kB']):>8s}")
     lines.append(f"  all processes together, peak: {r['peak_rss_kB_total']:,} kB")
     lines.append(f"messages: bag {r['bag_message_count']:,}, recorder lost {r['recorder_lost']}, bag complete "
-                 f"{r['bag_complete']}; per topic recorded / predicted:")
+                 f"{r['bag_complete']}; per topic distinct recorded / predicted:")
     for n, t in r["topics"].items():
         p = "(wall-timed, no prediction)" if t["predicted"] is None else \
             f"/ {t['predicted']:,} {'ok' if t['match'] else 'MISMATCH'}" + \
+            (f" (+{t['resent']} lockstep re-sends)" if t["resent"] else "") + \
             (f" (recorder: {t['missed_or_lost']} missed/lost)" if t["missed_or_lost"] else "")
         lines.append(f"  {n:40s} {t['recorded']:>9,} {p}")
     return "\n".join(lines)
