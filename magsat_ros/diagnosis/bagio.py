@@ -15,6 +15,13 @@ The tachometer and coil topics are the ROS graph's own (docs/ROS_INTERFACE.md). 
 no definitive-attitude topic: the reader then takes q_BN from the graph's truth odometry ``/magsat/truth/odom``
 (exact, no star-camera noise) and the boom length from ``/magsat/truth/joints`` (joint ``trim_boom`` position).
 
+The flight-logic settings in force are telemetry too: the graph's ``/magsat/fsw/status`` (DiagnosticArray, keys
+``mode``, ``coils_enabled``, ``pitch_bias_deg``, ``dump_band_rpm``, ``rollyaw_error_bound_deg``) reports them.
+When present, the first report gives the power-on settings (a command at t = 0 for each one no ground command
+set before that report), and a later change that no recorded ground command explains becomes a command at the
+report's time. Without this, a graph flown with a non-default parameter file (e.g. a loose roll-yaw bound) is
+compared with a model whose flight logic fires the coils where the flight's did not.
+
 The flight's UTC epoch is stored in the bag's rosbag2 ``custom_data`` as ``epoch_utc`` (no label of any effect
 is ever written to a bag). A bag recorded from the ROS graph carries the same topic names when the graph publishes
 them; a bag without ``epoch_utc`` takes the epoch of the model config.
@@ -43,6 +50,10 @@ TOPICS = {
 # ground command name (operator units) -> (topic, type, operator -> SI factor or None for non-numeric)
 GRAPH_TRUTH = {"odom": ("/magsat/truth/odom", "nav_msgs/msg/Odometry"),
                "joints": ("/magsat/truth/joints", "sensor_msgs/msg/JointState")}
+FSW_STATUS = ("/magsat/fsw/status", "diagnostic_msgs/msg/DiagnosticArray")
+#: fsw status key -> ground command name (the settings the flight logic reports in its status)
+FSW_STATUS_KEYS = {"mode": "fsw_mode", "coils_enabled": "coils_enabled", "pitch_bias_deg": "pitch_bias_deg",
+                   "dump_band_rpm": "dump_band_rpm", "rollyaw_error_bound_deg": "rollyaw_error_bound_deg"}
 GROUND_TOPICS = {
     "boom_length_m": ("/magsat/ground/boom_length", "std_msgs/msg/Float64", 1.0),
     "pitch_bias_deg": ("/magsat/ground/pitch_bias", "std_msgs/msg/Float64", math.pi / 180.0),
@@ -147,6 +158,8 @@ def read_flight_bag(path: str | Path, default_epoch_utc: str | None = None) -> F
         extra.add(odom)
     if TOPICS["boom"][0] not in reader.topics and GRAPH_TRUTH["joints"][0] in reader.topics:
         extra.add(GRAPH_TRUTH["joints"][0])
+    if FSW_STATUS[0] in reader.topics:
+        extra.add(FSW_STATUS[0])
     wanted = [n for n in reader.topics if n in names or n in ground or n in extra]
     data = load_bag(reader, wanted)
 
@@ -204,9 +217,50 @@ def read_flight_bag(path: str | Path, default_epoch_utc: str | None = None) -> F
                 value = round(value, 9)
             commands.append((float(ts), name, value))
     commands.sort(key=lambda c: c[0])
+    if FSW_STATUS[0] in data and data[FSW_STATUS[0]]["t_s"].size:
+        commands = _with_status_settings(commands, stamp_s(data[FSW_STATUS[0]]), data[FSW_STATUS[0]]["status"])
     fd = FlightData(epoch, t, q, tt, w * RPM_PER_RAD_S, tc, coil, tb, L, commands, str(path))
     fd.check()
     return fd
+
+
+def _status_value(name: str, text: str) -> Any:
+    if name == "coils_enabled":
+        return text.strip().lower() == "true"
+    if name == "fsw_mode":
+        return text.strip()
+    return round(float(text), 9)
+
+
+def _with_status_settings(commands: list[tuple[float, str, Any]], t_s: np.ndarray,
+                          statuses: Any) -> list[tuple[float, str, Any]]:
+    """Ground commands plus the settings the fsw status reports (module docstring): power-on values at t = 0,
+    and changes no recorded ground command explains at the report's time."""
+    out = list(commands)
+    prev: dict[str, Any] = {}
+    t_prev = -math.inf
+    for ts, arr in sorted(zip((float(t) for t in t_s), statuses), key=lambda x: x[0]):
+        st = next((x for x in arr if getattr(x, "name", "") == "fsw"), arr[0] if len(arr) else None)
+        if st is None:
+            continue
+        vals = {kv.key: kv.value for kv in st.values}
+        for key, name in FSW_STATUS_KEYS.items():
+            if key not in vals:
+                continue
+            try:
+                v = _status_value(name, vals[key])
+            except ValueError:
+                continue
+            if name not in prev:                                   # first report: the setting in force
+                if not any(n == name and t <= ts for t, n, _ in commands):
+                    out.append((0.0, name, v))
+            elif v != prev[name]:
+                if not any(n == name and t_prev < t <= ts and cv == v for t, n, cv in commands):
+                    out.append((ts, name, v))
+            prev[name] = v
+        t_prev = ts
+    out.sort(key=lambda c: c[0])
+    return out
 
 
 def read_flight(path: str | Path, default_epoch_utc: str | None = None) -> FlightData:

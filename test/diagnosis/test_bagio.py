@@ -95,3 +95,42 @@ def test_a_graph_recorded_bag_is_read_through_its_truth_odometry(tmp_path):
     np.testing.assert_allclose(fd.q_BN, np.tile(q, (20, 1)))
     np.testing.assert_allclose(fd.wheel_speed_rpm, 157.0 * 60 / (2 * np.pi))
     assert fd.epoch.day == 1 and fd.t_s[-1] == 190.0
+
+
+def test_flight_logic_settings_come_from_the_fsw_status(tmp_path):
+    """A graph bag's /magsat/fsw/status gives the settings in force: power-on values at t = 0 (those no ground
+    command set first), a change explained by a recorded ground command adds nothing, an unexplained change is a
+    command at the report's time. Truth: the settings written into the status messages."""
+    from rosbags.typesys import Stores, get_typestore
+
+    from magsat_ros.bag import BagWriter
+    st = get_typestore(Stores.ROS2_JAZZY)
+    T = st.types
+    KV, DS, DA = (T["diagnostic_msgs/msg/KeyValue"], T["diagnostic_msgs/msg/DiagnosticStatus"],
+                  T["diagnostic_msgs/msg/DiagnosticArray"])
+    Hd, Tm = T["std_msgs/msg/Header"], T["builtin_interfaces/msg/Time"]
+    q = T["geometry_msgs/msg/Quaternion"](x=0.0, y=0.0, z=0.0, w=1.0)
+    # (t_s, rollyaw bound deg, dump band rpm)
+    reports = [(70, 10.0, 150.0), (80, 10.0, 150.0), (100, 5.0, 150.0), (150, 5.0, 120.0), (160, 5.0, 120.0)]
+    with BagWriter(tmp_path / "g", custom_data={"epoch_utc": "1979-11-01T00:00:00"}) as w:
+        att = w.add_topic("/magsat/attitude/definitive", "geometry_msgs/msg/QuaternionStamped")
+        fsw = w.add_topic("/magsat/fsw/status", "diagnostic_msgs/msg/DiagnosticArray")
+        cmd = w.add_topic("/magsat/ground/rollyaw_error_bound", "std_msgs/msg/Float64")
+        for k in range(20):
+            msg = T["geometry_msgs/msg/QuaternionStamped"](header=Hd(stamp=Tm(sec=10 * k, nanosec=0), frame_id="N"),
+                                                          quaternion=q)
+            w.write(att, k * 10 * 10**9, st.serialize_cdr(msg, "geometry_msgs/msg/QuaternionStamped"))
+        w.write(cmd, 95 * 10**9, st.serialize_cdr(T["std_msgs/msg/Float64"](data=np.radians(5.0)),
+                                                  "std_msgs/msg/Float64"))
+        for t, bound, band in reports:
+            vals = [KV(key="mode", value="mission"), KV(key="coils_enabled", value="true"),
+                    KV(key="pitch_bias_deg", value="0.0"), KV(key="dump_band_rpm", value=repr(band)),
+                    KV(key="rollyaw_error_bound_deg", value=repr(bound))]
+            msg = DA(header=Hd(stamp=Tm(sec=t, nanosec=0), frame_id=""),
+                     status=[DS(level=0, name="fsw", message="mission", hardware_id="magsat", values=vals)])
+            w.write(fsw, t * 10**9, st.serialize_cdr(msg, "diagnostic_msgs/msg/DiagnosticArray"))
+    fd = read_flight(tmp_path / "g")
+    assert sorted(fd.commands, key=lambda c: (c[0], c[1])) == [
+        (0.0, "coils_enabled", True), (0.0, "dump_band_rpm", 150.0), (0.0, "fsw_mode", "mission"),
+        (0.0, "pitch_bias_deg", 0.0), (0.0, "rollyaw_error_bound_deg", 10.0),
+        (95.0, "rollyaw_error_bound_deg", 5.0), (150.0, "dump_band_rpm", 120.0)]
