@@ -126,7 +126,7 @@ def parse_fault(entry: Any, label: str = "fault") -> Fault:
     cat = catalogue()
     e = dict(entry)
     name = e.pop("fault", None)
-    if name not in cat:
+    if not isinstance(name, str) or name not in cat:
         raise FaultError(f"{label}: unknown fault {name!r}; valid: {', '.join(sorted(cat))}")
     label = f"{label} ({name})"
     tmax = _time_max()
@@ -149,7 +149,7 @@ def parse_fault(entry: Any, label: str = "fault") -> Fault:
             raise FaultError(f"{label}: unknown parameter {k!r}; valid: {valid}")
         rng = spec[k]
         if all(isinstance(r, str) for r in rng):
-            if v not in rng:
+            if not isinstance(v, str) or v not in rng:
                 raise FaultError(f"{label}: {k} = {v!r} is not one of {rng}")
             params[k] = v
         else:

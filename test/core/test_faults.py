@@ -160,3 +160,23 @@ def test_lost_and_delayed_commands() -> None:
     ref = simulate(p, days, seeds=[2], commands=[(65.0, "pitch_bias_deg", 3.0)])
     assert np.array_equal(late.q_BN, ref.q_BN)
     assert not np.array_equal(late.q_BN, base.q_BN)
+
+
+def test_spec_parser_never_crashes_on_junk() -> None:
+    """Hypothesis fuzz of the one-line spec (the console's `fault` word): a FaultError or a valid Fault."""
+    from hypothesis import given, settings, strategies as st
+
+    words = st.sampled_from(["boom_jam", "coil_stuck_on", "dropout", "axis=", "x", "at=", "for=", "fault=",
+                             "dipole_A_m2=", "[1]", "{a", "-1", "1e400", "nan", "=", "'", "sensor=ir", "shape="])
+
+    @settings(max_examples=400, deadline=None)
+    @given(st.lists(st.one_of(words, st.text(max_size=8)), max_size=6).map(lambda w: "".join(x + (" " if i % 2 else "") for i, x in enumerate(w))))
+    def check(line: str) -> None:
+        try:
+            f = parse_fault_spec(line)
+        except FaultError as exc:
+            assert "\n" not in str(exc)
+        else:
+            assert parse_fault_spec(f.spec()) == f
+
+    check()
