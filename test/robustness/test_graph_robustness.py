@@ -196,3 +196,81 @@ def test_recorder_sigkilled_during_a_launch_loses_at_most_one_flush_and_repair_r
     lost = rep["steps"] + 1 - (k[-1] + 1)
     flush = float(load_params()["bag_flush_period_s"])
     assert 0 <= lost <= rate * (flush + 1.0), (lost, rate)
+
+
+HERE = Path(__file__).resolve().parent
+# Topics whose content is the trajectory and what reaches the actuators (state, sensors, commands).
+TRAJECTORY_TOPICS = ("/magsat/truth/odom", "/magsat/truth/joints", "/magsat/truth/euler_BO",
+                     "/magsat/truth/external_torque", "/magsat/sensors/ir", "/magsat/sensors/gyro",
+                     "/magsat/sensors/wheel_tach", "/magsat/cmd/joints", "/magsat/cmd/coil_dipole")
+
+
+def _fsw_verdicts(bag: Path) -> list[dict[str, str]]:
+    from diagnostic_msgs.msg import DiagnosticArray
+    from rclpy.serialization import deserialize_message
+
+    from magsat_ros.bag.reader import BagReader
+
+    out = []
+    for m in BagReader(bag).messages(["/magsat/fsw/status"]):
+        for st in deserialize_message(m.data, DiagnosticArray).status:
+            out.append({kv.key: kv.value for kv in st.values})
+    return out
+
+
+def test_bad_messages_on_the_command_topics_are_rejected_and_change_nothing(tmp_path: Path) -> None:
+    """A foreign node publishes NaN, +-inf, out-of-range floats and unknown mode strings onto the ground topics.
+
+    Truth: a run of the same graph without the foreign node. The fsw must reject every message with a reason
+    (its status after each command: accepted false, a non-empty reason), and the two bags' trajectory and
+    actuator-command topics must be byte-identical (per-topic SHA-256 of the CDR payloads, lockstep re-sends
+    collapsed), i.e. the plant's state is unchanged and nothing beyond the unchanged command was sent.
+    """
+    from magsat_ros.bag.digest import bag_digest
+
+    days = 0.005
+    n = int(round(days * 86400 / DT))
+    digests = {}
+    for label in ("clean", "bad"):
+        for attempt in range(3):       # redo a run whose recording missed the first steps (matching race)
+            bag = tmp_path / f"{label}{attempt}"
+            dom = BASE + (0 if label == "clean" else 2)
+            pub = None
+            if label == "bad":
+                pub = subprocess.Popen([PY, str(HERE / "bad_publisher.py"), str(tmp_path / "sent.json")],
+                                       env=_env(dom), stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+            p = _start(dom, "launch", "--days", str(days), "--record", str(bag))
+            code, rep, err = _finish(p, 300)
+            if pub is not None:
+                try:
+                    pout, perr = pub.communicate(timeout=60)
+                except subprocess.TimeoutExpired:
+                    pub.kill()
+                    pout, perr = pub.communicate()
+                assert pub.returncode == 0, perr[-2000:]
+            assert code == 0, err[-3000:]
+            d = bag_digest(bag, exclude=())["topics"]
+            if all(d[t]["count"] - d[t]["repeats"] == (n + 1 if "euler" not in t and "external" not in t else n)
+                   for t in TRAJECTORY_TOPICS):
+                break
+        else:
+            pytest.fail(f"{label}: recording incomplete in 3 attempts")
+        digests[label] = {t: d[t]["sha256"] for t in TRAJECTORY_TOPICS}
+        if label == "bad":
+            bad_bag = bag
+    assert digests["bad"] == digests["clean"]
+    sent = json.loads((tmp_path / "sent.json").read_text())
+    verdicts = [v for v in _fsw_verdicts(bad_bag) if v.get("last_command.name")]
+    # every bad message produced one status (published at once after each command), each a rejection
+    assert max(int(v["command_count"]) for v in verdicts) == len(sent)
+    by_count = {int(v["command_count"]): v for v in verdicts}
+    assert sorted(by_count) == list(range(1, len(sent) + 1))     # one status after each command
+    # (messages on different topics may reach the fsw in another order than sent: compare as multisets)
+    topics = sorted(t for t, _v in sent)
+    names = []
+    for v in by_count.values():
+        name = v["last_command.name"]             # the core's command name (boom_length_m, mode, ...)
+        names.append("fsw_mode" if name == "mode" else next(t for t in set(topics) if name.startswith(t)))
+        assert v["last_verdict.accepted"].lower() in ("false", "0"), v
+        assert v["last_verdict.reason"].strip(), v
+    assert sorted(names) == topics
