@@ -27,10 +27,13 @@ def config_dir() -> Path:
     """The directory holding magsat.yaml and limits.yaml: the source tree's config/, else <prefix>/share."""
     env = os.environ.get("MAGSAT_CONFIG_DIR")
     candidates = [Path(env)] if env else []
-    candidates += [
-        Path(__file__).resolve().parents[2] / "config",
-        Path(sys.prefix) / "share" / "magsat_ros" / "config",
-    ]
+    here = Path(__file__).resolve()
+    candidates += [here.parents[2] / "config", Path(sys.prefix) / "share" / "magsat_ros" / "config"]
+    # after `colcon build`: <prefix>/share/magsat_ros/config, found as ament_index finds packages (without
+    # importing it: the core stays ROS-free), then by walking up from this file's install location
+    candidates += [Path(pre) / "share" / "magsat_ros" / "config"
+                   for pre in os.environ.get("AMENT_PREFIX_PATH", "").split(os.pathsep) if pre]
+    candidates += [parent / "share" / "magsat_ros" / "config" for parent in here.parents[3:7]]
     for c in candidates:
         if (c / "magsat.yaml").is_file():
             return c
