@@ -3,11 +3,15 @@ from pathlib import Path
 
 from magsat_ros.nodes.interface import TOPIC_TABLE, message_type, render_markdown
 
-DOC = Path(__file__).resolve().parents[2] / "docs" / "ROS_INTERFACE.md"
+import pytest
+
+ROOT = Path(__file__).resolve().parents[2]
+DOC = ROOT / "docs" / "ROS_INTERFACE.md"
 
 
-def test_docs_table_matches_the_code_table():
-    text = DOC.read_text(encoding="utf-8")
+@pytest.mark.parametrize("doc", [DOC, ROOT / "README.md"], ids=["ROS_INTERFACE.md", "README.md"])
+def test_docs_table_matches_the_code_table(doc):
+    text = doc.read_text(encoding="utf-8")
     table = text.split("<!-- TABLE BEGIN -->\n", 1)[1].split("<!-- TABLE END -->", 1)[0]
     assert table == render_markdown()
 
