@@ -123,7 +123,7 @@ def simulate(params: Any, days: float, seeds: Sequence[int] = (0,), member_overr
              record_every: int = 1, commands: Iterable[tuple[float, str, Any]] = (),
              progress: Callable[[float], None] | None = None, batch: int | None = None,
              faults: FaultSchedule | Sequence[Any] | None = None,
-             initial_x: np.ndarray | None = None) -> SimResult:
+             initial_x: np.ndarray | None = None, environment: EnvironmentChunks | None = None) -> SimResult:
     """Run the closed loop for ``days`` days at ``control_period_s``; see module docstring.
 
     ``seeds``: one per member (a single seed is broadcast to ``batch`` members or the overrides' length).
@@ -135,6 +135,10 @@ def simulate(params: Any, days: float, seeds: Sequence[int] = (0,), member_overr
     events are in ``SimResult.meta["fault_events"]``, commands lost in the uplink in the verdicts.
     ``initial_x``: each member's state at t = 0, shape (B, NX) (q_BN, omega_BN_B, wheel momentum, boom length;
     core.dynamics layout); None (default) builds it from each member's Params (``plant.initial_state``).
+    ``environment``: a ``plant.EnvironmentChunks`` to take the environment rows from (its cached chunks are reused
+    across calls; chunks before the current one are dropped as usual); it must have been built from params equal
+    to the first member's in every environment key (epoch, orbit, atmosphere, magnetic and Sun models). None
+    (default) builds it from the first member's params.
     """
     if not (isinstance(days, (int, float)) and 0.0 < float(days) <= 400.0):
         raise ParameterError(f"days: {days!r} is out of range (0, 400]")
@@ -161,7 +165,13 @@ def simulate(params: Any, days: float, seeds: Sequence[int] = (0,), member_overr
     sp = np.stack([sensor_vector(p) for p in plist])
     geom = panel_geometry(p0)
     w0 = special.get("wheel_speed_initial_rpm")
-    env = EnvironmentChunks(p0)
+    if environment is None:
+        env = EnvironmentChunks(p0)
+    else:
+        env = environment
+        if env.dt != dt or env.substeps != substeps or env.params["epoch_utc"] != p0["epoch_utc"]:
+            raise ParameterError("environment: built for another control period, substep count or epoch than "
+                                 "the run's")
     row0 = env.chunk(0)[0].copy()
     if initial_x is None:
         x = np.stack([initial_state(p, None if w0 is None else float(w0[i]), row0) for i, p in enumerate(plist)])

@@ -52,3 +52,19 @@ def test_initial_x_shape_checked() -> None:
     p = load_params()
     with pytest.raises(ParameterError, match="initial_x"):
         simulate(p, DAYS, seeds=[0, 0], initial_x=np.zeros((3, 9)))
+
+
+def test_reused_environment_is_bit_identical() -> None:
+    """simulate(environment=EnvironmentChunks(params)) reused over two calls equals building it per call."""
+    p = load_params()
+    ov = {"atmosphere_density_scale": np.array([1.0, 1.3])}
+    ref = simulate(p, DAYS, seeds=[5, 6], member_overrides=ov, record_every=5)
+    env = EnvironmentChunks(p)
+    for _ in range(2):
+        got = simulate(p, DAYS, seeds=[5, 6], member_overrides=ov, record_every=5, environment=env)
+        for name in ("q_BN", "omega_BN_B_rad_s", "h_wheel_Nms", "meas", "act", "final_x"):
+            assert np.array_equal(getattr(ref, name), getattr(got, name)), name
+        for k in ref.env:
+            assert np.array_equal(ref.env[k], got.env[k]), k
+    with pytest.raises(ParameterError, match="environment"):
+        simulate(p, DAYS, environment=EnvironmentChunks(p.replace(epoch_utc="1979-11-01T00:00:00")))
