@@ -193,11 +193,15 @@ def _settings_params(p: Params, settings: Mapping[str, Any]) -> Params:
 
 
 def run_arc_members(simulate: SimulateFn, model: Params, arc: ArcPlan, members: Sequence[Mapping[str, float]],
-                    record_every: int, global_overrides: Mapping[str, Any] | None = None) -> np.ndarray:
+                    record_every: int, global_overrides: Mapping[str, Any] | None = None,
+                    env_cache: dict[Any, Any] | None = None) -> np.ndarray:
     """Simulate every member on one arc; returns binned channels (B, n_bins, len(CHANNELS)).
 
     ``members``: per-member overrides (the arc's initial state is added to each). ``global_overrides`` (config
-    keys) apply to all members of this call, e.g. a model-form switch.
+    keys) apply to all members of this call, e.g. a model-form switch. ``env_cache``: a dict kept by the caller
+    for one flight; the arc's environment table (``sim.plant.EnvironmentChunks``) is built once per (arc, global
+    overrides) and handed to ``simulate`` again on every later call (the passes simulate the same arcs many
+    times).
     """
     p = arc_params(model, arc.t0_s)
     p = _settings_params(p, arc.settings)
@@ -211,8 +215,17 @@ def run_arc_members(simulate: SimulateFn, model: Params, arc: ArcPlan, members: 
     if arc.x0 is None:
         raise MagsatError(f"arc at t = {arc.t0_s:.0f} s: no definitive attitude within reach to start from")
     states = np.stack([perturbed_state(arc.x0, m) for m in members])
+    kw: dict[str, Any] = {}
+    if env_cache is not None:
+        from ..sim.plant import EnvironmentChunks
+        # per-member keys never shape the environment (the simulator builds one table for all members), so
+        # the arc and the call-wide overrides identify it
+        key = (arc.index, arc.t0_s, tuple(sorted((k, repr(v)) for k, v in (global_overrides or {}).items())))
+        if key not in env_cache:
+            env_cache[key] = EnvironmentChunks(p)
+        kw["environment"] = env_cache[key]
     res = simulate(p, days, seeds=[0] * B, member_overrides=mo, record_every=record_every,
-                   commands=list(arc.commands), initial_x=states)
+                   commands=list(arc.commands), initial_x=states, **kw)
     return sim_channels(res, arc.edges - arc.t0_s)
 
 

@@ -135,6 +135,7 @@ class Diagnoser:
         self.cfg = cfg
         self.sims = 0
         self.member_steps = 0
+        self.env_cache: dict[Any, Any] = {}   # environment tables per arc, reused across the passes
         span = flight.t_end_s
         self.edges = bin_edges(0.0, span, cfg.bin_s)
         self.fb = flight_binned(flight, self.model, self.edges)
@@ -236,7 +237,8 @@ class Diagnoser:
             members.append(m)
             labels.append((pid, s))
         g = self._global(theta)
-        out = run_arc_members(self.simulate, self.sim_model, arc, members, self.cfg.record_every, g)
+        out = run_arc_members(self.simulate, self.sim_model, arc, members, self.cfg.record_every, g,
+                              self.env_cache)
         self.sims += 1
         self.member_steps += len(members) * int(round((arc.t1_s - arc.t0_s) / float(self.model["control_period_s"])))
         nom = out[0]
@@ -256,7 +258,8 @@ class Diagnoser:
                                                                                                   e.switch[k])
             else:
                 g2.update(e.switch)
-            o2 = run_arc_members(self.simulate, self.sim_model, arc, [dict(base)], self.cfg.record_every, g2)
+            o2 = run_arc_members(self.simulate, self.sim_model, arc, [dict(base)], self.cfg.record_every, g2,
+                                 self.env_cache)
             self.sims += 1
             self.member_steps += int(round((arc.t1_s - arc.t0_s) / float(self.model["control_period_s"])))
             cols[pid] = (o2[0] - nom) * (-1.0 if on else 1.0)
