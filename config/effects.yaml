@@ -93,7 +93,7 @@ effects:
     keys:
       ir_pitch_bias_deg: {nominal: 0.0, prior: [-0.3, 0.3], step: 0.05}
     source: "*assumed*: horizon-scanner biases of ~0.1-0.3 deg (seasonal horizon radiance)"
-    separate_with: "a pitch-bias command step (a sensor bias shifts the held pitch; a gyro bias shifts it through the loop's rate gain)"
+    separate_with: "the IR scanner's own pitch telemetry against the definitive attitude, or a pitch-loop gain change (a gyro bias's offset scales with the rate gain over the position gain, an IR bias's does not); a pitch-bias command step does not (the loop is linear: both offsets just add to the step response)"
   gyro_bias:
     title: "pitch-rate gyro bias"
     kind: parameter
