@@ -250,7 +250,7 @@ def test_bad_messages_on_the_command_topics_are_rejected_and_change_nothing(tmp_
                 assert pub.returncode == 0, perr[-2000:]
             assert code == 0, err[-3000:]
             d = bag_digest(bag, exclude=())["topics"]
-            if all(d[t]["count"] - d[t]["repeats"] == (n + 1 if "euler" not in t and "external" not in t else n)
+            if all(t in d and d[t]["count"] - d[t]["repeats"] == (n + 1 if "euler" not in t and "external" not in t else n)
                    for t in TRAJECTORY_TOPICS):
                 break
         else:
