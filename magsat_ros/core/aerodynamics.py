@@ -93,35 +93,49 @@ def wind_angles_eq13_14(f_rad: Any, e: float, i_rad: float, argp_rad: Any,
 
 # ------------------------------------------------------------------------------------------- coefficient model
 @njit(cache=True)
+def coefficient_torque_xyz(P_d: float, euler_phi: float, euler_theta: float, euler_psi: float,
+                           theta_star: float, psi_star: float, L_m: float, N0: np.ndarray, NL: np.ndarray,
+                           NJ: np.ndarray, NL_linear: np.ndarray, root_offset: float) -> tuple:
+    """`coefficient_torque_B` as a tuple of components (no allocation, for the simulator's inner loop)."""
+    L = max(L_m + root_offset, 0.0)
+    a0 = euler_phi
+    a1 = euler_theta + theta_star
+    a2 = euler_psi + psi_star
+    return (P_d * (N0[0] + NL_linear[0] * L + NL[0] * L * L + NJ[0, 0] * a0 + NJ[0, 1] * a1 + NJ[0, 2] * a2),
+            P_d * (N0[1] + NL_linear[1] * L + NL[1] * L * L + NJ[1, 0] * a0 + NJ[1, 1] * a1 + NJ[1, 2] * a2),
+            P_d * (N0[2] + NL_linear[2] * L + NL[2] * L * L + NJ[2, 0] * a0 + NJ[2, 1] * a1 + NJ[2, 2] * a2))
+
+
+@njit(cache=True)
 def coefficient_torque_B(P_d: float, euler_phi: float, euler_theta: float, euler_psi: float,
                          theta_star: float, psi_star: float, L_m: float, N0: np.ndarray, NL: np.ndarray,
                          NJ: np.ndarray, NL_linear: np.ndarray, root_offset: float) -> np.ndarray:
     """Seed Eqs. 4-12 (N m in B): P_d [N0 + NL_linear L_eff + NL L_eff^2 + NJ (Phi + Phi*)], Phi* = [0,
     theta*, psi*] (NJ's first column is zero for Magsat, so phi* is not needed), L_eff = max(L + offset, 0).
     P_d in Pa, angles in rad, N0 m^3, NL m, NJ (3,3) m^3/rad, NL_linear m^2."""
-    L = max(L_m + root_offset, 0.0)
-    a0 = euler_phi
-    a1 = euler_theta + theta_star
-    a2 = euler_psi + psi_star
     out = np.empty(3)
-    for j in range(3):
-        out[j] = P_d * (N0[j] + NL_linear[j] * L + NL[j] * L * L + NJ[j, 0] * a0 + NJ[j, 1] * a1 + NJ[j, 2] * a2)
+    out[0], out[1], out[2] = coefficient_torque_xyz(P_d, euler_phi, euler_theta, euler_psi, theta_star, psi_star,
+                                                    L_m, N0, NL, NJ, NL_linear, root_offset)
     return out
+
+
+@njit(cache=True)
+def com_offset_torque_xyz(P_d: float, v_rel_B_m_s: np.ndarray, cd_area_m2: float, d_B_m: np.ndarray) -> tuple:
+    """`com_offset_torque_B` as a tuple of components (no allocation, for the simulator's inner loop)."""
+    vn = math.sqrt(v_rel_B_m_s[0] ** 2 + v_rel_B_m_s[1] ** 2 + v_rel_B_m_s[2] ** 2)
+    k = -P_d * cd_area_m2 / vn
+    F0 = k * v_rel_B_m_s[0]
+    F1 = k * v_rel_B_m_s[1]
+    F2 = k * v_rel_B_m_s[2]
+    return (-(d_B_m[1] * F2 - d_B_m[2] * F1), -(d_B_m[2] * F0 - d_B_m[0] * F2), -(d_B_m[0] * F1 - d_B_m[1] * F0))
 
 
 @njit(cache=True)
 def com_offset_torque_B(P_d: float, v_rel_B_m_s: np.ndarray, cd_area_m2: float, d_B_m: np.ndarray) -> np.ndarray:
     """Torque change from a centre-of-mass offset d (m, B) from the aero reference point: -d x F with the drag
     F = -P_d Cd A v_rel_hat (N)."""
-    vn = math.sqrt(v_rel_B_m_s[0] ** 2 + v_rel_B_m_s[1] ** 2 + v_rel_B_m_s[2] ** 2)
-    k = -P_d * cd_area_m2 / vn
-    F0 = k * v_rel_B_m_s[0]
-    F1 = k * v_rel_B_m_s[1]
-    F2 = k * v_rel_B_m_s[2]
     out = np.empty(3)
-    out[0] = -(d_B_m[1] * F2 - d_B_m[2] * F1)
-    out[1] = -(d_B_m[2] * F0 - d_B_m[0] * F2)
-    out[2] = -(d_B_m[0] * F1 - d_B_m[1] * F0)
+    out[0], out[1], out[2] = com_offset_torque_xyz(P_d, v_rel_B_m_s, cd_area_m2, d_B_m)
     return out
 
 

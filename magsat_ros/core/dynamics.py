@@ -171,9 +171,9 @@ def delivered_dipole_B(m_cmd_B: np.ndarray, pv: np.ndarray) -> np.ndarray:
     return m
 
 
-from .aerodynamics import coefficient_torque_B, com_offset_torque_B, panel_torque_B, wind_angles_O  # noqa: E402
-from .gravity_gradient import gg_torque_B  # noqa: E402
-from .magnetics import coil_torque_B  # noqa: E402
+from .aerodynamics import coefficient_torque_xyz, com_offset_torque_xyz, panel_torque_B, wind_angles_O  # noqa: E402
+from .gravity_gradient import gg_torque_xyz  # noqa: E402
+from .magnetics import coil_torque_xyz  # noqa: E402
 
 NWS = 16          # scratch floats per member for torque_into / deriv_into
 NKB = 6           # rows of the RK4 buffer: k1, k2, k3, k4, y_tmp, [delivered dipole]
@@ -248,8 +248,7 @@ def _gg_part(c: tuple, env: np.ndarray, pv: np.ndarray, mats: np.ndarray, ws: np
     ws[0] = c00 * rx + c01 * ry + c02 * rz
     ws[1] = c10 * rx + c11 * ry + c12 * rz
     ws[2] = c20 * rx + c21 * ry + c22 * rz
-    t = gg_torque_B(ws[0:3], mats[0], pv[P_MU])
-    return t[0], t[1], t[2]
+    return gg_torque_xyz(ws[0:3], mats[0], pv[P_MU])
 
 
 @njit(cache=True, inline="always")
@@ -282,14 +281,13 @@ def _aero_part(c: tuple, y: np.ndarray, env: np.ndarray, pv: np.ndarray, mats: n
     psi = math.atan2(-b10, b11)
     theta = math.atan2(-b02, b22)
     pd = 0.5 * rho * (wx * wx + wy * wy + wz * wz)
-    t = coefficient_torque_B(pd, phi, theta, psi, theta_s, psi_s, y[IL], pv[P_N0:P_N0 + 3], pv[P_NL:P_NL + 3],
-                             mats[2], pv[P_NLLIN:P_NLLIN + 3], pv[P_ROOT])
-    tx, ty, tz = t[0], t[1], t[2]
+    tx, ty, tz = coefficient_torque_xyz(pd, phi, theta, psi, theta_s, psi_s, y[IL], pv[P_N0:P_N0 + 3],
+                                        pv[P_NL:P_NL + 3], mats[2], pv[P_NLLIN:P_NLLIN + 3], pv[P_ROOT])
     if pv[P_CDA] > 0.0 and (pv[P_DCOM] != 0.0 or pv[P_DCOM + 1] != 0.0 or pv[P_DCOM + 2] != 0.0):
-        t2 = com_offset_torque_B(pd, ws[3:6], pv[P_CDA], pv[P_DCOM:P_DCOM + 3])
-        tx += t2[0]
-        ty += t2[1]
-        tz += t2[2]
+        dx, dy, dz = com_offset_torque_xyz(pd, ws[3:6], pv[P_CDA], pv[P_DCOM:P_DCOM + 3])
+        tx += dx
+        ty += dy
+        tz += dz
     return tx, ty, tz
 
 
@@ -300,8 +298,7 @@ def _mag_part(c: tuple, env: np.ndarray, mb: np.ndarray, ws: np.ndarray) -> tupl
     ws[9] = c00 * bx + c01 * by + c02 * bz
     ws[10] = c10 * bx + c11 * by + c12 * bz
     ws[11] = c20 * bx + c21 * by + c22 * bz
-    t = coil_torque_B(mb, ws[9:12])
-    return t[0], t[1], t[2]
+    return coil_torque_xyz(mb, ws[9:12])
 
 
 @njit(cache=True)

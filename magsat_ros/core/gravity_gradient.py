@@ -19,8 +19,9 @@ __all__ = ["gg_torque_B", "inertia_from_params", "gg_torque_B_batch"]
 
 
 @njit(cache=True)
-def gg_torque_B(r_B_m: np.ndarray, I_B_kg_m2: np.ndarray, mu_m3_s2: float) -> np.ndarray:
-    """Gravity-gradient torque (N m) in B: 3 mu / |r|^5 (r x I r); r_B_m (3,), I_B_kg_m2 (3,3)."""
+def gg_torque_xyz(r_B_m: np.ndarray, I_B_kg_m2: np.ndarray, mu_m3_s2: float) -> tuple:
+    """Gravity-gradient torque components (N m, B) as a tuple: 3 mu / |r|^5 (r x I r) (no allocation, for the
+    simulator's inner loop)."""
     x = r_B_m[0]
     y = r_B_m[1]
     z = r_B_m[2]
@@ -29,10 +30,14 @@ def gg_torque_B(r_B_m: np.ndarray, I_B_kg_m2: np.ndarray, mu_m3_s2: float) -> np
     Ix = I_B_kg_m2[0, 0] * x + I_B_kg_m2[0, 1] * y + I_B_kg_m2[0, 2] * z
     Iy = I_B_kg_m2[1, 0] * x + I_B_kg_m2[1, 1] * y + I_B_kg_m2[1, 2] * z
     Iz = I_B_kg_m2[2, 0] * x + I_B_kg_m2[2, 1] * y + I_B_kg_m2[2, 2] * z
+    return k * (y * Iz - z * Iy), k * (z * Ix - x * Iz), k * (x * Iy - y * Ix)
+
+
+@njit(cache=True)
+def gg_torque_B(r_B_m: np.ndarray, I_B_kg_m2: np.ndarray, mu_m3_s2: float) -> np.ndarray:
+    """Gravity-gradient torque (N m) in B: 3 mu / |r|^5 (r x I r); r_B_m (3,), I_B_kg_m2 (3,3)."""
     out = np.empty(3)
-    out[0] = k * (y * Iz - z * Iy)
-    out[1] = k * (z * Ix - x * Iz)
-    out[2] = k * (x * Iy - y * Ix)
+    out[0], out[1], out[2] = gg_torque_xyz(r_B_m, I_B_kg_m2, mu_m3_s2)
     return out
 
 

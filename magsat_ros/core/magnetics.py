@@ -31,12 +31,18 @@ _NT = 1e-9
 
 
 @njit(cache=True)
+def coil_torque_xyz(m_B_A_m2: np.ndarray, b_B_T: np.ndarray) -> tuple:
+    """Magnetic torque m x B (N m, B) as a tuple (no allocation, for the simulator's inner loop)."""
+    return (m_B_A_m2[1] * b_B_T[2] - m_B_A_m2[2] * b_B_T[1],
+            m_B_A_m2[2] * b_B_T[0] - m_B_A_m2[0] * b_B_T[2],
+            m_B_A_m2[0] * b_B_T[1] - m_B_A_m2[1] * b_B_T[0])
+
+
+@njit(cache=True)
 def coil_torque_B(m_B_A_m2: np.ndarray, b_B_T: np.ndarray) -> np.ndarray:
     """Magnetic torque m x B (N m) in B."""
     out = np.empty(3)
-    out[0] = m_B_A_m2[1] * b_B_T[2] - m_B_A_m2[2] * b_B_T[1]
-    out[1] = m_B_A_m2[2] * b_B_T[0] - m_B_A_m2[0] * b_B_T[2]
-    out[2] = m_B_A_m2[0] * b_B_T[1] - m_B_A_m2[1] * b_B_T[0]
+    out[0], out[1], out[2] = coil_torque_xyz(m_B_A_m2, b_B_T)
     return out
 
 
