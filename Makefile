@@ -6,10 +6,12 @@ STAMP := $(VENV)/.installed
 
 .PHONY: venv demo test bench clean
 
-$(STAMP): requirements.txt setup.py
+$(STAMP): requirements.txt requirements-bsk.txt setup.py
 	$(PYTHON) -m venv $(VENV)
 	$(PY) -m pip install --quiet --upgrade pip==24.3.1
 	$(PY) -m pip install --quiet -r requirements.txt
+	# Basilisk: an outside authority for tests and the core benchmark (--no-deps: see requirements-bsk.txt)
+	$(PY) -m pip install --quiet --no-deps -r requirements-bsk.txt
 	$(PY) -m pip install --quiet --no-deps --no-build-isolation --use-pep517 -e .
 	touch $(STAMP)
 

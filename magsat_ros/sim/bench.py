@@ -28,45 +28,22 @@ BATCH = 256
 
 def basilisk_steps_per_s(params: Any, seconds: float) -> dict[str, Any] | None:
     """Basilisk spacecraft hub + gravity gradient, RK4 (its default) at 1 s; None if Basilisk is absent."""
-    try:
-        from Basilisk.simulation import GravityGradientEffector, gravityEffector, spacecraft
-        from Basilisk.utilities import SimulationBaseClass, macros
-    except Exception:          # not installed, or its optional imports fail
+    from . import basilisk
+
+    if not basilisk.available():
         return None
     from ..core.environment import build_environment
+    from ..core.gravity_gradient import inertia_from_params
 
     env = build_environment(params, np.array([0.0]))
-    sim = SimulationBaseClass.SimBaseClass()
-    proc = sim.CreateNewProcess("proc")
     dt_s = float(params["control_period_s"])
-    proc.addTask(sim.CreateNewTask("task", macros.sec2nano(dt_s)))
-    sc = spacecraft.Spacecraft()
-    sc.ModelTag = "magsat"
-    sc.hub.mHub = params["mass_kg"]
-    ixz = params["inertia_Ixz_kg_m2"]
-    sc.hub.IHubPntBc_B = [[params["inertia_Ixx_kg_m2"], params["inertia_Ixy_kg_m2"], ixz],
-                          [params["inertia_Ixy_kg_m2"], params["inertia_Iyy_kg_m2"], params["inertia_Iyz_kg_m2"]],
-                          [ixz, params["inertia_Iyz_kg_m2"], params["inertia_Izz_kg_m2"]]]
-    sim.AddModelToTask("task", sc)
-    earth = gravityEffector.GravBodyData()
-    earth.planetName = "earth_planet_data"
-    earth.mu = params["earth_mu_km3_s2"] * 1e9
-    earth.radEquator = params["earth_radius_km"] * 1e3
-    earth.isCentralBody = True
-    sc.gravField.gravBodies = spacecraft.GravBodyVector([earth])
-    gg = GravityGradientEffector.GravityGradientEffector()
-    gg.ModelTag = "gravityGradient"
-    gg.addPlanetName(earth.planetName)
-    sc.addDynamicEffector(gg)
-    sim.AddModelToTask("task", gg)
-    sc.hub.r_CN_NInit = [[float(c)] for c in env.r_N_m[0]]
-    sc.hub.v_CN_NInit = [[float(c)] for c in env.v_N_m_s[0]]
     n = float(np.linalg.norm(np.cross(env.r_N_m[0], env.v_N_m_s[0])) / np.dot(env.r_N_m[0], env.r_N_m[0]))
-    sc.hub.omega_BN_BInit = [[0.0], [-n], [0.0]]
-    sim.InitializeSimulation()
-    sim.ConfigureStopTime(macros.sec2nano(seconds))
+    scene = basilisk.gravity_gradient_scene(
+        params["earth_mu_km3_s2"] * 1e9, params["earth_radius_km"] * 1e3, params["mass_kg"],
+        inertia_from_params(params), env.r_N_m[0], env.v_N_m_s[0], (0.0, 0.0, 0.0), (0.0, -n, 0.0), dt_s)
+    scene.initialize(seconds)
     t0 = time.perf_counter()
-    sim.ExecuteSimulation()
+    scene.sim.ExecuteSimulation()
     wall = time.perf_counter() - t0
     return {"steps": int(round(seconds / dt_s)), "wall_s": wall, "steps_per_s": seconds / dt_s / wall,
             "plant": "Basilisk spacecraft hub + GravityGradientEffector, RK4, 1 s, no flight software"}

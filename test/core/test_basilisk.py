@@ -12,12 +12,12 @@ import pytest
 
 bsk = pytest.importorskip("Basilisk")
 pytest.importorskip("colorama")
-from Basilisk.simulation import GravityGradientEffector, gravityEffector, spacecraft  # noqa: E402
-from Basilisk.utilities import RigidBodyKinematics, SimulationBaseClass, macros, orbitalMotion  # noqa: E402
+from Basilisk.utilities import RigidBodyKinematics, orbitalMotion  # noqa: E402
 
 from magsat_ros.core import orbit as orb  # noqa: E402
 from magsat_ros.core.gravity_gradient import gg_torque_B, inertia_from_params  # noqa: E402
 from magsat_ros.core.params import load_params  # noqa: E402
+from magsat_ros.sim import basilisk  # noqa: E402
 
 P = load_params().replace(inertia_Ixy_kg_m2=0.5, inertia_Ixz_kg_m2=1.5, inertia_Iyz_kg_m2=-0.4)
 MU = P["earth_mu_km3_s2"] * 1e9
@@ -31,36 +31,13 @@ def _bsk_elements(f_rad: float):
 
 
 def _run_basilisk(I_B: np.ndarray, rN, vN, seconds: float, step_s: float = 1.0):
-    sim = SimulationBaseClass.SimBaseClass()
-    proc = sim.CreateNewProcess("dyn")
-    proc.addTask(sim.CreateNewTask("task", macros.sec2nano(step_s)))
-    earth = gravityEffector.GravBodyData()
-    earth.planetName = "earth_planet_data"
-    earth.mu = MU
-    earth.radEquator = P["earth_radius_km"] * 1e3
-    earth.isCentralBody = True
-    sc = spacecraft.Spacecraft()
-    sc.ModelTag = "magsat"
-    sc.hub.mHub = P["mass_kg"]
-    sc.hub.IHubPntBc_B = I_B.tolist()
-    sc.hub.r_CN_NInit = list(rN)
-    sc.hub.v_CN_NInit = list(vN)
-    sc.hub.sigma_BNInit = [[0.1], [0.2], [-0.3]]
-    sc.hub.omega_BN_BInit = [[0.001], [-0.002], [0.0005]]
-    sim.AddModelToTask("task", sc)
-    sc.gravField.gravBodies = spacecraft.GravBodyVector([earth])
-    gg = GravityGradientEffector.GravityGradientEffector()
-    gg.ModelTag = "gg"
-    gg.addPlanetName(earth.planetName)
-    sc.addDynamicEffector(gg)
-    sim.AddModelToTask("task", gg)
-    rec_gg = gg.gravityGradientOutMsg.recorder()
-    rec_sc = sc.scStateOutMsg.recorder()
-    sim.AddModelToTask("task", rec_gg)
-    sim.AddModelToTask("task", rec_sc)
-    sim.InitializeSimulation()
-    sim.ConfigureStopTime(macros.sec2nano(seconds))
-    sim.ExecuteSimulation()
+    scene = basilisk.gravity_gradient_scene(MU, P["earth_radius_km"] * 1e3, P["mass_kg"], I_B, rN, vN,
+                                            (0.1, 0.2, -0.3), (0.001, -0.002, 0.0005), step_s)
+    rec_gg = scene.gravity_gradient.gravityGradientOutMsg.recorder()
+    rec_sc = scene.spacecraft.scStateOutMsg.recorder()
+    scene.sim.AddModelToTask("task", rec_gg)
+    scene.sim.AddModelToTask("task", rec_sc)
+    scene.run(seconds)
     return (np.array(rec_gg.gravityGradientTorque_B), np.array(rec_sc.r_BN_N), np.array(rec_sc.v_BN_N),
             np.array(rec_sc.sigma_BN), np.array(rec_sc.times()) * 1e-9)
 

@@ -228,10 +228,7 @@ def test_rigid_body_with_gravity_gradient_matches_basilisk() -> None:
     agree to truncation level; measured 6e-11 rad and 3e-13 rad/s, bounds 1e-6 rad and 1e-9 rad/s. Skipped
     when Basilisk (the bsk wheel) is not installed."""
     pytest.importorskip("Basilisk.simulation.spacecraft")
-    from Basilisk.simulation import GravityGradientEffector, gravityEffector, spacecraft
-    from Basilisk.utilities import SimulationBaseClass, macros
-
-    from magsat_ros.sim import Plant
+    from magsat_ros.sim import Plant, basilisk
 
     p = load_params().replace(orbit_j2_enabled=False, aero_enabled=False, magnetic_torque_enabled=False,
                               inertia_Ixz_kg_m2=2.0, inertia_Ixy_kg_m2=-1.0, initial_roll_deg=10.0,
@@ -245,35 +242,13 @@ def test_rigid_body_with_gravity_gradient_matches_basilisk() -> None:
     for _ in range(n_steps):
         plant.step(np.zeros(4))
 
-    sim = SimulationBaseClass.SimBaseClass()
-    proc = sim.CreateNewProcess("proc")
-    proc.addTask(sim.CreateNewTask("task", macros.sec2nano(1.0)))
-    sc = spacecraft.Spacecraft()
-    sc.ModelTag = "sc"
-    sc.hub.mHub = p["mass_kg"]
-    sc.hub.IHubPntBc_B = plant.mats[0].tolist()
-    sim.AddModelToTask("task", sc)
-    earth = gravityEffector.GravBodyData()
-    earth.planetName = "earth_planet_data"
-    earth.mu = p["earth_mu_km3_s2"] * 1e9
-    earth.radEquator = p["earth_radius_km"] * 1e3
-    earth.isCentralBody = True
-    sc.gravField.gravBodies = spacecraft.GravBodyVector([earth])
-    gg = GravityGradientEffector.GravityGradientEffector()
-    gg.ModelTag = "gg"
-    gg.addPlanetName(earth.planetName)
-    sc.addDynamicEffector(gg)
-    sim.AddModelToTask("task", gg)
-    sc.hub.r_CN_NInit = [[float(c)] for c in row0["r_N_m"]]
-    sc.hub.v_CN_NInit = [[float(c)] for c in row0["v_N_m_s"]]
     q = x0[0:4]
-    sc.hub.sigma_BNInit = [[float(c)] for c in q[0:3] / (1.0 + q[3])]     # MRP of the same dcm_BN
-    sc.hub.omega_BN_BInit = [[float(c)] for c in x0[dy.IW:dy.IW + 3]]
-    rec = sc.scStateOutMsg.recorder()
-    sim.AddModelToTask("task", rec)
-    sim.InitializeSimulation()
-    sim.ConfigureStopTime(macros.sec2nano(float(n_steps)))
-    sim.ExecuteSimulation()
+    scene = basilisk.gravity_gradient_scene(
+        p["earth_mu_km3_s2"] * 1e9, p["earth_radius_km"] * 1e3, p["mass_kg"], plant.mats[0], row0["r_N_m"],
+        row0["v_N_m_s"], q[0:3] / (1.0 + q[3]), x0[dy.IW:dy.IW + 3])          # MRP of the same dcm_BN
+    rec = scene.spacecraft.scStateOutMsg.recorder()
+    scene.sim.AddModelToTask("task", rec)
+    scene.run(float(n_steps))
     sigma = np.asarray(rec.sigma_BN)[-1]
     omega = np.asarray(rec.omega_BN_B)[-1]
     s2 = sigma @ sigma
