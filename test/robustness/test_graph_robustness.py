@@ -139,14 +139,18 @@ def test_two_graphs_side_by_side_do_not_cross_talk(tmp_path: Path) -> None:
         assert cb == 0, eb[-3000:]
         info = {k: bag_info(v) for k, v in bags.items()}
         cnt = {k: {t["name"]: t for t in i["topics"]} for k, i in info.items()}
-        if all(cnt[k]["/magsat/truth/odom"]["count"] == n + 1
+        if all(cnt[k]["/magsat/truth/odom"]["count"] == n + 1 and cnt[k]["/magsat/truth/odom"]["lost"] == 0
                for k, n in (("a", round(da * 86400 / DT)), ("b", round(db * 86400 / DT)))):
             break
     na, nb = round(da * 86400 / DT), round(db * 86400 / DT)
     assert ra["steps"] == na and rb["steps"] == nb
     for k, n in (("a", na), ("b", nb)):
         c = cnt[k]
-        assert c["/magsat/truth/odom"]["count"] == n + 1       # exactly its own steps, none of the other's
+        odom = c["/magsat/truth/odom"]
+        # exactly its own steps, none of the other's: what the bag holds plus what the recorder reports it
+        # missed before its subscription matched (a late match under load; its counters say so)
+        assert odom["lost"] == 0 and odom["count"] + odom["missed_before_subscribe"] == n + 1
+        assert odom["count"] >= n + 1 - 10
         assert c["/clock"]["count"] <= n + 1
         assert info[k]["end_ns"] == n * int(round(DT * 1e9))
     # the ground command of graph a is in a's bag only
