@@ -226,7 +226,9 @@ def launch(opt: LaunchOptions) -> LaunchResult:
             plant_code = children["plant"].proc.poll()
             if plant_code is not None:
                 if plant_code == 0:
-                    result = LaunchResult(code=0, message=f"done: {n_steps} steps")
+                    result = LaunchResult(code=0, message=f"done: {n_steps} steps" + (
+                        "; ground script: some commands were refused or unacknowledged"
+                        if "ground_note" in run_start else ""))
                 else:
                     tail = [ln for ln in children["plant"].stderr_tail if ln.strip()]
                     why = tail[-1] if tail else _describe_exit(plant_code)
@@ -238,7 +240,11 @@ def launch(opt: LaunchOptions) -> LaunchResult:
                                           failed_node=failed)
                 break
             dead = [(n, c.proc.poll()) for n, c in children.items() if n != "plant" and c.proc.poll() is not None]
-            dead = [(n, c) for n, c in dead if not (n == "ground" and c == 0)]
+            # the console's script done (3: done, some commands refused or unacknowledged) is no node death
+            for n, c in dead:
+                if n == "ground" and c == 3 and "ground_note" not in run_start:
+                    run_start["ground_note"] = 1.0
+            dead = [(n, c) for n, c in dead if not (n == "ground" and c in (0, 3))]
             if dead:
                 name, code = dead[0]
                 tail = [ln for ln in children[name].stderr_tail if ln.strip()]

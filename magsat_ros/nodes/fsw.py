@@ -16,6 +16,7 @@ A ground command is applied between control steps, before the step the fsw compu
 """
 from __future__ import annotations
 
+import math
 import time
 from typing import Any
 
@@ -37,7 +38,7 @@ STATUS_TOPIC = "/magsat/fsw/status"
 
 class FswNode(MagsatNode):
     def __init__(self) -> None:
-        super().__init__("fsw")
+        super().__init__("fsw", {"faults_file": ""})
         p = self.params
         self.dt = float(p["control_period_s"])
         self.substeps = int(p["dynamics_substeps"])
@@ -49,6 +50,19 @@ class FswNode(MagsatNode):
         self.command_count = 0
         self.last_command_step = -1
         self._in: dict[str, dict[int, Any]] = {"ir": {}, "tach": {}, "gyro": {}}
+        # uplink faults of the scenario file (docs/FAULTS.md): a command received while a command_loss window
+        # is active never reaches the flight logic; one received in a command_delay window waits in _delayed
+        # as (step it arrives, name, message) and is applied before the first step at or after receipt + delay
+        self._uplink = None
+        ff = str(self.param("faults_file"))
+        if ff:
+            from ..core.faults import load_faults
+
+            sched = load_faults(ff)
+            if any(f.name in ("command_loss", "command_delay") for f in sched.faults):
+                self._uplink = sched
+        self._delayed: list[tuple[int, str, Any]] = []
+        self.commands_lost = 0
         # warm-up before joining the lockstep: environment chunk 0 and the logic kernel (a throwaway instance)
         FlightLogic(p, batch=1).step(0.0, np.zeros((1, 4)), self.ephemeris(0)[None, :].copy())
         self.pub_j = self.create_publisher(JointState, "/magsat/cmd/joints", COMMAND)
@@ -84,6 +98,8 @@ class FswNode(MagsatNode):
             return
         if k < self.last_k:
             return
+        if self._delayed:
+            self._deliver_delayed(k)
         meas = cv.meas_from_msgs(self._in["ir"][k], self._in["tach"][k], self._in["gyro"][k])
         act = self.logic.step(k * self.dt, meas[None, :], self.ephemeris(k)[None, :])[0]
         cv.fill_actuators(self.m_j, self.m_c, act, k, self.dt)
@@ -101,6 +117,32 @@ class FswNode(MagsatNode):
     # ---------------------------------------------------------------- ground commands and status
     def _on_ground(self, name: str, msg: Any) -> None:
         self.n_sub += 1
+        if self._uplink is not None:
+            k_due = self.last_k + 1                       # the step this command would act on
+            act = self._uplink.active(k_due, self.dt)
+            if any(f.name == "command_loss" for f in act):
+                self.commands_lost += 1
+                self.get_logger().warning(f"ground command {name} lost in the uplink (fault command_loss)")
+                return                                    # never reached the spacecraft: no acknowledgement
+            delay = sum(f.params["delay_s"] for f in act if f.name == "command_delay")
+            if delay > 0.0:
+                k_arr = max(k_due, int(math.ceil((k_due * self.dt + delay) / self.dt - 1e-9)))
+                self._delayed.append((k_arr, name, msg))
+                self.get_logger().warning(f"ground command {name} delayed in the uplink by {delay:g} s "
+                                          f"(fault command_delay): arrives at step {k_arr}")
+                return
+        self._apply_ground(name, msg, self.last_k + 1)
+
+    def _deliver_delayed(self, k: int) -> None:
+        """Apply the delayed commands that arrive at or before step k (in order of arrival), then report."""
+        due = [d for d in self._delayed if d[0] <= k]
+        if not due:
+            return
+        self._delayed = [d for d in self._delayed if d[0] > k]
+        for _k_arr, name, msg in sorted(due, key=lambda d: d[0]):
+            self._apply_ground(name, msg, k)
+
+    def _apply_ground(self, name: str, msg: Any, k_apply: int) -> None:
         try:
             value = cv.ground_from_msg(name, msg)
         except (TypeError, ValueError, OverflowError) as exc:
@@ -111,14 +153,15 @@ class FswNode(MagsatNode):
         else:
             accepted, reason = self.logic.apply_command(name, value)
         self.command_count += 1
-        self.last_command_step = self.last_k + 1
+        self.last_command_step = k_apply
         self.get_logger().info(f"ground command {name} = {value!r}: {'accepted' if accepted else 'REJECTED'} "
                                f"({reason})")
         self.publish_status()
 
     def publish_status(self) -> None:
         k = max(self.last_k, 0)
-        extra = {"command_count": self.command_count, "last_command_step": self.last_command_step,
+        extra = {"command_count": self.command_count, "commands_lost": self.commands_lost,
+                 "commands_delayed_pending": len(self._delayed), "last_command_step": self.last_command_step,
                  "last_command_t_s": self.last_command_step * self.dt if self.last_command_step >= 0 else -1.0,
                  "step": self.last_k, "t_s": self.last_k * self.dt}
         msg = cv.status_to_diagnostics("fsw", self.logic.status(0), extra, k, self.dt)

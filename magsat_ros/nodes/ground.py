@@ -3,7 +3,8 @@
 ``magsat-ground`` (or ``ros2 run magsat_ros ground``) opens a prompt with help, tab completion and history
 (readline, history in ~/.magsat_ground_history); ``magsat-ground boom 4.7`` sends one command and exits
 (status 0 accepted, 1 rejected or unacknowledged, 2 malformed); ``magsat-ground --script FILE`` runs
-"at <sim time s> <command>" lines ('#' starts a comment).
+"at <sim time s> <command>" lines ('#' starts a comment; status 0, 1 when run control failed, 3 when the script
+ran to its end but some commands were refused or unacknowledged, e.g. lost in the uplink).
 
 Commands (operator units; sent in SI on /magsat/ground/*, see conversions.GROUND_COMMANDS):
   boom <m>  pitch_bias <deg>  rollyaw_bound <deg>  dump_band <rpm>  coils on|off  mode mission|pitch_only|standby
@@ -307,6 +308,9 @@ def help_text() -> str:
     return "\n".join(lines) + "\n"
 
 
+SCRIPT_REFUSED = 3   # exit status: the script ran to its end but some commands were refused or unacknowledged
+
+
 def run_script(console: GroundConsole, entries: list[tuple[float, Command]], out: Any = sys.stdout,
                lockstep: bool | None = None) -> int:
     """Timed script: lockstep -> run_until each time, command while paused, then resume; free-running -> wait."""
@@ -337,7 +341,7 @@ def run_script(console: GroundConsole, entries: list[tuple[float, Command]], out
     if lockstep:
         ok, msg = console.trigger("resume")
         out.write(f"script done; {msg}\n")
-    return 1 if failures else 0
+    return SCRIPT_REFUSED if failures else 0
 
 
 def interactive(console: GroundConsole) -> int:

@@ -102,3 +102,47 @@ def test_runtime_fault_from_the_console_jams_the_boom_and_lands_in_the_bag(tmp_p
     assert boom[k0 - 1] < boom[k0]
     assert all(boom[k] == boom[k0] for k in range(k0, k1 + 1) if k in boom)
     assert boom[k1 + 5] == pytest.approx(boom[k0] + 5 * rate, abs=1e-12)
+
+
+UPLINK_DOMAIN = 55      # the restart/uplink share of the domains: 55-59
+UPLINK = """faults:
+  - {at: 5.0, for: 10.0, fault: command_loss}
+  - {at: 25.0, for: 10.0, fault: command_delay, delay_s: 20.0}
+"""
+
+
+def test_uplink_faults_in_the_graph_lose_and_delay_commands_as_headless(tmp_path: Path) -> None:
+    """``boom 5.5`` at 10 s falls in a command_loss window: no acknowledgement, the boom never moves; ``boom
+    6.0`` at 30 s falls in a 20 s command_delay window: the fsw applies it from step 50. Truth: the headless
+    simulator with the same script and faults (core.faults.filter_commands), to the graph's wire rounding."""
+    f = tmp_path / "uplink.yaml"
+    f.write_text(UPLINK)
+    script = tmp_path / "s.txt"
+    script.write_text("at 10 boom 5.5\nat 30 boom 6.0\n")
+    bag = tmp_path / "bag"
+    res = launch(LaunchOptions(days=DAYS, domain=UPLINK_DOMAIN, record=str(bag), faults=str(f), script=str(script),
+                               progress=False))
+    assert res.code == 0, res.message
+    assert "some commands were refused or unacknowledged" in res.message
+    p = load_params()
+    cmds = [(10.0, "boom_length_m", 5.5), (30.0, "boom_length_m", 6.0)]
+    sim = simulate(p, DAYS, seeds=[0], commands=cmds, faults=load_faults(f))
+    L0 = p["trim_boom_length_initial_m"]
+    boom = {m.header.stamp.sec: m.position[1] for m in _messages(bag, "/magsat/truth/joints")}
+    cmd = {m.header.stamp.sec: m.position[1] for m in _messages(bag, "/magsat/cmd/joints")}
+    # lost: the commanded length stays the initial one through the delay; delayed: the new command from step 50
+    assert all(cmd[k] == L0 for k in range(0, 50) if k in cmd)
+    assert all(cmd[k] == 6.0 for k in range(50, 86) if k in cmd)
+    ks = np.array(sorted(k for k in boom if k < 86))
+    # a recorder that matches late misses the first steps (docs/ROBUSTNESS.md); the facts are from step 10 on
+    assert set(range(11, 86)) <= set(ks.tolist()), sorted(set(range(11, 86)) - set(ks.tolist()))
+    np.testing.assert_allclose([boom[k] for k in ks], sim.boom_length_m[0, ks], rtol=0, atol=1e-12)
+    assert boom[49] == L0 and boom[52] > L0
+    odom = {m.header.stamp.sec: m.pose.pose.orientation for m in _messages(bag, "/magsat/truth/odom")}
+    q = np.array([[odom[k].x, odom[k].y, odom[k].z, odom[k].w] for k in ks])
+    qs = sim.q_BN[0, ks]
+    q *= np.sign(np.sum(q * qs, axis=1))[:, None]
+    np.testing.assert_allclose(q, qs, rtol=0, atol=EQUIV_ATOL)
+    status = [{v.key: v.value for v in st.values} for m in _messages(bag, "/magsat/fsw/status") for st in m.status]
+    last = status[-1]
+    assert (last["command_count"], last["commands_lost"], last["last_command_step"]) == ("1", "1", "50")
