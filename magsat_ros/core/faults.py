@@ -25,7 +25,7 @@ active fault, so overlapping faults of different kinds compose and every effect 
 - ``boom_jam``: the trim-boom rate is 0, the boom stays at its length whatever the command.
 - ``command_loss``: ground commands due in the window never reach the spacecraft; ``command_delay``
   (delay_s): they arrive delay_s later (``filter_commands``).
-- ``node_restart`` (node): only in the ROS graph (the launcher kills and restarts the node); headless no-op.
+- ``node_restart`` (node): refused with its reason: the launcher cannot respawn nodes yet.
 """
 from __future__ import annotations
 
@@ -75,6 +75,9 @@ def _time_max() -> float:
 FAULT_NAMES = ("coil_stuck_on", "coil_stuck_off", "gyro_bias_step", "gyro_drift", "ir_bias", "dropout",
                "ir_interference", "wheel_friction_rise", "wheel_stuck", "boom_jam", "command_loss",
                "command_delay", "node_restart")
+# in the catalogue, refused with the reason until the mechanism exists (never accepted and silently ignored)
+NOT_IMPLEMENTED = {"node_restart": "not implemented in this build: the launcher cannot respawn a node from its last "
+                                   "published state yet (a node that dies stops the run, named, with a finalized bag)"}
 # parameters that may be left out (value used instead); all others are required
 DEFAULTS = {"ir_bias": {"roll_deg": 0.0, "pitch_deg": 0.0}, "ir_interference": {"roll_deg": 0.0, "shape": "half_sine"},
             "wheel_friction_rise": {"viscous_Nm_s": 0.0, "coulomb_Nm": 0.0}, "dropout": {"sensor": "ir"}}
@@ -129,6 +132,8 @@ def parse_fault(entry: Any, label: str = "fault") -> Fault:
     if not isinstance(name, str) or name not in cat:
         raise FaultError(f"{label}: unknown fault {name!r}; valid: {', '.join(sorted(cat))}")
     label = f"{label} ({name})"
+    if name in NOT_IMPLEMENTED:
+        raise FaultError(f"{label}: {NOT_IMPLEMENTED[name]}")
     tmax = _time_max()
     if "at" not in e:
         raise FaultError(f"{label}: 'at' (start, s) is required; valid range [0.0, {tmax}]")
