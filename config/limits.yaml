@@ -74,6 +74,7 @@ numbers:
   rollyaw_equator_window_deg: [1.0, 45.0]
   rollyaw_pole_window_deg: [1.0, 45.0]
   lockstep_timeout_s: [0.1, 600.0]
+  recorder_settle_s: [0.0, 60.0]
   initial_roll_deg: [-90.0, 90.0]
   initial_pitch_deg: [-90.0, 90.0]
   initial_yaw_deg: [-180.0, 180.0]

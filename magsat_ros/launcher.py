@@ -196,7 +196,8 @@ def launch(opt: LaunchOptions) -> LaunchResult:
         for name in NODE_ORDER:
             p = dict(common)
             if name == "plant":
-                p.update(lockstep=bool(opt.lockstep), real_time_factor=float(opt.rate), days=float(opt.days))
+                p.update(lockstep=bool(opt.lockstep), real_time_factor=float(opt.rate), days=float(opt.days),
+                         wait_for_recorder=bool(opt.record))
                 if opt.script:
                     p["start_paused"] = True
             children[name] = _Child(name, node_command(name, config, p), env, on_stat, out)

@@ -65,7 +65,8 @@ RUNTIME_FAULTS = ("coil_stuck_on", "coil_stuck_off", "wheel_friction_rise", "whe
 class PlantNode(MagsatNode):
     def __init__(self) -> None:
         super().__init__("plant", {"lockstep": True, "real_time_factor": 1.0, "days": 1.0, "run_until_s": -1.0,
-                                   "start_paused": False, "faults_file": "", "fault_spec": ""})
+                                   "start_paused": False, "faults_file": "", "fault_spec": "",
+                                   "wait_for_recorder": False})
         p = self.params
         self.dt = float(p["control_period_s"])
         self.lockstep = bool(self.param("lockstep"))
@@ -368,9 +369,27 @@ class PlantNode(MagsatNode):
         names = {n for n, _ in self.get_node_names_and_namespaces()}
         return [n for n in PARTNERS if n not in names]
 
+    def _recorder_ready(self, now: float) -> bool:
+        """With ``wait_for_recorder`` (the launcher's --record): the recorder's subscription is in the graph on
+        every topic of the interface table, then RECORDER_SETTLE_S more for the other nodes' publishers to
+        match it too, so the bag holds the run from step 0."""
+        if not bool(self.param("wait_for_recorder")):
+            return True
+        from .interface import TOPIC_TABLE
+
+        for row in TOPIC_TABLE:
+            if row.get("kind") == "topic" and not any(
+                    i.node_name == "recorder" for i in self.get_subscriptions_info_by_topic(row["topic"])):
+                self._recorder_seen_s = None
+                return False
+        if getattr(self, "_recorder_seen_s", None) is None:
+            self._recorder_seen_s = now
+        return now - self._recorder_seen_s >= float(self.params["recorder_settle_s"])
+
     def _check_ready(self, now: float) -> None:
         if (self.count_subscribers(TOPICS["truth"]) >= 2 and self.count_publishers(TOPICS["cmd_joints"]) >= 1
-                and self.count_publishers(TOPICS["cmd_coil"]) >= 1 and not self._missing_partners()):
+                and self.count_publishers(TOPICS["cmd_coil"]) >= 1 and not self._missing_partners()
+                and self._recorder_ready(now)):
             self.ready = True
             self.cpu_at_first = time.process_time()
             self.k_first = self.k
