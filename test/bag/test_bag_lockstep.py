@@ -37,9 +37,14 @@ def _run(bag: Path) -> tuple[object, dict]:
     return res, res.recorder
 
 
+# status topics also tick once per wall second, so they publish while the plant holds step 0 for the recorder
+WALL_CLOCK_STATUS = {"/magsat/fsw/status", "/magsat/plant/status"}
+
+
 def _complete(stats: dict) -> bool:
+    """Every step-driven topic recorded from step 0 with nothing lost."""
     return all(s["missed_before_subscribe"] == 0 and s["lost"] == 0 for n, s in stats["topics"].items()
-               if n not in IGNORED)
+               if n not in IGNORED and n not in WALL_CLOCK_STATUS)
 
 
 def _run_complete(tmp: Path, name: str, attempts: int = 2) -> tuple[object, dict]:
