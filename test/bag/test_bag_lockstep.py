@@ -106,7 +106,9 @@ def test_message_counts_match_what_the_nodes_published(runs, which) -> None:
     missed = sum(s["missed_before_subscribe"] for n, s in stats["topics"].items() if n not in IGNORED)
     published = sum(int(res.stats[node]["pub"]) for node in GRAPH_NODES)
     assert stats["lost"] == 0
-    assert in_bag + missed == published
+    # every message is accounted for, except that each wall-clock status publisher (plant, fsw) may send one last
+    # status while the launcher is already stopping the recorder
+    assert 0 <= published - (in_bag + missed) <= len(WALL_CLOCK_STATUS)
     # the lockstep streams are complete from step 0 (the recorder was subscribed before the graph started)
     assert all(stats["topics"][t]["missed_before_subscribe"] == 0 for t in CORE_TOPICS)
 
