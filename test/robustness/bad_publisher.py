@@ -1,7 +1,7 @@
 """A foreign node that publishes bad messages straight onto the fsw's ground-command topics.
 
 ``python bad_publisher.py OUT.json``: waits until the fsw subscribes to every ground topic, waits for the
-plant's first /clock (the graph is stepping), publishes each bad message of BAD (0.05 s apart, reliable, the
+plant's first /clock (the graph is stepping), publishes each bad message of BAD (0.02 s apart, reliable, the
 commands' QoS), writes the list it sent to OUT.json and exits.
 """
 from __future__ import annotations
@@ -35,9 +35,9 @@ def main() -> int:
     node.create_subscription(Clock, "/clock", lambda m: seen.__setitem__("clock", seen["clock"] + 1), CLOCK)
     deadline = time.monotonic() + 120.0
     while time.monotonic() < deadline and (any(p.get_subscription_count() == 0 for p in pubs.values())
-                                           or seen["clock"] < 5):
+                                           or seen["clock"] < 1):
         rclpy.spin_once(node, timeout_sec=0.05)
-    if seen["clock"] < 5:
+    if seen["clock"] < 1:
         sys.stderr.write("bad_publisher: graph not found\n")
         return 1
     sent = []
@@ -45,7 +45,7 @@ def main() -> int:
         msg = String(data=v) if kind == "string" else Float64(data=float(v))
         pubs[topic].publish(msg)
         sent.append([topic, v if kind == "string" else repr(v)])
-        t_end = time.monotonic() + 0.05
+        t_end = time.monotonic() + 0.02
         while time.monotonic() < t_end:
             rclpy.spin_once(node, timeout_sec=0.01)
     time.sleep(0.5)

@@ -233,7 +233,9 @@ def test_bad_messages_on_the_command_topics_are_rejected_and_change_nothing(tmp_
     """
     from magsat_ros.bag.digest import bag_digest
 
-    days = 0.005
+    # 0.02 d = 1,728 lockstep steps: several seconds of graph time even on a fast machine, so the foreign node's
+    # ~1 s of commands (sent once the graph steps) all reach the fsw before the run ends.
+    days = 0.02
     n = int(round(days * 86400 / DT))
     digests = {}
     for label in ("clean", "bad"):
