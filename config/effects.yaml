@@ -86,28 +86,28 @@ effects:
     keys:
       ir_roll_bias_deg: {nominal: 0.0, prior: [-0.3, 0.3], step: 0.05}
     source: "*assumed*: horizon-scanner biases of ~0.1-0.3 deg (seasonal horizon radiance)"
-    separate_with: "coil corrections (they act on the biased IR roll); with no firings a roll bias is invisible to definitive attitude"
+    separate_with: "the IR scanner's roll telemetry against the definitive attitude (the bias is the constant of IR roll minus definitive roll; it needs no coil firing), or coil corrections (they act on the biased IR roll)"
   ir_pitch_bias:
     title: "IR scanner pitch bias"
     kind: parameter
     keys:
       ir_pitch_bias_deg: {nominal: 0.0, prior: [-0.3, 0.3], step: 0.05}
     source: "*assumed*: horizon-scanner biases of ~0.1-0.3 deg (seasonal horizon radiance)"
-    separate_with: "the IR scanner's own pitch telemetry against the definitive attitude, or a pitch-loop gain change (a gyro bias's offset scales with the rate gain over the position gain, an IR bias's does not); a pitch-bias command step does not (the loop is linear: both offsets just add to the step response)"
+    separate_with: "the IR scanner's own pitch telemetry against the definitive attitude (IR pitch minus definitive pitch holds the IR bias, not a gyro bias or wheel friction), or a pitch-loop gain change (a gyro bias's offset scales with the rate gain over the position gain, an IR bias's does not); a pitch-bias command step does not (the loop is linear: both offsets just add to the step response)"
   gyro_bias:
     title: "pitch-rate gyro bias"
     kind: parameter
     keys:
       gyro_bias_deg_s: {nominal: 0.0, prior: [-0.003, 0.003], step: 0.001}
     source: "*assumed*: ~10 deg/h rate-gyro class"
-    separate_with: "a pitch-loop gain change (the offset scales with the rate gain over the position gain)"
+    separate_with: "the pitch gyro's rate telemetry against the definitive attitude's rate (gyro minus definitive pitch rate holds the gyro bias, not an IR bias or wheel friction), or a pitch-loop gain change (the offset scales with the rate gain over the position gain)"
   wheel_friction:
     title: "reaction-wheel bearing friction (Coulomb)"
     kind: parameter
     keys:
       wheel_friction_coulomb_Nm: {nominal: 0.0, prior: [0.0, 2.0e-4], step: 5.0e-5}
     source: "*assumed*: small momentum wheels, 1e-5 .. 1e-4 N m bearing drag"
-    separate_with: "a wheel-speed band change (friction follows the wheel, external torques do not)"
+    separate_with: "the IR and gyro telemetry against the definitive attitude (friction moves the true pitch, which sensors and definitive attitude both see; a sensor bias shows in its own channel), or a wheel-speed band change (friction follows the wheel, external torques do not)"
   srp:
     title: "solar radiation pressure torque"
     kind: model_form

@@ -10,8 +10,11 @@ times are seconds since the flight's epoch, like the graph's sim time t_k = k * 
 | ``/magsat/cmd/coil_dipole`` | geometry_msgs/msg/Vector3Stamped | commanded coil dipole x, y, z, A m^2 (non-zero = firing) |
 | ``/magsat/trim_boom`` | sensor_msgs/msg/JointState | joint ``trim_boom``: position = boom length, m |
 | ``/magsat/ground/<command>`` | std_msgs Float64 / Bool / String | ground commands, SI (the graph's command topics) |
+| ``/magsat/sensors/ir`` | geometry_msgs/msg/Vector3Stamped | IR scanner output: x = roll, y = pitch, rad (z = 0) |
+| ``/magsat/sensors/gyro`` | sensor_msgs/msg/Imu | pitch gyro output: angular_velocity.y, rad/s (x, z NaN) |
 
-The tachometer and coil topics are the ROS graph's own (docs/ROS_INTERFACE.md). A bag recorded from the graph has
+The tachometer, coil, IR scanner and gyro topics are the ROS graph's own (docs/ROS_INTERFACE.md), with its message
+types and conventions, so a bag recorded from the graph gives the diagnoser the same sensor channels. A bag recorded from the graph has
 no definitive-attitude topic: the reader then takes q_BN from the graph's truth odometry ``/magsat/truth/odom``
 (exact, no star-camera noise) and the boom length from ``/magsat/truth/joints`` (joint ``trim_boom`` position).
 
@@ -38,7 +41,7 @@ from ..core.errors import MagsatError
 from ..core.params import parse_utc
 from .flightdata import FlightData, FlightDataError
 
-__all__ = ["TOPICS", "GROUND_TOPICS", "write_flight_bag", "read_flight_bag", "read_flight"]
+__all__ = ["TOPICS", "SENSOR_TOPICS", "GROUND_TOPICS", "write_flight_bag", "read_flight_bag", "read_flight"]
 
 RPM_PER_RAD_S = 60.0 / (2.0 * math.pi)
 TOPICS = {
@@ -46,6 +49,11 @@ TOPICS = {
     "tach": ("/magsat/sensors/wheel_tach", "sensor_msgs/msg/JointState"),
     "coil": ("/magsat/cmd/coil_dipole", "geometry_msgs/msg/Vector3Stamped"),
     "boom": ("/magsat/trim_boom", "sensor_msgs/msg/JointState"),
+}
+#: the flight logic's sensor outputs (the graph's own sensor topics); written only when the flight data have them
+SENSOR_TOPICS = {
+    "ir": ("/magsat/sensors/ir", "geometry_msgs/msg/Vector3Stamped"),
+    "gyro": ("/magsat/sensors/gyro", "sensor_msgs/msg/Imu"),
 }
 # ground command name (operator units) -> (topic, type, operator -> SI factor or None for non-numeric)
 GRAPH_TRUTH = {"odom": ("/magsat/truth/odom", "nav_msgs/msg/Odometry"),
@@ -111,6 +119,25 @@ def write_flight_bag(fd: FlightData, path: str | Path) -> dict[str, int]:
             msg = Joint(header=h, name=["trim_boom"], position=np.array([float(L)]), velocity=np.zeros(0),
                         effort=np.zeros(0))
             w.write(tp["boom"], ns, st.serialize_cdr(msg, TOPICS["boom"][1]))
+        if fd.ir_t_s.size:
+            tir = w.add_topic(*SENSOR_TOPICS["ir"])
+            for t, (r, pch) in zip(fd.ir_t_s, fd.ir_roll_pitch_rad):
+                h, ns = hdr(float(t), "B")
+                msg = VecS(header=h, vector=Vec(x=float(r), y=float(pch), z=0.0))
+                w.write(tir, ns, st.serialize_cdr(msg, SENSOR_TOPICS["ir"][1]))
+        if fd.gyro_t_s.size:
+            Imu = T["sensor_msgs/msg/Imu"]
+            tg = w.add_topic(*SENSOR_TOPICS["gyro"])
+            nocov = np.zeros(9)
+            nocov[0] = -1.0          # "not provided" (REP 145), as the graph's gyro node
+            zero_q = Quat(x=0.0, y=0.0, z=0.0, w=1.0)
+            for t, wy in zip(fd.gyro_t_s, fd.gyro_rate_rad_s):
+                h, ns = hdr(float(t), "B")
+                msg = Imu(header=h, orientation=zero_q, orientation_covariance=nocov,
+                          angular_velocity=Vec(x=math.nan, y=float(wy), z=math.nan),
+                          angular_velocity_covariance=np.zeros(9), linear_acceleration=Vec(x=0.0, y=0.0, z=0.0),
+                          linear_acceleration_covariance=nocov)
+                w.write(tg, ns, st.serialize_cdr(msg, SENSOR_TOPICS["gyro"][1]))
         gtp: dict[str, Any] = {}
         for t, name, value in fd.commands:
             if name not in GROUND_TOPICS:
@@ -146,7 +173,7 @@ def read_flight_bag(path: str | Path, default_epoch_utc: str | None = None) -> F
     if not epoch_text:
         raise FlightDataError(f"{path}: no epoch_utc in the bag's custom_data; give a model config with epoch_utc")
     epoch = parse_utc(epoch_text)
-    names = {v[0] for v in TOPICS.values()}
+    names = {v[0] for v in TOPICS.values()} | {v[0] for v in SENSOR_TOPICS.values()}
     need = TOPICS["attitude"][0]
     odom = GRAPH_TRUTH["odom"][0]
     if need not in reader.topics and odom not in reader.topics:
@@ -220,6 +247,21 @@ def read_flight_bag(path: str | Path, default_epoch_utc: str | None = None) -> F
     if FSW_STATUS[0] in data and data[FSW_STATUS[0]]["t_s"].size:
         commands = _with_status_settings(commands, stamp_s(data[FSW_STATUS[0]]), data[FSW_STATUS[0]]["status"])
     fd = FlightData(epoch, t, q, tt, w * RPM_PER_RAD_S, tc, coil, tb, L, commands, str(path))
+    itopic, gtopic = SENSOR_TOPICS["ir"][0], SENSOR_TOPICS["gyro"][0]
+    if itopic in data and data[itopic]["t_s"].size:
+        d = data[itopic]
+        ti = stamp_s(d)
+        ir = np.stack([d["vector.x"], d["vector.y"]], axis=1).astype(float)
+        ok = np.all(np.isfinite(ir), axis=1)
+        o = np.argsort(ti[ok], kind="stable")
+        fd.ir_t_s, fd.ir_roll_pitch_rad = ti[ok][o], ir[ok][o]
+    if gtopic in data and data[gtopic]["t_s"].size:
+        d = data[gtopic]
+        tg = stamp_s(d)
+        wy = np.asarray(d["angular_velocity.y"], dtype=float)
+        ok = np.isfinite(wy)
+        o = np.argsort(tg[ok], kind="stable")
+        fd.gyro_t_s, fd.gyro_rate_rad_s = tg[ok][o], wy[ok][o]
     fd.check()
     return fd
 

@@ -22,7 +22,7 @@ import numpy as np
 from ..core import orbit
 from ..core.errors import MagsatError
 from ..core.params import Params
-from .channels import CHANNELS, bin_average
+from .channels import CHANNELS, attitude_pitch_rate, bin_average
 from .flightdata import FlightData
 
 __all__ = ["ArcPlan", "plan_arcs", "arc_params", "run_arc_members", "NUISANCE_KEYS", "baseline_params",
@@ -250,6 +250,14 @@ def sim_channels(res: Any, edges_rel_s: np.ndarray) -> np.ndarray:
     cols[:, :, 4] = np.degrees(eul[:, :, 0])
     cols[:, :, 5] = np.asarray(res.wheel_speed_rpm)
     cols[:, :, 6] = np.any(np.asarray(res.coil_firing) != 0, axis=2).astype(float)
+    # sensor channels: the simulated sensors' outputs minus the simulated attitude, formed exactly as from the
+    # flight's telemetry (channels.SENSOR_CHANNELS); the recorded attitude plays the definitive attitude
+    meas = np.asarray(res.meas, dtype=float)
+    q = np.asarray(res.q_BN, dtype=float)
+    d_ang = meas[:, :, 0:2] - eul[:, :, 1:3]
+    cols[:, :, 7:9] = np.degrees((d_ang + np.pi) % (2 * np.pi) - np.pi)
+    for b in range(B):
+        cols[b, :, 9] = np.degrees(meas[b, :, 2] - attitude_pitch_rate(t, q[b]))
     out = np.empty((B, edges_rel_s.size - 1, len(CHANNELS)))
     for b in range(B):
         out[b], _ = bin_average(t, cols[b], edges_rel_s)

@@ -5,7 +5,8 @@ by the batched simulator at a finer numerical resolution (``flight.dynamics_subs
 period, finer IGRF tabulation), with the sensors' noise, biases and quantization on (they feed the flight logic as
 in flight). From the truth the telemetry is made as a spacecraft would deliver it: the definitive attitude (star
 cameras) with ``attitude_definitive_noise_arcsec`` (1 sigma per axis, body frame), the quantized wheel
-tachometer, coil on/off flags, boom length, and data gaps (``flight.gaps_per_day``). With no effect named the
+tachometer, coil on/off flags, boom length, the sensor outputs the flight logic used (IR scanner roll/pitch and
+pitch-gyro rate, with their noise, biases and quantization, as Magsat downlinked them), and data gaps (``flight.gaps_per_day``). With no effect named the
 truth differs from the nominal model only by numerical resolution and noise: a true null.
 
 The labels (effects, values, seed) go to a separate manifest (JSON), never into the telemetry.
@@ -92,8 +93,15 @@ def generate_flight(effects: Mapping[str, Any], days: float, epoch_utc: str | No
     keep = _gap_mask(t, rng, float(st.get("gaps_per_day", 0.0)), float(st.get("gap_min_s", 300.0)),
                      float(st.get("gap_max_s", 2400.0)))
     ok_t = keep & np.isfinite(tach)
+    # the sensors' outputs the flight logic saw (noise, biases, quantization included), downlinked like the
+    # attitude: IR scanner roll/pitch and the pitch gyro's rate at the same samples, with the same gaps
+    ir = np.asarray(res.meas[0, :, 0:2], dtype=float)
+    gyro = np.asarray(res.meas[0, :, 2], dtype=float)
+    ok_i = keep & np.all(np.isfinite(ir), axis=1)
+    ok_g = keep & np.isfinite(gyro)
     fd = FlightData(base.epoch, t[keep], q_def[keep], t[ok_t], tach[ok_t], t, coil, t, boom,
-                    [(float(a), str(b), c) for a, b, c in cmds], "magsat flight")
+                    [(float(a), str(b), c) for a, b, c in cmds], "magsat flight",
+                    ir_t_s=t[ok_i], ir_roll_pitch_rad=ir[ok_i], gyro_t_s=t[ok_g], gyro_rate_rad_s=gyro[ok_g])
     manifest = {"effects": {k: (v if not isinstance(v, (np.floating,)) else float(v)) for k, v in effects.items()},
                 "days": float(days), "epoch_utc": base["epoch_utc"], "seed": int(seed), "commands": cmds,
                 "truth_resolution": {"dynamics_substeps": truth["dynamics_substeps"],

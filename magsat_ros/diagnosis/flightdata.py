@@ -13,7 +13,8 @@ CSV form (for flight data from elsewhere), one file, comma separated, ``#`` line
     0.0,0.0012,...
 
 ``q_*`` is the definitive attitude quaternion q_BN (scalar last, docs/INTERFACES.md), ``coil_*`` the commanded
-coil dipoles in A m^2 (0 = off; on/off flags 0/1 work as well).
+coil dipoles in A m^2 (0 = off; on/off flags 0/1 work as well). Optional columns ``ir_roll_rad, ir_pitch_rad,
+gyro_rate_y_rad_s`` carry the downlinked sensor outputs (IR scanner roll/pitch, pitch-gyro rate).
 A missing value is an empty field (a gap).
 """
 from __future__ import annotations
@@ -32,6 +33,8 @@ from ..core.params import parse_utc
 __all__ = ["FlightData", "read_flight_csv", "write_flight_csv", "CSV_COLUMNS", "FlightDataError"]
 
 CSV_COLUMNS = ("t_s", "q_x", "q_y", "q_z", "q_w", "wheel_speed_rpm", "coil_x", "coil_y", "coil_z", "boom_length_m")
+#: optional columns: the downlinked sensor outputs (empty field = no sample)
+CSV_SENSOR_COLUMNS = ("ir_roll_rad", "ir_pitch_rad", "gyro_rate_y_rad_s")
 
 
 class FlightDataError(MagsatError):
@@ -51,6 +54,17 @@ class FlightData:
     boom_length_m: np.ndarray
     commands: list[tuple[float, str, Any]] = field(default_factory=list)
     source: str = ""
+    #: the flight logic's own sensor outputs, downlinked (empty when the data have none): IR scanner roll and
+    #: pitch (rad, 3-1-2 angles of B in O as sensed, with the scanner's noise, bias, quantization) and the pitch
+    #: gyro's inertial rate omega_BN_B y (rad/s, with its noise and bias)
+    ir_t_s: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    ir_roll_pitch_rad: np.ndarray = field(default_factory=lambda: np.zeros((0, 2)))
+    gyro_t_s: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    gyro_rate_rad_s: np.ndarray = field(default_factory=lambda: np.zeros(0))
+
+    @property
+    def has_sensor_telemetry(self) -> bool:
+        return self.ir_t_s.size > 0 or self.gyro_t_s.size > 0
 
     @property
     def t_end_s(self) -> float:
@@ -89,15 +103,35 @@ def write_flight_csv(fd: FlightData, path: str | Path) -> None:
     wheel = at(fd.tach_t_s, fd.wheel_speed_rpm)
     coil = at(fd.coil_t_s, fd.coil_on.astype(float))
     boom = at(fd.boom_t_s, fd.boom_length_m)
+    sens = fd.has_sensor_telemetry
+    if sens:
+        ir = _exact_at(fd.ir_t_s, fd.ir_roll_pitch_rad, fd.t_s)
+        gy = _exact_at(fd.gyro_t_s, fd.gyro_rate_rad_s, fd.t_s)
     with open(path, "w", newline="", encoding="utf-8") as f:
         f.write(f"# epoch_utc: {fd.epoch.strftime('%Y-%m-%dT%H:%M:%S.%f')}\n")
         for t, name, value in fd.commands:
             f.write(f"# command: {t!r},{name},{value}\n")
         w = csv.writer(f)
-        w.writerow(CSV_COLUMNS)
+        w.writerow(CSV_COLUMNS + (CSV_SENSOR_COLUMNS if sens else ()))
         for k in range(fd.t_s.size):
-            w.writerow([repr(float(fd.t_s[k]))] + [repr(float(v)) for v in fd.q_BN[k]] +
-                       [repr(float(wheel[k]))] + [repr(float(c)) for c in coil[k]] + [repr(float(boom[k]))])
+            row = [repr(float(fd.t_s[k]))] + [repr(float(v)) for v in fd.q_BN[k]] + \
+                [repr(float(wheel[k]))] + [repr(float(c)) for c in coil[k]] + [repr(float(boom[k]))]
+            if sens:
+                row += ["" if not np.isfinite(v) else repr(float(v)) for v in (ir[k, 0], ir[k, 1], gy[k])]
+            w.writerow(row)
+
+
+def _exact_at(t_src: np.ndarray, x: np.ndarray, t: np.ndarray) -> np.ndarray:
+    """x at the times t where t_src has a sample within 1 ms (NaN elsewhere)."""
+    out = np.full((t.size,) + x.shape[1:], np.nan)
+    if t_src.size == 0:
+        return out
+    i = np.clip(np.searchsorted(t_src, t), 0, t_src.size - 1)
+    j = np.clip(i - 1, 0, t_src.size - 1)
+    k = np.where(np.abs(t_src[j] - t) < np.abs(t_src[i] - t), j, i)
+    ok = np.abs(t_src[k] - t) < 1e-3
+    out[ok] = x[k[ok]]
+    return out
 
 
 def read_flight_csv(path: str | Path) -> FlightData:
@@ -150,8 +184,22 @@ def read_flight_csv(path: str | Path) -> FlightData:
     okb = np.isfinite(data[:, 9])
     fd = FlightData(epoch, t[okq], data[okq, 1:5], t[okw], data[okw, 5], t[okc], data[okc, 6:9],
                     t[okb], data[okb, 9], sorted(commands, key=lambda c: c[0]), str(p))
+    if all(c in header for c in CSV_SENSOR_COLUMNS):
+        try:
+            sd = np.array([[num2(r, header.index(c)) for c in CSV_SENSOR_COLUMNS] for r in rows], dtype=float)
+        except ValueError as exc:
+            raise FlightDataError(f"{p}: non-numeric sensor value ({exc})") from None
+        oki = np.all(np.isfinite(sd[:, :2]), axis=1)
+        okg = np.isfinite(sd[:, 2])
+        fd.ir_t_s, fd.ir_roll_pitch_rad = t[oki], sd[oki, :2]
+        fd.gyro_t_s, fd.gyro_rate_rad_s = t[okg], sd[okg, 2]
     fd.check()
     return fd
+
+
+def num2(cells: list[str], i: int) -> float:
+    v = cells[i].strip() if i < len(cells) else ""
+    return float(v) if v else float("nan")
 
 
 def _value(text: str) -> Any:

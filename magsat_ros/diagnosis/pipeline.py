@@ -29,7 +29,8 @@ from ..core.params import Params, validate_value
 from . import stats
 from .attribution import Attribution, Settings, canonical_correlation, select_effects, structure_tests, verdict
 from .baseline import (NUISANCE_KEYS, ArcPlan, baseline_params, orbit_period_s, plan_arcs, run_arc_members)
-from .channels import CHANNELS, FIT_CHANNELS, attitude_channels, bin_average, bin_edges
+from .channels import (CHANNELS, FIT_CHANNELS, SENSOR_CHANNELS, attitude_channels, attitude_pitch_rate, bin_average,
+                       bin_edges, sensor_minus_attitude)
 from .effects import Effect
 from .flightdata import FlightData
 from .linear import (BANDS, N_PHASE_BINS, Arc, build_system, band_columns, fit_noise_models, general_residuals,
@@ -101,8 +102,35 @@ def flight_binned(flight: FlightData, model: Params, edges: np.ndarray) -> dict[
     # raw white-noise level per channel (definitive attitude / tach samples), for scaling
     raw = {k: stats.robust_sigma(v) for k, v in att.items()}
     raw["wheel_rpm"] = stats.robust_sigma(flight.wheel_speed_rpm)
+    # sensor channels (channels.SENSOR_CHANNELS): NaN throughout when the telemetry has no sensor outputs
+    nb = edges.size - 1
+    for name in SENSOR_CHANNELS:
+        out[name] = np.full(nb, np.nan)
+    per_bin: dict[str, float] = {}
+    if flight.ir_t_s.size:
+        ref = np.radians(np.stack([att["roll_deg"], att["pitch_deg"]], axis=1))
+        ti, dif = sensor_minus_attitude(flight.ir_t_s, flight.ir_roll_pitch_rad, flight.t_s, ref)
+        dif = np.degrees((dif + np.pi) % (2 * np.pi) - np.pi)
+        for j, name in enumerate(SENSOR_CHANNELS[:2]):
+            out[name], cnt = bin_average(ti, dif[:, j], edges)
+            per_bin[name] = _per_bin_sigma(dif[:, j], cnt)
+    if flight.gyro_t_s.size:
+        rate = attitude_pitch_rate(flight.t_s, flight.q_BN)
+        tg, dg = sensor_minus_attitude(flight.gyro_t_s, flight.gyro_rate_rad_s, flight.t_s, rate)
+        name = SENSOR_CHANNELS[2]
+        out[name], cnt = bin_average(tg, np.degrees(dg), edges)
+        per_bin[name] = _per_bin_sigma(np.degrees(dg), cnt)
     out["_raw_sigma"] = raw  # type: ignore[assignment]
+    out["_per_bin_sigma"] = per_bin  # type: ignore[assignment]
     return out
+
+
+def _per_bin_sigma(x: np.ndarray, counts: np.ndarray) -> float:
+    """Noise scale of a bin mean: the samples' robust sd over sqrt(median samples per bin) (units only; the AR
+    noise model sets the real weights)."""
+    s = stats.robust_sigma(x)
+    n = float(np.median(counts[counts > 0])) if np.any(counts > 0) else 1.0
+    return float(s / math.sqrt(max(n, 1.0))) if np.isfinite(s) and s > 0 else 1e-3
 
 
 # ---------------------------------------------------------------------------------------------- the passes
@@ -169,9 +197,14 @@ class Diagnoser:
                     if flight.tach_t_s.size > 1 else 1.0
             elif name == "coil_duty":
                 s = 0.05
+            elif name in SENSOR_CHANNELS:
+                s = float(self.fb["_per_bin_sigma"].get(name, 1e-3))  # type: ignore[union-attr]
             else:
                 s = (s if np.isfinite(s) and s > 0 else 1e-3) / math.sqrt(n_per_bin)
             self.scale[c] = s
+        #: the fit channels these data hold (the sensor channels only with sensor telemetry)
+        self.fit_names = tuple(c for c in FIT_CHANNELS if np.any(np.isfinite(self.fb[c])))
+        self.fit_idx = [CH[c] for c in self.fit_names]
 
     # ------------------------------------------------------------------ params of the library
     def param_ids(self) -> list[tuple[str, str]]:
@@ -407,7 +440,7 @@ def diagnose(flight: FlightData, model: Params, library: Mapping[str, Effect], c
     theta0 = Theta()
     # ---- pass 0: nominal, every signature, on the training arcs
     runs0 = d.run_all(d.train, theta0, pids, "signatures")
-    arcs0, labels0, groups0, sgroups0 = d.make_arcs(d.train, runs0, FIT_IDX, pids, struct=True)
+    arcs0, labels0, groups0, sgroups0 = d.make_arcs(d.train, runs0, d.fit_idx, pids, struct=True)
     n_eff_cols = len(pids)
     ar = fit_noise_models(general_residuals(arcs0))
     sys0 = build_system(arcs0, ar, labels0)
@@ -502,7 +535,7 @@ def diagnose(flight: FlightData, model: Params, library: Mapping[str, Effect], c
                    "arcs_train": len(d.train), "arcs_holdout": len(d.holdout),
                    "arcs_available": list(d.arcs_available), "arc_orbits": cfg.arc_orbits,
                    "bin_s": cfg.bin_s, "orbit_period_min": d.period_s / 60},
-        "noise": {"ar_order": {FIT_CHANNELS[i]: m.order for i, m in enumerate(ar)},
+        "noise": {"ar_order": {d.fit_names[i]: m.order for i, m in enumerate(ar)},
                   "scale": {c: float(d.scale[CH[c]]) for c in CHANNELS}},
         "where": where_before,
         "which": {
@@ -536,7 +569,7 @@ def _system_at(d: "Diagnoser", runs_fit: Sequence["ArcRun"], runs0: Sequence["Ar
     """The regression at the refitted point: its nominal and nuisance, the refitted parameters' own signatures, the
     other effects' signatures from the nominal pass; noise models refitted on its general residual."""
     merged = [ArcRun(rf.nominal, rf.nuisance, {**r0.columns, **rf.columns}) for rf, r0 in zip(runs_fit, runs0)]
-    arcs, labels, _, _ = d.make_arcs(d.train, merged, FIT_IDX, pids, struct=True)
+    arcs, labels, _, _ = d.make_arcs(d.train, merged, d.fit_idx, pids, struct=True)
     ar = fit_noise_models(general_residuals(arcs))
     return build_system(arcs, ar, labels), ar
 
@@ -616,7 +649,7 @@ def nonlinear_refit(d: Diagnoser, theta: Theta, selected: Sequence[str],
     mf = [n for n in selected if d.library[n].kind == "model_form"]
     if not keys:
         runs = d.run_all(d.train, theta, mf, "at the fit")
-        arcs, _, _, _ = d.make_arcs(d.train, runs, FIT_IDX, [], struct=False)
+        arcs, _, _, _ = d.make_arcs(d.train, runs, d.fit_idx, [], struct=False)
         r, _ = _whitened_vector(arcs, ar)
         return theta, {"method": "linear (model-form amplitude)", "nfev": 0, "cost_end": float(0.5 * r @ r)}, runs
     lo = np.array([_limits(k)[0] for k in keys])
@@ -632,7 +665,7 @@ def nonlinear_refit(d: Diagnoser, theta: Theta, selected: Sequence[str],
         for k, v in zip(keys, x):
             t.values[k] = float(v)
         runs = d.run_all(d.train, t, keys + mf, "refit")
-        arcs, _, _, _ = d.make_arcs(d.train, runs, FIT_IDX, keys, struct=False)
+        arcs, _, _, _ = d.make_arcs(d.train, runs, d.fit_idx, keys, struct=False)
         r, Ss = _whitened_vector(arcs, ar)
         J = -np.concatenate(Ss, axis=0)
         cache[key] = (r, J, runs)
@@ -657,6 +690,8 @@ def where_report(d: Diagnoser, plans: Sequence[ArcPlan], runs: Sequence[ArcRun])
     chans: dict[str, Any] = {}
     pvals: list[float] = []
     for c, name in enumerate(CHANNELS):
+        if not np.any(np.isfinite(d.fb[name])):
+            continue          # a channel these data do not hold (sensor channels without sensor telemetry)
         arcs, labels, _, sg = d.make_arcs(plans, runs, [c], [], struct=True)
         try:
             ar = fit_noise_models(general_residuals(arcs))
@@ -775,28 +810,28 @@ def holdout_shrinkage(d: Diagnoser, theta: Theta, ar: Sequence[stats.ArModel]) -
     """RMS per channel on the held-out arcs, nominal vs corrected, nuisance re-estimated per arc."""
     before = d.run_all(d.holdout, Theta(), [], "held-out nominal")
     after = d.run_all(d.holdout, theta, [], "held-out corrected")
-    ab, _, _, _ = d.make_arcs(d.holdout, before, FIT_IDX, [], struct=False)
-    aa, _, _, _ = d.make_arcs(d.holdout, after, FIT_IDX, [], struct=False)
+    ab, _, _, _ = d.make_arcs(d.holdout, before, d.fit_idx, [], struct=False)
+    aa, _, _, _ = d.make_arcs(d.holdout, after, d.fit_idx, [], struct=False)
     sb = general_residuals(ab, beta=np.zeros(0))
     sa = general_residuals(aa, beta=np.zeros(0))
     K = len(ab)
-    C = len(FIT_IDX)
+    C = len(d.fit_idx)
     # per arc, per channel: sum of squares and counts (physical units)
     ssb = np.zeros((K, C)); ssa = np.zeros((K, C)); cnt = np.zeros((K, C))
     for k in range(K):
         for c in range(C):
-            xb = sb[k][c] * d.scale[FIT_IDX[c]]
-            xa = sa[k][c] * d.scale[FIT_IDX[c]]
+            xb = sb[k][c] * d.scale[d.fit_idx[c]]
+            xa = sa[k][c] * d.scale[d.fit_idx[c]]
             ok = np.isfinite(xb) & np.isfinite(xa)
             ssb[k, c] = float(np.sum(xb[ok] ** 2)); ssa[k, c] = float(np.sum(xa[ok] ** 2)); cnt[k, c] = ok.sum()
     # noise floor: the AR model's stationary variance of the general (fully explained) residual, per channel
-    floor = np.array([_stationary_sd(m) * d.scale[FIT_IDX[c]] for c, m in enumerate(ar)])
+    floor = np.array([_stationary_sd(m) * d.scale[d.fit_idx[c]] for c, m in enumerate(ar)])
     rng = np.random.default_rng(12345)
     idx = stats.block_bootstrap_indices(K, d.cfg.n_boot, rng)
     out: dict[str, Any] = {"channels": {}, "noise_floor": {}, "ci_level": d.cfg.ci_level}
     shares_total_b = []
     for c in range(C):
-        name = FIT_CHANNELS[c]
+        name = d.fit_names[c]
         def rms(ss: np.ndarray, ix: Any = slice(None)) -> Any:
             return np.sqrt(ss[ix].sum(axis=-1) / np.maximum(cnt[ix, c].sum(axis=-1), 1))
         rb = float(np.sqrt(ssb[:, c].sum() / max(cnt[:, c].sum(), 1)))
@@ -819,9 +854,9 @@ def holdout_shrinkage(d: Diagnoser, theta: Theta, ar: Sequence[stats.ArModel]) -
     bsb = np.sqrt(wb[idx].sum(axis=1) / np.maximum(n_all[idx].sum(axis=1), 1))
     bsa = np.sqrt(wa[idx].sum(axis=1) / np.maximum(n_all[idx].sum(axis=1), 1))
     bs = np.array([_closed(x, y, 1.0) for x, y in zip(bsb, bsa)])
-    out["_series"] = {"bin_s": d.cfg.bin_s, "channels": list(FIT_CHANNELS),
-                      "before": [[sb[k][c] * d.scale[FIT_IDX[c]] for c in range(C)] for k in range(K)],
-                      "after": [[sa[k][c] * d.scale[FIT_IDX[c]] for c in range(C)] for k in range(K)]}
+    out["_series"] = {"bin_s": d.cfg.bin_s, "channels": list(d.fit_names),
+                      "before": [[sb[k][c] * d.scale[d.fit_idx[c]] for c in range(C)] for k in range(K)],
+                      "after": [[sa[k][c] * d.scale[d.fit_idx[c]] for c in range(C)] for k in range(K)]}
     out["all"] = {"rms_before_noise_units": rb, "rms_after_noise_units": ra, "gap_closed_share": _closed(rb, ra, 1.0),
                   "gap_closed_ci": stats.percentile_ci(bs, d.cfg.ci_level)}
     return out

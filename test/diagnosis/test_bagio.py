@@ -134,3 +134,37 @@ def test_flight_logic_settings_come_from_the_fsw_status(tmp_path):
         (0.0, "coils_enabled", True), (0.0, "dump_band_rpm", 150.0), (0.0, "fsw_mode", "mission"),
         (0.0, "pitch_bias_deg", 0.0), (0.0, "rollyaw_error_bound_deg", 10.0),
         (95.0, "rollyaw_error_bound_deg", 5.0), (150.0, "dump_band_rpm", 120.0)]
+
+
+def test_sensor_telemetry_round_trips_through_bag_and_csv(flight, tmp_path):
+    """The IR scanner and gyro outputs go out on the graph's own topics and come back sample for sample."""
+    fd, _ = flight
+    assert fd.ir_t_s.size > 100 and fd.gyro_t_s.size > 100
+    write_flight_bag(fd, tmp_path / "bag")
+    g = read_flight(tmp_path / "bag")
+    np.testing.assert_array_equal(g.ir_t_s, fd.ir_t_s)
+    np.testing.assert_array_equal(g.ir_roll_pitch_rad, fd.ir_roll_pitch_rad)
+    np.testing.assert_array_equal(g.gyro_rate_rad_s, fd.gyro_rate_rad_s)
+    from magsat_ros.bag import BagReader
+    topics = BagReader(tmp_path / "bag").topics
+    assert "/magsat/sensors/ir" in topics and "/magsat/sensors/gyro" in topics
+    write_flight_csv(fd, tmp_path / "f.csv")
+    c = read_flight(tmp_path / "f.csv")
+    np.testing.assert_array_equal(c.ir_roll_pitch_rad, fd.ir_roll_pitch_rad)
+    np.testing.assert_array_equal(c.gyro_rate_rad_s, fd.gyro_rate_rad_s)
+
+
+def test_sensor_outputs_are_the_flight_logic_inputs(flight):
+    """The downlinked IR and gyro samples are the simulator's own sensor outputs (noise, biases, quantization),
+    i.e. the values the flight logic used: the truth run re-simulated with the same seed gives them back."""
+    from magsat_ros.diagnosis.effects import nominal_params
+    from magsat_ros.sim import simulate
+    fd, man = flight
+    p = nominal_params().replace(inertia_Ixz_kg_m2=1.25, trim_boom_length_initial_m=man["commands"][0][2],
+                                 dynamics_substeps=4)
+    res = simulate(p, 0.05, seeds=[11], record_every=10, commands=man["commands"])
+    idx = np.searchsorted(res.t_s, fd.ir_t_s)
+    np.testing.assert_array_equal(fd.ir_roll_pitch_rad, res.meas[0, idx, 0:2])
+    q = float(nominal_params()["ir_quantization_deg"])
+    steps = np.degrees(fd.ir_roll_pitch_rad) / q
+    np.testing.assert_allclose(steps, np.round(steps), atol=1e-6)     # on the scanner's quantization grid
