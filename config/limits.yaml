@@ -121,6 +121,14 @@ numbers:
   # campaign engineer
   campaign_probe_duration_s: [1.0, 86400.0]
   campaign_dask_connect_timeout_s: [0.1, 3600.0]
+  # diagnosis (owner: diagnosis): truth-only out-of-library effects
+  boom_thermal_bend_cp_shift_m: [-0.5, 0.5]
+  boom_thermal_time_constant_s: [10.0, 86400.0]
+  boom_thermal_update_s: [1.0, 3600.0]
+  ir_sun_interference_roll_deg: [-30.0, 30.0]
+  ir_sun_interference_pitch_deg: [-30.0, 30.0]
+  ir_sun_interference_duration_s: [1.0, 3600.0]
+  ir_sun_limb_offset_deg: [-180.0, 180.0]
 integers:
   # ros engineer: telemetry decimation
   telemetry_every_n_steps: [1, 100000]

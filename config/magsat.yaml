@@ -182,3 +182,15 @@
     graph_wait_s: 60.0                      # *assumed*: how long the plant waits for ir_scanner, gyro, fsw at start
     telemetry_every_n_steps: 1              # plant environment/Euler/torque telemetry decimation (1 = every step)
     fsw_status_every_n_steps: 10            # fsw DiagnosticArray status decimation (also sent at once after a command)
+    # ---------------------------------------------------------------- diagnosis (owner: diagnosis): truth-only effects
+    # outside the gap diagnoser's library (its out-of-library validation cases); all off by default. Honoured by the
+    # headless batch simulator (sim/thermal_boom.py) and by `magsat flight` (IR Sun spikes as ir_interference faults).
+    boom_thermal_bend_cp_shift_m: 0.0       # *assumed* 0 (off): shift of the trim boom's aero centre of pressure (body
+                                            # x, z) per unit Sun component across the boom (thermal bend away from the Sun)
+    boom_thermal_time_constant_s: 600.0     # *assumed*: thermal lag of the bend (thin-walled STEM boom, ~10 min)
+    boom_thermal_update_s: 60.0             # *assumed*: the bend is updated this often (piecewise constant in between)
+    ir_sun_interference_roll_deg: 0.0       # *assumed* 0 (off): peak Sun spike in the sensed IR roll, once per orbit
+    ir_sun_interference_pitch_deg: 0.0      # *assumed* 0 (off): peak Sun spike in the sensed IR pitch, once per orbit
+    ir_sun_interference_duration_s: 120.0   # *assumed*: time the Sun takes to cross the scanner's field of view
+    ir_sun_limb_offset_deg: 0.0             # *assumed* 0: the scanner sees the Sun when the Sun's direction in the orbit
+                                            # plane is this far ahead of the leading Earth limb (0 = on the limb)

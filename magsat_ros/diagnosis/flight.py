@@ -78,7 +78,9 @@ def generate_flight(effects: Mapping[str, Any], days: float, epoch_utc: str | No
     truth = truth.replace(dynamics_substeps=int(st.get("dynamics_substeps", 4)),
                           magnetic_table_step_s=float(st.get("magnetic_table_step_s", truth["magnetic_table_step_s"])))
     rec = int(st.get("record_every", 10))
-    res = simulate(truth, float(days), seeds=[int(seed)], record_every=rec, commands=cmds, progress=progress)
+    faults = sun_interference_faults(truth, float(days))
+    res = simulate(truth, float(days), seeds=[int(seed)], record_every=rec, commands=cmds, progress=progress,
+                   **({"faults": faults} if faults else {}))
     rng = np.random.default_rng([int(seed), 0x6D61_6773])   # telemetry noise stream, separate from the sensors'
     t = np.asarray(res.t_s, dtype=float)
     q = np.asarray(res.q_BN[0], dtype=float)
@@ -109,6 +111,50 @@ def generate_flight(effects: Mapping[str, Any], days: float, epoch_utc: str | No
                 "gaps": int(np.count_nonzero(np.diff(keep.astype(int)) == -1)),
                 "model": str(base.source)}
     return fd, manifest
+
+
+def sun_interference_times(params: Params, days: float, step_s: float = 10.0) -> np.ndarray:
+    """Times (s since epoch) at which the Sun enters the IR scanner's field of view, once per orbit.
+
+    The scanner sweeps the Earth's horizon in the orbit plane; it sees the Sun when the Sun's direction, projected
+    on the orbit plane (orbit frame O: x ahead, z nadir; ``core.frames.dcm_ON``), crosses the leading Earth limb,
+    at the nadir angle rho = asin(R_E / r) ahead of nadir, plus ``ir_sun_limb_offset_deg``. The projection turns
+    once per orbit in O, so the crossing recurs once per orbit at a slowly moving orbit phase (the Sun's motion).
+    """
+    from ..core import orbit as orb
+    from ..core.environment import orbit_track
+    from ..core.frames import dcm_ON
+
+    t = np.arange(0.0, days * 86400.0 + step_s, step_s)
+    tr = orbit_track(params, t)
+    sun = orb.sun_unit_N(params.epoch, t)
+    re = float(params["earth_radius_km"]) * 1e3
+    d = np.empty(t.size)
+    off = math.radians(float(params["ir_sun_limb_offset_deg"]))
+    for k in range(t.size):
+        r, v = np.ascontiguousarray(tr["r"][k]), np.ascontiguousarray(tr["v"][k])
+        s_O = dcm_ON(r, v) @ sun[k]
+        rho = math.asin(min(1.0, re / float(np.linalg.norm(r))))
+        d[k] = math.atan2(s_O[0], s_O[2]) - (rho + off)
+    d = (d + math.pi) % (2 * math.pi) - math.pi
+    i = np.flatnonzero((np.sign(d[:-1]) != np.sign(d[1:])) & (np.abs(d[1:] - d[:-1]) < math.pi))
+    return t[i] + step_s * d[i] / (d[i] - d[i + 1])         # linear interpolation of the crossing
+
+
+def sun_interference_faults(params: Params, days: float) -> list[dict[str, Any]]:
+    """The truth's IR Sun spikes as ``ir_interference`` faults (core/faults.py), one per orbit; [] when off."""
+    roll, pitch = float(params["ir_sun_interference_roll_deg"]), float(params["ir_sun_interference_pitch_deg"])
+    if roll == 0.0 and pitch == 0.0:
+        return []
+    dur = float(params["ir_sun_interference_duration_s"])
+    out = []
+    for tc in sun_interference_times(params, days):
+        at = float(tc) - 0.5 * dur
+        if at < 0.0 or at + dur > days * 86400.0:
+            continue
+        out.append({"fault": "ir_interference", "at": round(at, 3), "for": dur, "roll_deg": roll,
+                    "pitch_deg": pitch, "shape": "half_sine"})
+    return out
 
 
 def _gap_mask(t: np.ndarray, rng: np.random.Generator, per_day: float, lo: float, hi: float) -> np.ndarray:

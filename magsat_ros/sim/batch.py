@@ -32,6 +32,7 @@ from ..core.flight_logic import F_BIAS, F_DUMP, F_FIREX, F_FIREY, F_FIREZ, Fligh
 from ..core.sensors import NM, NoiseStream, sensor_vector
 from .plant import CHUNK_STEPS, SPECIAL_OVERRIDES, EnvironmentChunks, initial_state, member_step
 from .results import SimResult, derive_records
+from .thermal_boom import ThermalBoomBend
 
 __all__ = ["simulate", "member_params_list"]
 
@@ -200,6 +201,8 @@ def simulate(params: Any, days: float, seeds: Sequence[int] = (0,), member_overr
     if fsched:
         commands, lost = filter_commands(commands, fsched, dt)
         vf = VectorFaults(fsched, pv, sp, mats, dt)
+    # truth-only thermal bend of the trim boom (sim/thermal_boom.py; off unless boom_thermal_bend_cp_shift_m != 0)
+    bend = ThermalBoomBend(p0, pv, dt, n_steps) if ThermalBoomBend.enabled(p0) else None
     sched = sorted(((max(0, int(math.ceil(t / dt - 1e-9))), name, value) for t, name, value in commands),
                    key=lambda c: c[0])
     verdicts: list[dict[str, Any]] = list(lost)
@@ -229,6 +232,10 @@ def simulate(params: Any, days: float, seeds: Sequence[int] = (0,), member_overr
             while j < jb_end:
                 if vf is not None and vf.next_step <= k_base + j:
                     vf.apply(k_base + j, x, pv, sp, mats)
+                    if bend is not None:
+                        bend.apply(k_base + j, pv, force=True)     # faults reset pv to its nominal copy
+                if bend is not None and bend.next_step <= k_base + j:
+                    bend.apply(k_base + j, pv)
                 while ci < len(sched) and sched[ci][0] <= k_base + j:
                     _, name, value = sched[ci]
                     ok, reason = fl.apply_command(name, value)
@@ -240,6 +247,8 @@ def simulate(params: Any, days: float, seeds: Sequence[int] = (0,), member_overr
                     j_stop = min(jb_end, max(j + 1, sched[ci][0] - k_base))
                 if vf is not None and vf.next_step < math.inf:
                     j_stop = min(j_stop, max(j + 1, int(vf.next_step) - k_base))
+                if bend is not None and bend.next_step < math.inf:
+                    j_stop = min(j_stop, max(j + 1, int(bend.next_step) - k_base))
                 t3 = time.perf_counter()
                 _run_segment(envc, j, j_stop, k_base, x, pv, mats, geom, sp, noise, n0, hold, fl.state, fl.fp, dt,
                              substeps, record_every, rec_x, rec_meas, rec_act, rec_flags, acc)
