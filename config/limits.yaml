@@ -74,6 +74,10 @@ numbers:
   rollyaw_equator_window_deg: [1.0, 45.0]
   rollyaw_pole_window_deg: [1.0, 45.0]
   lockstep_timeout_s: [0.1, 600.0]
+  restart_max_per_node: [0, 1000]            # restart engineer: magsat launch --restart
+  restart_match_timeout_s: [0.0, 600.0]      # restart engineer
+  restart_settle_s: [0.0, 60.0]              # restart engineer
+  restart_lockstep_timeout_s: [0.1, 3600.0]  # restart engineer
   recorder_settle_s: [0.0, 60.0]
   initial_roll_deg: [-90.0, 90.0]
   initial_pitch_deg: [-90.0, 90.0]

@@ -194,3 +194,9 @@
     ir_sun_interference_duration_s: 120.0   # *assumed*: time the Sun takes to cross the scanner's field of view
     ir_sun_limb_offset_deg: 0.0             # *assumed* 0: the scanner sees the Sun when the Sun's direction in the orbit
                                             # plane is this far ahead of the leading Earth limb (0 = on the limb)
+    # ---------------------------------------------------------------- restart (owner: restart engineer): magsat launch --restart
+    restart_max_per_node: 5                 # *assumed*: --restart gives up on a node (the run stops, naming it) after this many restarts of it
+    restart_match_timeout_s: 20.0           # *assumed*: a restarted node waits at most this long for every reader of its topics to match
+    restart_settle_s: 1.0                   # *assumed*: then this long more (wall s) for the readers' side of the match (best-effort readers)
+    restart_lockstep_timeout_s: 120.0       # *assumed*: the plant's lockstep timeout under --restart (a respawn needs interpreter, kernels,
+                                            # discovery and the match wait: 4-10 s measured here, more under load)

@@ -12,7 +12,17 @@
 - the end: the plant finishing its ``days`` ends the run; Ctrl-C / SIGTERM stop it early. Every child then
   gets SIGINT, then SIGKILL after ``stop_timeout_s``; the recorder is stopped last so its bag is finalized;
 - a node that dies (or a plant that stops on a lockstep timeout) ends the run with a non-zero status and a
-  line naming it.
+  line naming it;
+- ``restart=True`` (``magsat launch --restart``): a dead ir_scanner, gyro or fsw is started again with the
+  same parameters plus ``restarted:=true``, ``restart_index``, ``restart_readers`` (``recorder`` with
+  ``--record``: the restarted node waits until the recorder has matched its publishers) and, for the fsw,
+  ``restore_state`` (its last ground-settable state, from its MAGSAT_STAT lines: the values of its last
+  /magsat/fsw/status); the plant's lockstep timeout is raised to ``restart_lockstep_timeout_s`` so it waits
+  for the respawn while it keeps re-sending the awaited truth. At most ``restart_max_per_node`` restarts per
+  node, then the run stops as without ``--restart``. The plant and the recorder are not restarted (a dead
+  plant or recorder ends the run: the plant owns the state and the clock; the recorder's bag is finalized
+  or, after SIGKILL, repairable with ``magsat bag repair``). ``LaunchResult.restarts`` lists each restart
+  (node, exit, step it died at / resumed at, wall times); nodes/restart.py is the node side.
 """
 from __future__ import annotations
 
@@ -35,6 +45,7 @@ __all__ = ["LaunchOptions", "LaunchResult", "launch", "NODE_ORDER", "node_comman
            "default_domain"]
 
 NODE_ORDER = ("ir_scanner", "gyro", "fsw", "plant")
+RESTARTABLE = ("ir_scanner", "gyro", "fsw")     # --restart: the nodes the launcher brings back
 
 
 def default_domain() -> int:
@@ -54,6 +65,7 @@ class LaunchOptions:
     domain: int | None = None
     script: str | None = None
     faults: str | None = None               # fault scenario YAML (docs/FAULTS.md): -p faults_file:= every node
+    restart: bool = False                   # respawn a dead ir_scanner, gyro or fsw instead of ending the run
     ros_params: dict[str, Any] = field(default_factory=dict)   # extra -p key:=value for every node
     progress: bool = True
     stop_timeout_s: float = 10.0
@@ -72,6 +84,9 @@ class LaunchResult:
     failed_node: str | None = None
     recorder: dict[str, Any] | None = None
     stats: dict[str, dict[str, Any]] = field(default_factory=dict)
+    # --restart: one dict per restart: node, exit, died_wall_s, plant_step (plant's last reported step when the
+    # death was seen), dying_at_step (a node_restart fault's step), resumed_at_step, resumed_wall_s, downtime_s
+    restarts: list[dict[str, Any]] = field(default_factory=list)
 
     def as_dict(self) -> dict[str, Any]:
         return {k: v for k, v in self.__dict__.items()}
@@ -169,10 +184,29 @@ def launch(opt: LaunchOptions) -> LaunchResult:
 
     stats: dict[str, dict[str, Any]] = {}
     lock = threading.Lock()
+    t0 = time.monotonic()
+    restarts: list[dict[str, Any]] = []
+    dying: dict[str, int] = {}                  # node -> step its node_restart fault killed it at
+    pub_before: dict[str, int] = {}              # messages published by the earlier lives of restarted nodes
+    ground_state: dict[str, Any] = {}            # the fsw's last ground-settable state (for --restart)
 
     def on_stat(rec: dict[str, Any]) -> None:
+        name = str(rec.get("node"))
         with lock:
-            stats[str(rec.get("node"))] = rec
+            if "dying_at_step" in rec:
+                dying[name] = int(rec["dying_at_step"])
+                return
+            if "resumed_at_step" in rec:
+                for r in reversed(restarts):
+                    if r["node"] == name and r.get("resumed_at_step") is None:
+                        r["resumed_at_step"] = int(rec["resumed_at_step"])
+                        r["resumed_wall_s"] = round(time.monotonic() - t0, 3)
+                        r["downtime_s"] = round(r["resumed_wall_s"] - r["died_wall_s"], 3)
+                        break
+                return
+            if isinstance(rec.get("ground_state"), dict):
+                ground_state.update(rec["ground_state"])
+            stats[name] = rec
 
     stop = {"signal": 0}
 
@@ -181,9 +215,9 @@ def launch(opt: LaunchOptions) -> LaunchResult:
 
     old = {s: signal.signal(s, on_signal) for s in (signal.SIGINT, signal.SIGTERM)}
     children: dict[str, _Child] = {}
+    node_params: dict[str, dict[str, Any]] = {}
     recorder = None
     rec_stats = None
-    t0 = time.monotonic()
     result = LaunchResult(code=0, message="")
     try:
         if opt.record:
@@ -200,6 +234,11 @@ def launch(opt: LaunchOptions) -> LaunchResult:
                          wait_for_recorder=bool(opt.record))
                 if opt.script:
                     p["start_paused"] = True
+                if opt.restart:
+                    # a respawned node needs interpreter, kernels, discovery and its match wait before it answers
+                    p["lockstep_timeout_s"] = max(float(params["lockstep_timeout_s"]),
+                                                  float(params["restart_lockstep_timeout_s"]))
+            node_params[name] = p
             children[name] = _Child(name, node_command(name, config, p), env, on_stat, out)
         if opt.script:
             gcmd = [sys.executable, "-m", "magsat_ros.nodes.ground", "--script", opt.script,
@@ -246,6 +285,33 @@ def launch(opt: LaunchOptions) -> LaunchResult:
                 if n == "ground" and c == 3 and "ground_note" not in run_start:
                     run_start["ground_note"] = 1.0
             dead = [(n, c) for n, c in dead if not (n == "ground" and c in (0, 3))]
+            if dead and opt.restart and all(
+                    n in RESTARTABLE and sum(r["node"] == n for r in restarts) < int(params["restart_max_per_node"])
+                    for n, _c in dead):
+                for name, code in dead:
+                    children[name].join(0.5)          # its last stat lines (dying_at_step) are read
+                    with lock:
+                        last = dict(stats.pop(name, {}))
+                        pub_before[name] = pub_before.get(name, 0) + int(last.get("pub", 0))
+                        idx = sum(r["node"] == name for r in restarts) + 1
+                        rec = {"node": name, "exit": _describe_exit(code), "restart_index": idx,
+                               "died_wall_s": round(now - t0, 3), "plant_step": int(ps.get("step", 0)),
+                               "dying_at_step": dying.pop(name, None), "resumed_at_step": None,
+                               "resumed_wall_s": None, "downtime_s": None}
+                        restarts.append(rec)
+                        gs = dict(ground_state)
+                    p = dict(node_params[name], restarted=True, restart_index=idx)
+                    if opt.record:
+                        p["restart_readers"] = "recorder"
+                    if name == "fsw" and gs:
+                        # a YAML single-quoted string: every -p value is parsed as YAML
+                        p["restore_state"] = "'" + json.dumps(gs, sort_keys=True).replace("'", "''") + "'"
+                    children[name] = _Child(name, node_command(name, config, p), env, on_stat, out)
+                    at = rec["dying_at_step"] if rec["dying_at_step"] is not None else f"~{rec['plant_step']}"
+                    out.write(f"magsat launch: node '{name}' died ({rec['exit']}) at step {at}; restarting it "
+                              f"(restart {idx} of at most {int(params['restart_max_per_node'])})\n")
+                    out.flush()
+                continue
             if dead:
                 name, code = dead[0]
                 tail = [ln for ln in children[name].stderr_tail if ln.strip()]
@@ -272,6 +338,12 @@ def launch(opt: LaunchOptions) -> LaunchResult:
         if tty and opt.progress:
             out.write("\n")
         result.run_wall_s = time.monotonic() - run_start["t"] if "t" in run_start else 0.0
+        if restarts:
+            with lock:
+                done = [f"{r['node']} at step {r['resumed_at_step'] if r['resumed_at_step'] is not None else '?'}"
+                        f" ({r['exit']}; back after {r['downtime_s'] if r['downtime_s'] is not None else '?'} s)"
+                        for r in restarts]
+            result.message += f"; {len(restarts)} restart(s): " + ", ".join(done)
     finally:
         _stop_all(children, opt.stop_timeout_s)
         if recorder is not None:
@@ -286,11 +358,12 @@ def launch(opt: LaunchOptions) -> LaunchResult:
             signal.signal(s, h)
     with lock:
         result.stats = {k: dict(v) for k, v in stats.items()}
+        result.restarts = [dict(r) for r in restarts]
     ps = result.stats.get("plant", {})
     result.steps = int(ps.get("step", 0))
     result.sim_time_s = float(ps.get("t_s", 0.0))
     result.wall_s = time.monotonic() - t0
-    result.messages = sum(int(s.get("pub", 0)) for s in result.stats.values())
+    result.messages = sum(int(s.get("pub", 0)) for s in result.stats.values()) + sum(pub_before.values())
     result.recorder = rec_stats
     out.write(f"magsat launch: {result.message}\n")
     out.flush()

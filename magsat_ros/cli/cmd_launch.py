@@ -1,4 +1,5 @@
-"""`magsat launch [--days D] [--lockstep | --rate RTF] [--record BAG] [--config FILE] [--script FILE]`."""
+"""`magsat launch [--days D] [--lockstep | --rate RTF] [--record BAG] [--config FILE] [--script FILE] [--faults FILE]
+[--restart]`."""
 from __future__ import annotations
 
 import argparse
@@ -13,7 +14,7 @@ def run(args: argparse.Namespace) -> int:
 
     opt = LaunchOptions(days=args.days, lockstep=args.rate is None, rate=args.rate or 1.0, record=args.record,
                         config=args.config, domain=args.domain, script=args.script, progress=not args.json,
-                        faults=args.faults)
+                        faults=args.faults, restart=args.restart)
     res = launch(opt)
     if args.json:
         emit(res.as_dict(), True)
@@ -37,5 +38,9 @@ def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
     p.add_argument("--faults", default=None, metavar="FILE",
                    help="fault scenario YAML (docs/FAULTS.md); starts/ends published on /magsat/events")
     p.add_argument("--domain", type=int, default=None, help="ROS_DOMAIN_ID (default $ROS_DOMAIN_ID or 100 + pid %% 100)")
+    p.add_argument("--restart", action="store_true",
+                   help="respawn a dead ir_scanner, gyro or fsw from its last published state and go on (at most "
+                        "restart_max_per_node times each) instead of stopping; the plant and the recorder are not "
+                        "restarted (docs/ROBUSTNESS.md)")
     p.add_argument("--json", action="store_true", help="print the run's summary as JSON")
     p.set_defaults(func=run)

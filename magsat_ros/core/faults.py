@@ -25,7 +25,11 @@ active fault, so overlapping faults of different kinds compose and every effect 
 - ``boom_jam``: the trim-boom rate is 0, the boom stays at its length whatever the command.
 - ``command_loss``: ground commands due in the window never reach the spacecraft; ``command_delay``
   (delay_s): they arrive delay_s later (``filter_commands``).
-- ``node_restart`` (node): refused with its reason: the launcher cannot respawn nodes yet.
+- ``node_restart`` (node: fsw | ir_scanner | gyro): ROS graph only. The named node SIGKILLs itself at the first
+  step >= at, before answering it (``nodes/restart.py``); ``magsat launch --restart`` respawns it and the run
+  goes on, without ``--restart`` the launcher names it and stops. Headless (``simulate``, ``sim.Plant``): no
+  effect on the state, only its start (and end) event; ``robustness.restart.reference_run`` is the headless
+  loop with the graph's fsw restart semantics. ``plant`` and ``ground`` are refused with their reason.
 """
 from __future__ import annotations
 
@@ -76,8 +80,12 @@ FAULT_NAMES = ("coil_stuck_on", "coil_stuck_off", "gyro_bias_step", "gyro_drift"
                "ir_interference", "wheel_friction_rise", "wheel_stuck", "boom_jam", "command_loss",
                "command_delay", "node_restart")
 # in the catalogue, refused with the reason until the mechanism exists (never accepted and silently ignored)
-NOT_IMPLEMENTED = {"node_restart": "not implemented in this build: the launcher cannot respawn a node from its last "
-                                   "published state yet (a node that dies stops the run, named, with a finalized bag)"}
+NOT_IMPLEMENTED: dict[str, str] = {}
+# node_restart: the nodes that cannot be restarted, with the reason (docs/ROBUSTNESS.md)
+NOT_RESTARTABLE = {"plant": "the plant owns the simulation state and the lockstep clock; `magsat launch --restart` "
+                            "does not respawn it (a dead plant stops the run, named, with a finalized bag)",
+                   "ground": "the ground console is not a lockstep node; a console script is not restarted"}
+RESTARTABLE_NODES = ("fsw", "ir_scanner", "gyro")
 # parameters that may be left out (value used instead); all others are required
 DEFAULTS = {"ir_bias": {"roll_deg": 0.0, "pitch_deg": 0.0}, "ir_interference": {"roll_deg": 0.0, "shape": "half_sine"},
             "wheel_friction_rise": {"viscous_Nm_s": 0.0, "coulomb_Nm": 0.0}, "dropout": {"sensor": "ir"}}
@@ -164,6 +172,9 @@ def parse_fault(entry: Any, label: str = "fault") -> Fault:
         k = missing[0]
         raise FaultError(f"{label}: parameter {k!r} is required; valid {'range' if len(spec[k]) == 2 and not isinstance(spec[k][0], str) else 'values'} {spec[k]}")
     ordered = {k: params[k] for k in spec}
+    if name == "node_restart" and ordered.get("node") in NOT_RESTARTABLE:
+        raise FaultError(f"{label}: node = {ordered['node']!r} cannot be restarted: {NOT_RESTARTABLE[ordered['node']]}; "
+                         f"valid: {', '.join(RESTARTABLE_NODES)}")
     return Fault(name, at, dur, ordered, label)
 
 
