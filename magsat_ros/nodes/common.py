@@ -12,8 +12,9 @@ messages between processes here and ignored SIGTERM. ``FastLoop`` therefore wait
 subscriptions with a persistent rcl wait set and takes messages straight from their handles; those
 subscriptions sit in ``HotPathGroup``, a callback group the executor may never run, so nothing is taken twice.
 Everything else (services, parameter services, the ``/clock`` time source, slow subscriptions) stays with a
-``SingleThreadedExecutor`` that the loop gives ``spin_once(0)`` turns every ``service_period_s`` and whenever
-the hot path is idle. SIGINT/SIGTERM go through rclpy's own handlers, which shut the context down; the loop
+``SingleThreadedExecutor`` that the loop gives ``spin_once(0)`` turns every ``service_period_s``.
+Hot messages travel as raw CDR through the fixed layouts of ``wire.py`` (no rosidl message objects on the
+lockstep path). SIGINT/SIGTERM go through rclpy's own handlers, which shut the context down; the loop
 sees that within one wait (``wait_s``) and returns.
 
 Progress lines: every node prints ``MAGSAT_STAT {json}`` on stdout about once a wall second (node name, sim
@@ -38,6 +39,7 @@ from rclpy.utilities import remove_ros_args
 
 from ..core.errors import MagsatError, ParameterError
 from ..core.params import Params, load_params
+from .wire import step_of_parts
 
 __all__ = ["HotPathGroup", "MagsatNode", "FastLoop", "params_from_node", "run_node", "STAT_PREFIX",
            "step_from_stamp", "NodeFailure", "SensorNode"]
@@ -94,6 +96,7 @@ class MagsatNode(Node):
         self.hot_subs: list[Any] = []
         self.n_pub = 0
         self.n_sub = 0
+        self.n_bad = 0              # hot-path messages that did not parse (ignored)
         self.sim_time_s = 0.0
         self.cpu_at_first: float | None = None        # process CPU time when the lockstep work began
         self._stat_next = time.monotonic() + 1.0
@@ -101,9 +104,10 @@ class MagsatNode(Node):
     def param(self, key: str) -> Any:
         return self.get_parameter(key).value
 
-    def hot_subscription(self, msg_type: Any, topic: str, callback: Callable[[Any], None], qos: Any) -> Any:
-        """A subscription taken by the FastLoop (lockstep path)."""
-        sub = self.create_subscription(msg_type, topic, callback, qos, callback_group=self.hot)
+    def hot_subscription(self, msg_type: Any, topic: str, callback: Callable[[Any], None], qos: Any,
+                         raw: bool = False) -> Any:
+        """A subscription taken by the FastLoop (lockstep path); ``raw``: the callback gets the CDR bytes."""
+        sub = self.create_subscription(msg_type, topic, callback, qos, callback_group=self.hot, raw=raw)
         self.hot_subs.append(sub)
         return sub
 
@@ -111,6 +115,7 @@ class MagsatNode(Node):
         if force or now >= self._stat_next:
             self._stat_next = now + 1.0
             rec = {"node": self.get_name(), "t_s": self.sim_time_s, "pub": self.n_pub, "sub": self.n_sub,
+                   "bad": self.n_bad,
                    "cpu_s": time.process_time(), "cpu_s_at_first_step": self.cpu_at_first}
             rec.update(self.stat_fields())
             rec.update(extra)
@@ -162,7 +167,7 @@ class FastLoop:
                     for s in subs:
                         if s.handle.pointer in ready:
                             while True:
-                                got = s.handle.take_message(s.msg_type, False)
+                                got = s.handle.take_message(s.msg_type, s.raw)
                                 if got is None:
                                     break
                                 node.n_sub += 1
@@ -172,7 +177,9 @@ class FastLoop:
                 elif wait_s > 0.0:
                     self.executor.spin_once(timeout_sec=min(wait_s, 0.02))
                 now = time.monotonic()
-                if now >= next_service or not ready:
+                if now >= next_service:
+                    # services, parameters and /clock: every service_period_s (not on each idle wake-up: an
+                    # idle node then costs ~1% of a core instead of ~5%)
                     next_service = now + self.service_period_s
                     self.service(2 if ready else 6)
                 wait_s = node.tick(time.monotonic())
@@ -253,8 +260,13 @@ class SensorNode(MagsatNode):
         self._env_row = np.zeros(NE)
         self.last_k = -1
         self._warm_up()
-        self._odom: dict[int, Any] = {}
-        self._joints: dict[int, Any] = {}
+        from .wire import hot_layouts
+
+        from ..core.sensors import S_GSIG
+
+        self.wire = hot_layouts(float(self.sp[S_GSIG]))
+        self._odom: dict[int, tuple[Any, ...]] = {}
+        self._joints: dict[int, tuple[Any, ...]] = {}
 
     def _warm_up(self) -> None:
         """Compile/load the sensor kernel before joining the lockstep (a first call can take seconds)."""
@@ -273,22 +285,26 @@ class SensorNode(MagsatNode):
 
         from .qos import TELEMETRY
 
-        self.hot_subscription(Odometry, "/magsat/truth/odom", self._on_odom, TELEMETRY)
+        self.hot_subscription(Odometry, "/magsat/truth/odom", self._on_odom, TELEMETRY, raw=True)
         if self.needs_joints:
-            self.hot_subscription(JointState, "/magsat/truth/joints", self._on_joints, TELEMETRY)
+            self.hot_subscription(JointState, "/magsat/truth/joints", self._on_joints, TELEMETRY, raw=True)
 
-    def _on_odom(self, msg: Any) -> None:
-        from .conversions import step_of
-
-        k = step_of(msg.header.stamp, self.dt)
-        self._odom = {k: msg}
+    def _on_odom(self, data: bytes) -> None:
+        vals = self.wire["truth"].read(data)
+        if vals is None:
+            self.n_bad += 1
+            return
+        k = step_of_parts(vals[0], vals[1], self.dt)
+        self._odom = {k: vals}
         self._try(k)
 
-    def _on_joints(self, msg: Any) -> None:
-        from .conversions import step_of
-
-        k = step_of(msg.header.stamp, self.dt)
-        self._joints = {k: msg}
+    def _on_joints(self, data: bytes) -> None:
+        vals = self.wire["joints"].read(data)
+        if vals is None:
+            self.n_bad += 1
+            return
+        k = step_of_parts(vals[0], vals[1], self.dt)
+        self._joints = {k: vals}
         self._try(k)
 
     def _try(self, k: int) -> None:
@@ -301,9 +317,9 @@ class SensorNode(MagsatNode):
             return
         from ..core.dynamics import E_R, E_V
         from ..core.sensors import measure_row
-        from .conversions import state_from_truth
+        from .conversions import state_from_truth_values
 
-        x, r, v = state_from_truth(self._odom[k], self._joints.get(k), self.jw)
+        x, r, v = state_from_truth_values(self._odom[k], self._joints.get(k), self.jw)
         self._env_row[E_R:E_R + 3] = r          # the simulator's path: orbit frame from a packed env row
         self._env_row[E_V:E_V + 3] = v
         c, j = divmod(k, self.chunk_steps)

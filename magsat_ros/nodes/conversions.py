@@ -95,6 +95,32 @@ def state_from_truth(odom: Odometry, joints: JointState | None, wheel_inertia_kg
     return x, r, v
 
 
+def truth_values(x: np.ndarray, r_N_m: np.ndarray, v_N_m_s: np.ndarray, wheel_speed_rel_rad_s: float,
+                 wheel_torque_Nm: float, k: int, dt_s: float) -> tuple[tuple[Any, ...], tuple[Any, ...]]:
+    """The numbers of the two truth messages as ``fill_truth`` writes them, in the field order of
+    ``wire.hot_layouts()["truth"]`` and ``["joints"]``."""
+    sec, nsec = divmod(int(round(k * dt_s * 1e9)), 1_000_000_000)
+    odom = (sec, nsec, float(r_N_m[0]), float(r_N_m[1]), float(r_N_m[2]), float(x[IQ]), float(x[IQ + 1]),
+            float(x[IQ + 2]), float(x[IQ + 3]), float(v_N_m_s[0]), float(v_N_m_s[1]), float(v_N_m_s[2]),
+            float(x[IW]), float(x[IW + 1]), float(x[IW + 2]))
+    joints = (sec, nsec, 0.0, float(x[IL]), float(wheel_speed_rel_rad_s), 0.0, float(wheel_torque_Nm), 0.0)
+    return odom, joints
+
+
+def state_from_truth_values(odom: tuple[Any, ...], joints: tuple[Any, ...] | None, wheel_inertia_kg_m2: float
+                            ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """``state_from_truth`` on the field values of the truth layouts (wire.py)."""
+    x = np.empty(NX)
+    x[IQ:IQ + 4] = odom[5:9]
+    x[IW:IW + 3] = odom[12:15]
+    if joints is None:
+        x[IH] = x[IL] = 0.0
+    else:
+        x[IH] = wheel_inertia_kg_m2 * (joints[4] - odom[13])
+        x[IL] = joints[3]
+    return x, np.array(odom[2:5]), np.array(odom[9:12])
+
+
 def relative_wind_N(env: dict[str, Any], superrotation_scale: float) -> np.ndarray:
     """Air velocity relative to the spacecraft, N frame: v_N - Lambda (omega_E x r), Lambda = 1 + s (L_kh - 1).
 
@@ -136,6 +162,11 @@ def meas_from_msgs(ir: Vector3Stamped, tach: JointState, gyro: Imu) -> np.ndarra
     return np.array((ir.vector.x, ir.vector.y, gyro.angular_velocity.y, tach.velocity[0] * RPM_PER_RAD_S))
 
 
+def meas_from_values(ir: tuple[Any, ...], tach: tuple[Any, ...], gyro: tuple[Any, ...]) -> np.ndarray:
+    """``meas_from_msgs`` on the field values of the ir, tach and gyro layouts (wire.py)."""
+    return np.array((ir[2], ir[3], gyro[2], tach[2] * RPM_PER_RAD_S))
+
+
 # ---------------------------------------------------------------- actuators (fsw -> plant)
 def fill_actuators(joints: JointState, coil: Vector3Stamped, act: np.ndarray, k: int, dt_s: float) -> None:
     """Actuator vector [wheel_torque_Nm, m_x, m_y, m_z, boom_length_cmd_m] -> joint command + coil dipole."""
@@ -154,6 +185,15 @@ def act_from_msgs(joints: JointState, coil: Vector3Stamped) -> np.ndarray:
     act[0] = joints.effort[0]
     act[1:4] = (coil.vector.x, coil.vector.y, coil.vector.z)
     act[4] = joints.position[1]
+    return act
+
+
+def act_from_values(joints: tuple[Any, ...], coil: tuple[Any, ...]) -> np.ndarray:
+    """``act_from_msgs`` on the field values of the cmd_joints and cmd_coil layouts (wire.py)."""
+    act = np.empty(NA)
+    act[0] = joints[3]
+    act[1:4] = coil[2:5]
+    act[4] = joints[2]
     return act
 
 

@@ -30,6 +30,7 @@ from ..sim.plant import CHUNK_STEPS, EnvironmentChunks, ephemeris_from_row
 from . import conversions as cv
 from .common import MagsatNode, run_node
 from .qos import COMMAND, TELEMETRY
+from .wire import hot_layouts, stamp_parts, step_of_parts
 
 __all__ = ["FswNode", "main", "STATUS_TOPIC"]
 
@@ -68,18 +69,25 @@ class FswNode(MagsatNode):
         self.pub_j = self.create_publisher(JointState, "/magsat/cmd/joints", COMMAND)
         self.pub_c = self.create_publisher(Vector3Stamped, "/magsat/cmd/coil_dipole", COMMAND)
         self.pub_status = self.create_publisher(DiagnosticArray, STATUS_TOPIC, TELEMETRY)
-        self.m_j, self.m_c = JointState(), Vector3Stamped()
-        self.hot_subscription(Vector3Stamped, "/magsat/sensors/ir", lambda m: self._on("ir", m), TELEMETRY)
-        self.hot_subscription(JointState, "/magsat/sensors/wheel_tach", lambda m: self._on("tach", m), TELEMETRY)
-        self.hot_subscription(Imu, "/magsat/sensors/gyro", lambda m: self._on("gyro", m), TELEMETRY)
+        # hot path: sensor CDR read and actuator CDR written through the fixed layouts (wire.py)
+        self.wire = hot_layouts()
+        self.b_j = self.b_c = b""
+        self.hot_subscription(Vector3Stamped, "/magsat/sensors/ir", lambda m: self._on("ir", m), TELEMETRY, raw=True)
+        self.hot_subscription(JointState, "/magsat/sensors/wheel_tach", lambda m: self._on("tach", m), TELEMETRY,
+                              raw=True)
+        self.hot_subscription(Imu, "/magsat/sensors/gyro", lambda m: self._on("gyro", m), TELEMETRY, raw=True)
         for name, (topic, mtype, *_rest) in cv.GROUND_COMMANDS.items():
             self.create_subscription(mtype, topic, lambda m, n=name: self._on_ground(n, m), COMMAND)
         self._status_next = 0.0
 
     # ---------------------------------------------------------------- control steps
-    def _on(self, which: str, msg: Any) -> None:
-        k = cv.step_of(msg.header.stamp, self.dt)
-        self._in[which] = {k: msg}
+    def _on(self, which: str, data: bytes) -> None:
+        vals = self.wire[which].read(data)
+        if vals is None:
+            self.n_bad += 1
+            return
+        k = step_of_parts(vals[0], vals[1], self.dt)
+        self._in[which] = {k: vals}
         if all(k in d for d in self._in.values()):
             self._control(k)
 
@@ -100,9 +108,12 @@ class FswNode(MagsatNode):
             return
         if self._delayed:
             self._deliver_delayed(k)
-        meas = cv.meas_from_msgs(self._in["ir"][k], self._in["tach"][k], self._in["gyro"][k])
+        meas = cv.meas_from_values(self._in["ir"][k], self._in["tach"][k], self._in["gyro"][k])
         act = self.logic.step(k * self.dt, meas[None, :], self.ephemeris(k)[None, :])[0]
-        cv.fill_actuators(self.m_j, self.m_c, act, k, self.dt)
+        # the numbers cv.fill_actuators writes, encoded straight to CDR
+        sec, nsec = stamp_parts(k, self.dt)
+        self.b_j = self.wire["cmd_joints"].encode((sec, nsec, float(act[4]), float(act[0])))
+        self.b_c = self.wire["cmd_coil"].encode((sec, nsec, float(act[1]), float(act[2]), float(act[3])))
         self.last_k = k
         self.sim_time_s = k * self.dt
         self._send()
@@ -110,8 +121,8 @@ class FswNode(MagsatNode):
             self.publish_status()
 
     def _send(self) -> None:
-        self.pub_c.publish(self.m_c)
-        self.pub_j.publish(self.m_j)
+        self.pub_c.publish(self.b_c)
+        self.pub_j.publish(self.b_j)
         self.n_pub += 2
 
     # ---------------------------------------------------------------- ground commands and status

@@ -8,8 +8,7 @@ from __future__ import annotations
 
 from sensor_msgs.msg import Imu
 
-from ..core.sensors import S_GSIG
-from . import conversions as cv
+from .wire import stamp_parts
 from .common import SensorNode, run_node
 from .qos import TELEMETRY
 
@@ -22,15 +21,16 @@ class GyroNode(SensorNode):
     def __init__(self) -> None:
         super().__init__("gyro")
         self.pub = self.create_publisher(Imu, "/magsat/sensors/gyro", TELEMETRY)
-        self.msg = Imu()
         self.subscribe_truth()
 
     def publish_measurement(self, k: int) -> None:
-        cv.fill_gyro(self.msg, self.hold, k, self.dt, float(self.sp[S_GSIG]))
+        # the numbers cv.fill_gyro writes (its sigma is in the layout's template), encoded straight to CDR
+        sec, nsec = stamp_parts(k, self.dt)
+        self.b_msg = self.wire["gyro"].encode((sec, nsec, float(self.hold[2])))
         self.republish()
 
     def republish(self) -> None:
-        self.pub.publish(self.msg)
+        self.pub.publish(self.b_msg)
         self.n_pub += 1
 
 

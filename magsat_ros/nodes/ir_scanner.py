@@ -11,7 +11,8 @@ from __future__ import annotations
 from geometry_msgs.msg import Vector3Stamped
 from sensor_msgs.msg import JointState
 
-from . import conversions as cv
+from ..core.dynamics import RPM_PER_RAD_S
+from .wire import stamp_parts
 from .common import SensorNode, run_node
 from .qos import TELEMETRY
 
@@ -25,17 +26,19 @@ class IrScannerNode(SensorNode):
         super().__init__("ir_scanner")
         self.pub_ir = self.create_publisher(Vector3Stamped, "/magsat/sensors/ir", TELEMETRY)
         self.pub_tach = self.create_publisher(JointState, "/magsat/sensors/wheel_tach", TELEMETRY)
-        self.m_ir, self.m_tach = Vector3Stamped(), JointState()
         self.subscribe_truth()
 
     def publish_measurement(self, k: int) -> None:
-        cv.fill_ir(self.m_ir, self.hold, k, self.dt)
-        cv.fill_tach(self.m_tach, self.hold, k, self.dt)
+        # the numbers cv.fill_ir / cv.fill_tach write, encoded straight to CDR (wire.py)
+        sec, nsec = stamp_parts(k, self.dt)
+        h = self.hold
+        self.b_ir = self.wire["ir"].encode((sec, nsec, float(h[0]), float(h[1])))
+        self.b_tach = self.wire["tach"].encode((sec, nsec, float(h[3]) / RPM_PER_RAD_S))
         self.republish()
 
     def republish(self) -> None:
-        self.pub_ir.publish(self.m_ir)
-        self.pub_tach.publish(self.m_tach)
+        self.pub_ir.publish(self.b_ir)
+        self.pub_tach.publish(self.b_tach)
         self.n_pub += 2
 
 

@@ -39,14 +39,16 @@ from sensor_msgs.msg import Imu, JointState, MagneticField
 from std_msgs.msg import Float64
 from std_srvs.srv import Trigger
 
-from ..core.dynamics import IH, IW, delivered_dipole_B, external_torque_B
+from ..core.dynamics import (E_B, E_LAM, E_RHO, E_WXR, IH, IQ, IW, P_DENS, delivered_dipole_B,
+                             external_torque_B)
 from ..core.errors import MagsatError
 from ..core.faults import load_faults, parse_fault_spec
-from ..core.frames import dcm_from_quat
+from ..core.frames import dcm_from_quat, dcm_ON, euler312_from_dcm
 from ..sim.plant import Plant
 from . import conversions as cv
 from .common import FastLoop, MagsatNode, NodeFailure, run_node
 from .qos import CLOCK, COMMAND, TELEMETRY
+from .wire import hot_layouts, stamp_parts, step_of_parts
 
 __all__ = ["PlantNode", "main", "TOPICS"]
 
@@ -97,21 +99,16 @@ class PlantNode(MagsatNode):
         self.pub_status = self.create_publisher(DiagnosticArray, TOPICS["status"], TELEMETRY)
         self.pub_events = self.create_publisher(DiagnosticArray, TOPICS["events"], COMMAND)
         self._schedule_sent = False
-        self.m_clock, self.m_truth, self.m_joints = Clock(), Odometry(), JointState()
-        self.m_euler, self.m_torque, self.m_field = Vector3Stamped(), WrenchStamped(), MagneticField()
-        self.m_density, self.m_wind = Float64(), Vector3Stamped()
-        self.m_euler.header.frame_id = cv.FRAME_O
-        self.m_torque.header.frame_id = self.m_field.header.frame_id = self.m_wind.header.frame_id = cv.FRAME_B
-        # actuator commands (hot path)
-        self.cmd_j: dict[int, JointState] = {}
-        self.cmd_c: dict[int, Vector3Stamped] = {}
+        # hot path: truth and telemetry CDR written, actuator CDR read, through the fixed layouts (wire.py)
+        self.wire = hot_layouts()
+        self.cmd_j: dict[int, tuple[Any, ...]] = {}
+        self.cmd_c: dict[int, tuple[Any, ...]] = {}
         self.latest_act = self.plant.last_act.copy()
-        self.hot_subscription(JointState, TOPICS["cmd_joints"], self._on_cmd_joints, COMMAND)
-        self.hot_subscription(Vector3Stamped, TOPICS["cmd_coil"], self._on_cmd_coil, COMMAND)
-        # sensor outputs, slow path: only to name a silent node after a lockstep timeout
+        self.hot_subscription(JointState, TOPICS["cmd_joints"], self._on_cmd_joints, COMMAND, raw=True)
+        self.hot_subscription(Vector3Stamped, TOPICS["cmd_coil"], self._on_cmd_coil, COMMAND, raw=True)
+        # sensor outputs, slow path, subscribed on the first re-send only (_watch_sensors)
         self.last_seen = {"ir_scanner": -1, "gyro": -1}
-        self.create_subscription(Vector3Stamped, TOPICS["ir"], lambda m: self._seen("ir_scanner", m), TELEMETRY)
-        self.create_subscription(Imu, TOPICS["gyro"], lambda m: self._seen("gyro", m), TELEMETRY)
+        self._sensor_watch = False
         # run control
         self.budget: int | None = 0 if bool(self.param("start_paused")) else None
         self.create_service(Trigger, "/magsat/plant/pause", self._srv_pause)
@@ -138,24 +135,42 @@ class PlantNode(MagsatNode):
     def _seen(self, who: str, msg: Any) -> None:
         self.last_seen[who] = max(self.last_seen[who], cv.step_of(msg.header.stamp, self.dt))
 
-    def _on_cmd_joints(self, msg: JointState) -> None:
-        k = cv.step_of(msg.header.stamp, self.dt)
-        if self.lockstep:
-            if k == self.k:
-                self.cmd_j[k] = msg
-                self._try_advance()
-        else:
-            self.latest_act[0] = msg.effort[0]
-            self.latest_act[4] = msg.position[1]
+    def _watch_sensors(self) -> None:
+        """Subscribe to the sensor outputs, only to name a silent sensor at a lockstep timeout: created at the
+        first re-send of an awaited step (an alive sensor answers the re-sent truth), so that no sensor message
+        reaches the plant in normal stepping."""
+        if self._sensor_watch:
+            return
+        self._sensor_watch = True
+        self.create_subscription(Vector3Stamped, TOPICS["ir"], lambda m: self._seen("ir_scanner", m), TELEMETRY)
+        self.create_subscription(Imu, TOPICS["gyro"], lambda m: self._seen("gyro", m), TELEMETRY)
 
-    def _on_cmd_coil(self, msg: Vector3Stamped) -> None:
-        k = cv.step_of(msg.header.stamp, self.dt)
+    def _on_cmd_joints(self, data: bytes) -> None:
+        vals = self.wire["cmd_joints"].read(data)
+        if vals is None:
+            self.n_bad += 1
+            return
+        k = step_of_parts(vals[0], vals[1], self.dt)
         if self.lockstep:
             if k == self.k:
-                self.cmd_c[k] = msg
+                self.cmd_j[k] = vals
                 self._try_advance()
         else:
-            self.latest_act[1:4] = (msg.vector.x, msg.vector.y, msg.vector.z)
+            self.latest_act[0] = vals[3]
+            self.latest_act[4] = vals[2]
+
+    def _on_cmd_coil(self, data: bytes) -> None:
+        vals = self.wire["cmd_coil"].read(data)
+        if vals is None:
+            self.n_bad += 1
+            return
+        k = step_of_parts(vals[0], vals[1], self.dt)
+        if self.lockstep:
+            if k == self.k:
+                self.cmd_c[k] = vals
+                self._try_advance()
+        else:
+            self.latest_act[1:4] = vals[2:5]
 
     # ---------------------------------------------------------------- stepping
     def _paused(self) -> bool:
@@ -164,7 +179,7 @@ class PlantNode(MagsatNode):
     def _try_advance(self) -> None:
         k = self.k
         if k in self.cmd_j and k in self.cmd_c:
-            act = cv.act_from_msgs(self.cmd_j.pop(k), self.cmd_c.pop(k))
+            act = cv.act_from_values(self.cmd_j.pop(k), self.cmd_c.pop(k))
             self.cmd_j.clear()
             self.cmd_c.clear()
             self._advance(act)
@@ -219,12 +234,12 @@ class PlantNode(MagsatNode):
         env_row = pl._rows()[0]
         x = pl.x
         omega_rel = x[IH] / pl.params["wheel_inertia_kg_m2"] + x[IW + 1]
-        cv.fill_truth(self.m_truth, self.m_joints, x, env_row[0:3], env_row[3:6], omega_rel,
-                      float(pl.last_act[0]), self.k, self.dt)
-        self.pub_truth.publish(self.m_truth)
-        self.pub_joints.publish(self.m_joints)
-        self.m_clock.clock = self.m_truth.header.stamp
-        self.pub_clock.publish(self.m_clock)
+        odom, joints = cv.truth_values(x, env_row[0:3], env_row[3:6], omega_rel, float(pl.last_act[0]), self.k,
+                                       self.dt)
+        w = self.wire
+        self.pub_truth.publish(w["truth"].encode(odom))
+        self.pub_joints.publish(w["joints"].encode(joints))
+        self.pub_clock.publish(w["clock"].encode(odom[:2]))
         self.n_pub += 3
         self.sim_time_s = self.k * self.dt
 
@@ -239,34 +254,25 @@ class PlantNode(MagsatNode):
             self._publish_telemetry()
 
     def _publish_telemetry(self) -> None:
+        """Euler angles vs O, external torque, field, density and relative wind of step k, straight to CDR."""
         pl = self.plant
-        truth = pl.truth()
-        env = pl.environment()
-        st = self.m_truth.header.stamp
-        c_bn = dcm_from_quat(np.ascontiguousarray(truth["q_BN"]))
-        e = self.m_euler
-        e.header.stamp = st
-        psi, phi, theta = truth["euler_BO_rad"]
-        e.vector.x, e.vector.y, e.vector.z = float(phi), float(theta), float(psi)
-        self.pub_euler.publish(e)
+        row = pl._rows()[0]
+        x = pl.x
+        sec, nsec = stamp_parts(self.k, self.dt)
+        c_bn = dcm_from_quat(np.ascontiguousarray(x[IQ:IQ + 4]))
+        r, v = row[0:3], row[3:6]
+        psi, phi, theta = euler312_from_dcm(c_bn @ dcm_ON(r, v).T)
+        w = self.wire
+        self.pub_euler.publish(w["euler"].encode((sec, nsec, float(phi), float(theta), float(psi))))
         m_b = delivered_dipole_B(np.ascontiguousarray(pl.last_act[1:4]), pl.pv)
-        tq = external_torque_B(pl.x, np.ascontiguousarray(pl._rows()[0]), m_b, pl.pv, pl.geom)
-        w = self.m_torque
-        w.header.stamp = st
-        w.wrench.torque.x, w.wrench.torque.y, w.wrench.torque.z = float(tq[0]), float(tq[1]), float(tq[2])
-        self.pub_torque.publish(w)
-        b_b = c_bn @ env["b_N_T"]
-        f = self.m_field
-        f.header.stamp = st
-        f.magnetic_field.x, f.magnetic_field.y, f.magnetic_field.z = float(b_b[0]), float(b_b[1]), float(b_b[2])
-        self.pub_field.publish(f)
-        self.m_density.data = float(env["density_kg_m3"])
-        self.pub_density.publish(self.m_density)
-        v_b = c_bn @ cv.relative_wind_N(env, self.superrot)
-        wd = self.m_wind
-        wd.header.stamp = st
-        wd.vector.x, wd.vector.y, wd.vector.z = float(v_b[0]), float(v_b[1]), float(v_b[2])
-        self.pub_wind.publish(wd)
+        tq = external_torque_B(x, np.ascontiguousarray(row), m_b, pl.pv, pl.geom)
+        self.pub_torque.publish(w["torque"].encode((sec, nsec, float(tq[0]), float(tq[1]), float(tq[2]))))
+        b_b = c_bn @ row[E_B:E_B + 3]
+        self.pub_field.publish(w["field"].encode((sec, nsec, float(b_b[0]), float(b_b[1]), float(b_b[2]))))
+        self.pub_density.publish(w["density"].encode((float(row[E_RHO] * pl.pv[P_DENS]),)))
+        lam = 1.0 + self.superrot * (float(row[E_LAM]) - 1.0)
+        v_b = c_bn @ (v - lam * row[E_WXR:E_WXR + 3])
+        self.pub_wind.publish(w["wind"].encode((sec, nsec, float(v_b[0]), float(v_b[1]), float(v_b[2]))))
         self.n_pub += 5
 
     def _publish_status(self) -> None:
@@ -422,6 +428,7 @@ class PlantNode(MagsatNode):
                     self._timeout()
                 if now >= self.t_retry:
                     self.t_retry = now + self.retry_s
+                    self._watch_sensors()
                     self._publish_truth()      # re-send the awaited step (best-effort telemetry)
                     self.n_retry += 1
             return 0.02
