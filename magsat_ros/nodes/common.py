@@ -252,6 +252,9 @@ class SensorNode(MagsatNode):
             from ..core.faults import VectorFaults, load_faults
 
             self._faults = VectorFaults(load_faults(ff), None, self.sp.reshape(1, -1), None, self.dt)
+        from .restart import NodeRestart
+
+        self.restart = NodeRestart(self, ff, self.dt)     # node_restart fault; resume after launch --restart
         self.noise = NoiseStream(int(self.params["seed"]))
         self.chunk_steps = CHUNK_STEPS
         from ..core.dynamics import NE
@@ -288,6 +291,7 @@ class SensorNode(MagsatNode):
         self.hot_subscription(Odometry, "/magsat/truth/odom", self._on_odom, TELEMETRY, raw=True)
         if self.needs_joints:
             self.hot_subscription(JointState, "/magsat/truth/joints", self._on_joints, TELEMETRY, raw=True)
+        self.restart.wait_for_readers()              # a restarted node: its readers match before it answers
 
     def _on_odom(self, data: bytes) -> None:
         vals = self.wire["truth"].read(data)
@@ -315,6 +319,8 @@ class SensorNode(MagsatNode):
             return
         if k < self.last_k:
             return
+        if self.restart.active:                  # node_restart fault / first step after a restart
+            self.restart.before_step(k)
         from ..core.dynamics import E_R, E_V
         from ..core.sensors import measure_row
         from .conversions import state_from_truth_values

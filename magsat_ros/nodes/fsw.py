@@ -64,6 +64,10 @@ class FswNode(MagsatNode):
                 self._uplink = sched
         self._delayed: list[tuple[int, str, Any]] = []
         self.commands_lost = 0
+        from .restart import NodeRestart, restore_fsw_state
+
+        self.restart = NodeRestart(self, ff, self.dt)     # node_restart fault; resume after launch --restart
+        restore_fsw_state(self)                           # a restarted fsw: its last ground-settable state
         # warm-up before joining the lockstep: environment chunk 0 and the logic kernel (a throwaway instance)
         FlightLogic(p, batch=1).step(0.0, np.zeros((1, 4)), self.ephemeris(0)[None, :].copy())
         self.pub_j = self.create_publisher(JointState, "/magsat/cmd/joints", COMMAND)
@@ -79,6 +83,7 @@ class FswNode(MagsatNode):
         for name, (topic, mtype, *_rest) in cv.GROUND_COMMANDS.items():
             self.create_subscription(mtype, topic, lambda m, n=name: self._on_ground(n, m), COMMAND)
         self._status_next = 0.0
+        self.restart.wait_for_readers()
 
     # ---------------------------------------------------------------- control steps
     def _on(self, which: str, data: bytes) -> None:
@@ -106,6 +111,8 @@ class FswNode(MagsatNode):
             return
         if k < self.last_k:
             return
+        if self.restart.active:                  # node_restart fault / first step after a restart
+            self.restart.before_step(k)
         if self._delayed:
             self._deliver_delayed(k)
         meas = cv.meas_from_values(self._in["ir"][k], self._in["tach"][k], self._in["gyro"][k])
@@ -168,6 +175,7 @@ class FswNode(MagsatNode):
         self.get_logger().info(f"ground command {name} = {value!r}: {'accepted' if accepted else 'REJECTED'} "
                                f"({reason})")
         self.publish_status()
+        self.print_stat(time.monotonic(), force=True)    # the launcher keeps the last ground state (--restart)
 
     def publish_status(self) -> None:
         k = max(self.last_k, 0)
@@ -180,7 +188,9 @@ class FswNode(MagsatNode):
         self.n_pub += 1
 
     def stat_fields(self) -> dict[str, Any]:
-        return {"step": self.last_k, "commands": self.command_count}
+        from .restart import fsw_ground_state
+
+        return {"step": self.last_k, "commands": self.command_count, "ground_state": fsw_ground_state(self)}
 
     def tick(self, now: float) -> float:
         self.print_stat(now)

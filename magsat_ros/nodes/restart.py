@@ -57,7 +57,10 @@ def graph_readers() -> dict[str, set[str]]:
     out: dict[str, set[str]] = {}
     for row in TOPIC_TABLE:
         if row.get("kind") == "topic":
-            out[row["topic"]] = {s.strip() for s in row["subscribers"].split(",") if s.strip() in GRAPH_NODES}
+            names = {s.strip() for s in row["subscribers"].split(",") if s.strip() in GRAPH_NODES}
+            if row["topic"].startswith("/magsat/sensors/"):
+                names.discard("plant")   # the plant watches sensors only after a re-send (to name a silent one)
+            out[row["topic"]] = names
     return out
 
 
