@@ -64,6 +64,9 @@ def main() -> None:
                 d = cv.diagnostics_to_dict(m)
                 status[topic] = d
                 if topic == "/magsat/fsw/status":
+                    if ns.only:                    # listening to the status alone: its step is the clock
+                        state["max_k"] = max(state["max_k"], int(d.get("step", "-1")))
+                        state["last"] = time.monotonic()
                     history.append([int(d.get("step", "-1")), d.get("dump_active") == "true",
                                     d.get("coil_x_firing") == "true" or d.get("coil_z_firing") == "true"])
                 if topic == "/magsat/fsw/status" and d.get("command_count", "0") != "0":

@@ -83,37 +83,85 @@ def arrays(rec: dict, key: str) -> tuple[np.ndarray, np.ndarray]:
 EQUIV_ATOL = 1e-9
 
 
-# known flake: on a fast run the probe can miss the best-effort status that acknowledges its injected command
-@pytest.mark.flaky(reruns=2)
+def _bag_counts_and_arrays(bag: Path) -> tuple[dict[str, int], dict[str, tuple[np.ndarray, np.ndarray]], list]:
+    """Per-topic message counts; truth odometry [q, omega] and joints [boom] per step; fsw status dicts."""
+    from diagnostic_msgs.msg import DiagnosticArray
+    from nav_msgs.msg import Odometry
+    from rclpy.serialization import deserialize_message
+    from sensor_msgs.msg import JointState
+
+    from magsat_ros.bag.reader import BagReader
+    from magsat_ros.nodes import conversions as cv
+
+    counts: dict[str, int] = {}
+    odom: dict[int, list[float]] = {}
+    joints: dict[int, list[float]] = {}
+    status = []
+    for m in BagReader(bag).messages():
+        counts[m.topic] = counts.get(m.topic, 0) + 1
+        if m.topic == "/magsat/truth/odom":
+            o = deserialize_message(m.data, Odometry)
+            p, t = o.pose.pose, o.twist.twist
+            odom[cv.step_of(o.header.stamp, 1.0)] = [p.orientation.x, p.orientation.y, p.orientation.z,
+                                                     p.orientation.w, t.angular.x, t.angular.y, t.angular.z]
+        elif m.topic == "/magsat/truth/joints":
+            j = deserialize_message(m.data, JointState)
+            joints[cv.step_of(j.header.stamp, 1.0)] = [j.position[1]]
+        elif m.topic == "/magsat/fsw/status":
+            for st in deserialize_message(m.data, DiagnosticArray).status:
+                status.append({kv.key: kv.value for kv in st.values})
+    arr = {}
+    for name, d in (("odom", odom), ("joints", joints)):
+        ks = np.array(sorted(d))
+        arr[name] = (ks, np.array([d[k] for k in ks]))
+    return counts, arr, status
+
+
 def test_lockstep_graph_equals_headless_simulator_and_every_topic_carries_messages(tmp_path):
     """>= 1,000 lockstep steps equal simulate() with the same config and seed; a raw out-of-range boom
-    command published onto the command topic mid-run is rejected with a reason and changes nothing."""
+    command published onto the command topic mid-run is rejected with a reason and changes nothing.
+
+    Read from the run's own bag (``--record``: the plant starts once the recorder subscribes everywhere, so
+    every step is there); the probe only injects the command once the fsw status reports step >= 200.
+    """
     from magsat_ros.nodes.interface import TOPIC_TABLE
     from magsat_ros.sim.batch import simulate
 
     days = 0.015                                       # 1,296 steps
-    rec = run_graph(tmp_path, BASE, days, probe_args=("--inject", "boom_length_m=50.0@200"))
+    n = int(round(days * 86400 / load_params()["control_period_s"]))
+    bag = tmp_path / "bag"
+    probe = start_probe(BASE, tmp_path / "probe.json", n - 10, "--only", "^/magsat/fsw/status$",
+                        "--inject", "boom_length_m=50.0@200")
+    time.sleep(1.0)
+    code, _out, err = finish(start_launch(BASE, days, "--record", str(bag)), 240)
+    pcode, _pout, perr = finish(probe, 90)
+    assert code == 0, err[-3000:]
+    assert pcode == 0, perr[-3000:]
+    rec = json.loads((tmp_path / "probe.json").read_text())
+    counts, arr, status = _bag_counts_and_arrays(bag)
     # every documented periodic topic carried messages (event topics, "on ..."/"at ...", are for other tests:
     # ground commands, fault events)
     documented = [r["topic"] for r in TOPIC_TABLE if r["kind"] == "topic" and not r["rate"].startswith(("on ", "at "))]
-    silent = [t for t in documented if rec["counts"].get(t, 0) == 0]
+    silent = [t for t in documented if counts.get(t, 0) == 0]
     assert not silent, f"documented topics without messages: {silent}"
     # the injected command: rejected, with the range in the reason, and nothing on board changed
-    assert rec["acks"], "no acknowledgement of the injected command in /magsat/fsw/status"
-    ack = rec["acks"][0]
+    assert rec["max_k"] >= 200
+    acks = [d for d in status if d.get("command_count", "0") != "0"]
+    assert acks, "no acknowledgement of the injected command in /magsat/fsw/status"
+    ack = acks[0]
     assert ack["last_verdict.accepted"] == "false"
     assert "out of range" in ack["last_verdict.reason"] and "50.0" in ack["last_verdict.reason"]
     assert float(ack["boom_length_cmd_m"]) == load_params()["trim_boom_length_initial_m"]
-    # equivalence with the headless simulator (which never saw the refused command)
+    # equivalence with the headless simulator (which never saw the refused command), at every step
     res = simulate(load_params(), days, seeds=[0])
-    ks, odom = arrays(rec, "odom")
-    assert len(ks) >= 1000, len(ks)                    # >= 1,000 steps compared (best-effort telemetry)
+    ks, odom = arr["odom"]
+    assert len(ks) == n + 1 and ks[0] == 0 and ks[-1] == n, (len(ks), ks[:3], ks[-3:])
     q_sim = res.q_BN[0, ks]
     w_sim = res.omega_BN_B_rad_s[0, ks]
     sign = np.sign(np.sum(q_sim * odom[:, :4], axis=1))[:, None]      # q and -q are one attitude
     np.testing.assert_allclose(odom[:, :4] * sign, q_sim, rtol=0, atol=EQUIV_ATOL)
     np.testing.assert_allclose(odom[:, 4:7], w_sim, rtol=0, atol=EQUIV_ATOL)
-    kj, joints = arrays(rec, "joints")
+    kj, joints = arr["joints"]
     np.testing.assert_allclose(joints[:, 0], res.boom_length_m[0, kj], rtol=0, atol=1e-12)
 
 
