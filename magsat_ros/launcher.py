@@ -194,7 +194,12 @@ def launch(opt: LaunchOptions) -> LaunchResult:
         name = str(rec.get("node"))
         with lock:
             if "dying_at_step" in rec:
-                dying[name] = int(rec["dying_at_step"])
+                # normally read before the death is seen (below); a late line fills the record it belongs to
+                late = [r for r in restarts if r["node"] == name and r["resumed_at_step"] is None]
+                if late and late[-1]["dying_at_step"] is None:
+                    late[-1]["dying_at_step"] = int(rec["dying_at_step"])
+                else:
+                    dying[name] = int(rec["dying_at_step"])
                 return
             if "resumed_at_step" in rec:
                 for r in reversed(restarts):
@@ -289,7 +294,7 @@ def launch(opt: LaunchOptions) -> LaunchResult:
                     n in RESTARTABLE and sum(r["node"] == n for r in restarts) < int(params["restart_max_per_node"])
                     for n, _c in dead):
                 for name, code in dead:
-                    children[name].join(0.5)          # its last stat lines (dying_at_step) are read
+                    children[name].join(2.0)          # its last stat lines (dying_at_step) are read
                     with lock:
                         last = dict(stats.pop(name, {}))
                         pub_before[name] = pub_before.get(name, 0) + int(last.get("pub", 0))

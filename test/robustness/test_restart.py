@@ -199,3 +199,74 @@ def test_without_restart_a_node_restart_fault_stops_the_run_naming_the_node(tmp_
     steps, _msgs, _counts = _bag_steps(bag)
     assert set(range(kill + 1)) <= steps["/magsat/truth/odom"]
     assert max(steps["/magsat/sensors/ir"]) == kill - 1
+
+
+DOMAIN_OUTSIDE_KILL = 163
+
+
+def test_an_outside_sigkill_of_the_ir_scanner_at_any_moment_is_survived_and_truth_equals_headless(tmp_path: Path
+                                                                                                ) -> None:
+    """Not the fault's clean step boundary: the scanner is SIGKILLed from outside 0.3 s into the stepping
+    (anywhere in a step, possibly between its IR and tach messages; 3,000 steps last >= 3 s at the graph's
+    fastest, so the kill is inside the run). With --restart the run ends normally; every step is
+    in the bag and the trajectory is the headless simulator's (a sensor restart changes nothing)."""
+    import json
+    import os
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    from magsat_ros.robustness.soak import child_processes
+
+    n = 3000
+    days = n * DT / 86400.0
+    bag = tmp_path / "bag"
+    env = dict(os.environ, ROS_DOMAIN_ID=str(DOMAIN_OUTSIDE_KILL), ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST",
+               PYTHONUNBUFFERED="1")
+    proc = subprocess.Popen([sys.executable, "-m", "magsat_ros.cli.main", "launch", "--days", repr(days),
+                             "--record", str(bag), "--restart", "--domain", str(DOMAIN_OUTSIDE_KILL), "--json"],
+                            env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    try:
+        assert proc.stderr is not None
+        deadline = time.monotonic() + 180.0
+        for line in proc.stderr:                  # the plant logs "graph ready" when it starts stepping
+            if "graph ready" in line or time.monotonic() > deadline:
+                break
+        time.sleep(0.3)
+        pids = [pid for pid, name in child_processes(proc.pid).items() if name == "ir_scanner"]
+        assert len(pids) == 1, child_processes(proc.pid)
+        os.kill(pids[0], signal.SIGKILL)
+        out, _err = proc.communicate(timeout=300)
+    finally:
+        if proc.poll() is None:
+            proc.send_signal(signal.SIGINT)
+            try:
+                proc.communicate(timeout=30)
+            except subprocess.TimeoutExpired:
+                proc.kill()
+                proc.communicate()
+    rep = json.loads(out)
+    assert proc.returncode == 0, rep["message"]
+    assert rep["steps"] == n
+    (r,) = rep["restarts"]
+    assert (r["node"], r["exit"], r["dying_at_step"]) == ("ir_scanner", "killed by SIGKILL", None)
+    assert 0 <= r["resumed_at_step"] < n
+    assert rep["recorder"]["lost"] == 0
+    steps, msgs, counts = _bag_steps(bag)
+    pred = predicted_counts(n, int(P["telemetry_every_n_steps"]))
+    pred["/magsat/events"] = 1 + 1            # the step-0 schedule and the restarted scanner's event
+    for topic, want in pred.items():
+        assert counts.get(topic) == want, (topic, counts.get(topic), want)
+    for topic in ("/magsat/sensors/ir", "/magsat/sensors/wheel_tach", "/magsat/cmd/joints", "/magsat/truth/odom"):
+        assert steps[topic] == set(range(n + 1)), (topic, sorted(set(range(n + 1)) - steps[topic])[:10])
+    sim = simulate(P, days, seeds=[int(P["seed"])])
+    ir = {int(round(m.header.stamp.sec / DT)): (m.vector.x, m.vector.y) for m in msgs["/magsat/sensors/ir"]}
+    np.testing.assert_allclose([ir[k] for k in range(n)], sim.meas[0, :n, :2], rtol=0, atol=EQUIV_ATOL)
+    odom = {}
+    for m in msgs["/magsat/truth/odom"]:
+        o = m.pose.pose.orientation
+        odom[int(round(m.header.stamp.sec / DT))] = [o.x, o.y, o.z, o.w]
+    q = np.array([odom[k] for k in range(n + 1)])
+    q *= np.sign(np.sum(q * sim.q_BN[0], axis=1))[:, None]
+    np.testing.assert_allclose(q, sim.q_BN[0], rtol=0, atol=EQUIV_ATOL)
