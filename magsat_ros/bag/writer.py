@@ -33,6 +33,14 @@ from .msgdef import message_definition, type_hash_rihs01
 
 __all__ = ["BagWriter", "TopicInfo", "qos_dicts_to_yaml", "ROSBAG2_VERSION"]
 
+# libyaml's C emitter when PyYAML has it (about 10x faster: metadata.yaml is rewritten at every flush and new
+# topic while a recorder runs); the same YAML document either way
+_DUMPER = getattr(yaml, "CSafeDumper", yaml.SafeDumper)
+
+
+def _yaml_dump(data: Any, **kw: Any) -> str:
+    return yaml.dump(data, Dumper=_DUMPER, **kw)
+
 ROSBAG2_VERSION = 9
 LIBRARY = "magsat_ros.bag (mcap python writer)"
 
@@ -179,7 +187,7 @@ class BagWriter:
     def write_metadata_yaml(self) -> None:
         """(Re)write metadata.yaml atomically."""
         tmp = self.path / "metadata.yaml.tmp"
-        tmp.write_text(yaml.safe_dump(self.metadata(), default_flow_style=False, sort_keys=False), encoding="utf-8")
+        tmp.write_text(_yaml_dump(self.metadata(), default_flow_style=False, sort_keys=False), encoding="utf-8")
         os.replace(tmp, self.path / "metadata.yaml")
 
     # ------------------------------------------------------------------ close
@@ -190,7 +198,7 @@ class BagWriter:
         self._closed = True
         self._mcap.flush()
         info = self.metadata()["rosbag2_bagfile_information"]
-        self._mcap.add_metadata("rosbag2", {"serialized_metadata": yaml.safe_dump(info, sort_keys=False)})
+        self._mcap.add_metadata("rosbag2", {"serialized_metadata": _yaml_dump(info, sort_keys=False)})
         for key, value in self.custom_data.items():   # e.g. the recorder's counters, also in metadata.yaml
             self._mcap.add_metadata(key, {"value": value})
         self._mcap.finish()

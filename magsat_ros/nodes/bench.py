@@ -25,14 +25,16 @@ def measure_lockstep(days: float, record: bool, domain: int, ros_params: dict[st
             res = launch(LaunchOptions(days=days, lockstep=True, record=bag, domain=domain, progress=False,
                                        stream=devnull, ros_params=dict(ros_params or {})))
     ps = res.stats.get("plant", {})
+    rec = res.recorder or {}
     run_wall = float(ps.get("run_wall_s", 0.0)) or res.run_wall_s
     steps = res.steps
-    rec = res.recorder or {}
     # CPU per cycle of each node process after its start-up (load-independent view of the cost)
     cpu_ms = {}
     for name, st in res.stats.items():
         if st.get("cpu_s_at_first_step") is not None and steps > 0:
             cpu_ms[name] = 1e3 * (float(st["cpu_s"]) - float(st["cpu_s_at_first_step"])) / steps
+    if rec.get("cpu_s_at_first_message") is not None and steps > 0:
+        cpu_ms["recorder"] = 1e3 * (float(rec["cpu_s"]) - float(rec["cpu_s_at_first_message"])) / steps
 
     return {"record": record, "ros_params": dict(ros_params or {}), "exit_code": res.code, "message": res.message, "steps": steps,
             "run_wall_s": run_wall, "cycles_per_s": steps / run_wall if run_wall > 0 else 0.0,
@@ -57,8 +59,8 @@ def bench_ros(args: Any) -> tuple[dict[str, Any], str]:
     text = (f"lockstep graph: {best['cycles_per_s']:,.0f} cycles/s with the recorder "
             f"({runs[1]['cycles_per_s']:,.0f} without; {runs[2]['cycles_per_s']:,.0f} without and with plant "
             f"telemetry every 10th step), {best['steps']} steps of {days} d; target 1,000; "
-            f"load average {os.getloadavg()[0]:.1f} on {os.cpu_count()} cores; CPU per cycle "
-            + ", ".join(f"{k} {v:.3f} ms" for k, v in runs[1]["cpu_ms_per_cycle"].items())
-            + f" (sum {runs[1]['cpu_ms_per_cycle_total']:.2f} ms of {os.cpu_count()} cores); lockstep re-sends "
+            f"load average {os.getloadavg()[0]:.1f} on {os.cpu_count()} cores; CPU per cycle with the recorder "
+            + ", ".join(f"{k} {v:.3f} ms" for k, v in best["cpu_ms_per_cycle"].items())
+            + f" (sum {best['cpu_ms_per_cycle_total']:.2f} ms of {os.cpu_count()} cores); lockstep re-sends "
             f"{best['lockstep_retries']} / {runs[1]['lockstep_retries']}")
     return report, text

@@ -41,6 +41,7 @@ import json
 import os
 import re
 import signal
+import struct
 import subprocess
 import sys
 import threading
@@ -98,6 +99,9 @@ def qos_to_dict(q: QoSProfile) -> dict[str, Any]:
     }
 
 
+_CLOCK_LE = struct.Struct("<iI")
+
+
 @dataclass
 class TopicCounters:
     """Per-topic counters (see the module docstring for what each one measures)."""
@@ -140,6 +144,7 @@ class Recorder(Node):
         self._clock_sim: list[int] = []       # their simulation times (ns)
         self._clock_holder: dict[str, Any] | None = None
         self._drains: list[Any] = []           # one queue-draining function per subscription
+        self._cpu_first: float | None = None   # process CPU time at the first message (benchmarks)
         self._pending: collections.deque[Any] = collections.deque()   # messages waiting for /clock to catch up
         self._clock_settle_s = float(params["bag_clock_settle_s"])
         self.batch_period_s = float(params["bag_batch_period_s"])
@@ -254,6 +259,8 @@ class Recorder(Node):
         clock_recv, clock_sim = self._clock_recv, self._clock_sim
 
         def one(data: bytes, mi: dict[str, Any]) -> None:
+            if self._cpu_first is None:
+                self._cpu_first = time.process_time()
             c.received += 1
             seq = mi.get("publication_sequence_number") or 0
             if seq:
@@ -270,8 +277,14 @@ class Recorder(Node):
                 c.last_seq = seq
             recv = int(mi.get("received_timestamp") or time.time_ns())
             if is_clock:
-                m = deserialize_message(data, cls)
-                log_ns = int(m.clock.sec) * 1_000_000_000 + int(m.clock.nanosec)
+                # rosgraph_msgs/Clock in little-endian CDR is the encapsulation + int32 sec + uint32 nanosec;
+                # anything else goes through rclpy's deserializer
+                if len(data) >= 12 and data[:2] == b"\x00\x01":
+                    sec, nsec = _CLOCK_LE.unpack_from(data, 4)
+                else:
+                    m = deserialize_message(data, cls)
+                    sec, nsec = m.clock.sec, m.clock.nanosec
+                log_ns = int(sec) * 1_000_000_000 + int(nsec)
                 clock_recv.append(recv)
                 clock_sim.append(log_ns)
                 if len(clock_recv) > 20000:
@@ -362,7 +375,8 @@ class Recorder(Node):
                 "received": sum(c.received for c in self.counters.values()),
                 "written": sum(c.written for c in self.counters.values()),
                 "lost": sum(c.lost for c in self.counters.values()),
-                "missed_before_subscribe": sum(c.missed_before_subscribe for c in self.counters.values())}
+                "missed_before_subscribe": sum(c.missed_before_subscribe for c in self.counters.values()),
+                "cpu_s": time.process_time(), "cpu_s_at_first_message": self._cpu_first}
 
     def periodic(self) -> None:
         if self._pending:
