@@ -11,7 +11,8 @@ among the significant is taken, at most ``max_effects``. The verdict is then exa
 * ``no significant gap``: no effect and no structure survives the tests;
 * ``effect X`` / ``effects X and Y``;
 * ``ambiguous between X and Y``: the best effect does not explain significantly more than another one
-  (likelihood-ratio gap below ``ambiguity_lr``), i.e. their signatures are collinear on these data;
+  (likelihood-ratio gap below ``ambiguity_lr``), i.e. their signatures are collinear on these data, and the
+  other one's fitted value is credible against its physical prior;
 * ``not explained by the library``: structure remains that the library leaves (share explained below
   ``min_library_share``, or no credible effect), with where it lies.
 """
@@ -39,6 +40,8 @@ class Settings:
     prior_margin: float = 1.0             # a fitted value more than this many prior widths outside is not credible
     pair_collinearity: float = 0.98       # signatures this collinear on the data: "ambiguous", not "X" or "X and Y"
     min_second_share: float = 0.05        # a second effect must explain this share of the residual left by the first
+    holdout_misfit_max: float = 1.5       # held-out RMS (noise-floor units) the corrected model must reach: above it
+                                          # (90% arc-bootstrap lower bound) the fit does not predict: "not explained"
 
     @classmethod
     def from_mapping(cls, m: Mapping[str, Any]) -> "Settings":
@@ -149,7 +152,10 @@ def select_effects(system: ArcSystem, groups: Mapping[str, Sequence[int]], libra
                 continue
             rho = canonical_correlation(system, groups[best], groups[r.name])
             att.collinearity[r.name] = rho
-            if r.p_holm < settings.alpha and (f_best - r.ss < settings.ambiguity_lr or rho > settings.pair_collinearity):
+            # an alternative is a rival only if its own value is physically possible (credible against its prior)
+            if r.p_holm < settings.alpha and (f_best - r.ss < settings.ambiguity_lr or rho > settings.pair_collinearity) \
+                    and _credible(r.beta, library[r.name], current.get(r.name, np.zeros(library[r.name].n_params)),
+                                  settings.prior_margin):
                 att.ambiguous_with.append(r.name)
     return att
 

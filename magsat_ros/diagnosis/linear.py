@@ -170,6 +170,23 @@ class ArcSystem:
         return SubFit(idx, beta, ss_res, ss_expl, dof, cov_m[sl, sl], cov_c[sl, sl], p_model, p_clust)
 
 
+def jackknife_cov(system: "ArcSystem", idx: "Sequence[int]") -> np.ndarray:
+    """Delete-one-arc jackknife covariance of the least-squares coefficients on columns idx (CR3 in the
+    cluster-robust literature: (K - 1) / K sum_k (b_(-k) - b_mean)(.)^T, b_(-k) from the Gram sums without arc k).
+    Conservative with few clusters, where the plain sandwich (CR1) underestimates; used with a t(K - 1) reference.
+    """
+    idx = np.asarray(list(idx), dtype=int)
+    K = system.n_arcs
+    if K < 3 or idx.size == 0:
+        return np.full((idx.size, idx.size), np.nan)
+    Gs = system.G[:, idx][:, :, idx]
+    hs = system.h[:, idx]
+    G, h = Gs.sum(axis=0), hs.sum(axis=0)
+    b = np.stack([_solve(G - Gs[k], h - hs[k]) for k in range(K)])
+    d = b - b.mean(axis=0)
+    return (K - 1) / K * d.T @ d
+
+
 def _solve(G: np.ndarray, h: np.ndarray) -> np.ndarray:
     if G.size == 0:
         return np.zeros(0)

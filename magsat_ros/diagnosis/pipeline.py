@@ -462,13 +462,16 @@ def diagnose(flight: FlightData, model: Params, library: Mapping[str, Effect], c
     sysF = sys0
     runsF = runs0
     arF = ar
+    second_test: dict[str, Any] = {}
+    sigma_df: dict[str, np.ndarray] = {}
     if att0.selected:
-        sel = list(att0.selected)
+        sel = list(att0.selected[:1])
+        theta = _theta_after(d, theta0, sel, att0.beta)
         theta, refit, runs_fit = nonlinear_refit(d, theta, sel, ar)
         sysF, arF = _system_at(d, runs_fit, runs0, pids)
         # a second effect: tested on the residual at the refitted point, given the first (signatures of the others
         # from the nominal pass: first order in the fitted parameters)
-        if len(sel) < st.max_effects:
+        if st.max_effects > 1:
             attF = select_effects(_subsystem(sysF, all_eff), eff_idx, d.library, _current(d, theta),
                                   Settings(**{**st.__dict__, "max_effects": 1}), base=[i for n in sel for i in eff_idx[n]])
             extra = [n for n in attF.selected if n not in sel]
@@ -477,10 +480,16 @@ def diagnose(flight: FlightData, model: Params, library: Mapping[str, Effect], c
                 if share2 < st.min_second_share:
                     extra = []     # significant but negligible: what the first effect's refit leaves is noise-like
             if extra:
-                sel.append(extra[0])
-                theta = _theta_after(d, theta, extra[:1], attF.beta)
-                theta, refit, runs_fit = nonlinear_refit(d, theta, sel, arF)
-                sysF, arF = _system_at(d, runs_fit, runs0, pids)
+                one = (theta, refit, runs_fit, sysF, arF)
+                sel2 = sel + extra[:1]
+                theta2 = _theta_after(d, theta, extra[:1], attF.beta)
+                theta2, refit2, runs2 = nonlinear_refit(d, theta2, sel2, arF)
+                sysF2, arF2 = _system_at(d, runs2, runs0, pids)
+                second_test = _confirm_second(d, sel2, theta2, refit2, runs_fit, arF, sysF2, eff_idx, all_eff, st)
+                if second_test["kept"]:
+                    sel, theta, refit, runs_fit, sysF, arF = sel2, theta2, refit2, runs2, sysF2, arF2
+                else:
+                    theta, refit, runs_fit, sysF, arF = one
         sysFe = _subsystem(sysF, all_eff)
         att = Attribution(att0.ranking, sel, {}, {}, {}, list(att0.ambiguous_with), att0.collinearity)
         if len(sel) == 2:
@@ -495,7 +504,9 @@ def diagnose(flight: FlightData, model: Params, library: Mapping[str, Effect], c
         for n in sel:
             k = len(eff_idx[n])
             att.beta[n] = joint.beta[pos:pos + k]
-            att.sigma[n] = joint.sigma[pos:pos + k]
+            sig_j, df_j = _interval_sigma(joint, sysFe, idx, d)
+            att.sigma[n] = sig_j[pos:pos + k]
+            sigma_df[n] = df_j[pos:pos + k]
             others = [i for m in sel if m != n for i in eff_idx[m]]
             att.p_selected[n] = sysFe.fit(eff_idx[n], others).p_value if len(sel) > 1 else \
                 next(r.p_holm for r in att0.ranking if r.name == n)
@@ -514,8 +525,10 @@ def diagnose(flight: FlightData, model: Params, library: Mapping[str, Effect], c
             t_alone = _theta_after(d, theta0, [n], {n: r0.beta})
             t_alone, rf, runs_alone = nonlinear_refit(d, t_alone, [n], ar)
             sys_a, _ = _system_at(d, runs_alone, runs0, pids)
-            f_a = _subsystem(sys_a, all_eff).fit(eff_idx[n])
-            alternatives[n] = {**_fit_entry(d, n, t_alone, f_a.sigma), "refit": rf, "_theta": t_alone}
+            sys_ae = _subsystem(sys_a, all_eff)
+            f_a = sys_ae.fit(eff_idx[n])
+            sig_a, df_a = _interval_sigma(f_a, sys_ae, eff_idx[n], d)
+            alternatives[n] = {**_fit_entry(d, n, t_alone, sig_a, df_a), "refit": rf, "_theta": t_alone}
         # the better hypothesis first: the lower cost after its own nonlinear refit
         order = sorted(v["effects"], key=lambda n: alternatives[n]["refit"].get("cost_end", math.inf))
         v["effects"] = order
@@ -526,6 +539,7 @@ def diagnose(flight: FlightData, model: Params, library: Mapping[str, Effect], c
         att.selected = [order[0]]
     # ---- how far it shrinks (held-out)
     shrink = holdout_shrinkage(d, theta, arF) if d.holdout else None
+    v = _holdout_check(v, shrink, st)
     oracle_shrink = None
     if oracle is not None and d.holdout:
         oracle_shrink = holdout_shrinkage(d, _oracle_theta(d, oracle), arF)
@@ -543,9 +557,10 @@ def diagnose(flight: FlightData, model: Params, library: Mapping[str, Effect], c
                          "linear_value": _value_list(d, r.name, r.beta), "linear_sigma": list(map(float, r.sigma))}
                         for r in att0.ranking],
             "selected": list(att.selected),
-            "fit": alternatives or {n: _fit_entry(d, n, theta, att.sigma.get(n)) for n in att.selected},
+            "fit": alternatives or {n: _fit_entry(d, n, theta, att.sigma.get(n), sigma_df.get(n)) for n in att.selected},
             "refit": refit,
             "collinearity_with_best": att.collinearity,
+            "second_effect_test": second_test,
             "library_share": library_share,
             "remaining_structure": [x for x in remaining if x["significant"]][:8],
         },
@@ -562,6 +577,64 @@ def diagnose(flight: FlightData, model: Params, library: Mapping[str, Effect], c
         if sh is not None:
             sh.pop("_series", None)
     return report
+
+
+def _holdout_check(v: dict[str, Any], shrink: Mapping[str, Any] | None, st: Settings) -> dict[str, Any]:
+    """A library explanation must predict the held-out days: in every fit channel the corrected model's held-out
+    RMS, in units of that channel's noise floor (1 = noise only), must not exceed ``holdout_misfit_max``, on the
+    held-out arcs where the model's flight logic made the flight's coil decisions (``holdout_shrinkage``).
+    Effects that fit the training days only by combining signatures that merely resemble an unmodelled one fail
+    this, and the verdict becomes "not explained by the library"."""
+    if shrink is None or v.get("kind") not in ("single", "pair", "ambiguous"):
+        return v
+    mf = shrink.get("misfit") or {}
+    ratio = {c: r for c, r in (mf.get("rms_after_over_floor") or {}).items() if math.isfinite(r)}
+    bad = {c: r for c, r in ratio.items() if r > st.holdout_misfit_max}
+    if not bad:
+        return v
+    fx = list(v.get("effects", []))
+    where = [f"held-out {c} ({r:.1f} x noise)" for c, r in sorted(bad.items(), key=lambda kv: -kv[1])]
+    return {"verdict": "not explained by the library", "kind": "not_explained", "where": where,
+            "detail": f"the fitted {' and '.join(fx)} leave{'s' if len(fx) == 1 else ''} a held-out residual above "
+                      f"{st.holdout_misfit_max:g} x the noise floor in {', '.join(bad)} ({mf['arcs_used']} of "
+                      f"{mf['arcs']} held-out arcs with the flight's coil decisions)",
+            "partial_fit": fx, "rejected_verdict": v["verdict"]}
+
+
+def _confirm_second(d: "Diagnoser", sel2: Sequence[str], theta2: Theta, refit2: Mapping[str, Any],
+                    runs_one: Sequence["ArcRun"], ar_one: Sequence[stats.ArModel], sys2: Any,
+                    eff_idx: Mapping[str, list[int]], all_eff: Sequence[int], st: Settings) -> dict[str, Any]:
+    """Is the second effect real at the nonlinear optimum? (both must hold, else the single effect stands)
+
+    * likelihood ratio: the joint nonlinear refit must lower the whitened cost below the single-effect optimum's,
+      LR = 2 (cost_single - cost_pair) in the same noise metric (the AR models the pair refit used), by more than
+      the chi2(k2) quantile at 1 - alpha (k2 = the second effect's parameter count);
+    * size: the second effect's fitted value (against its nominal) must differ from zero by more than its own
+      standard error allows: max_i |v_i| / sigma_i above the two-sided normal quantile at alpha / k2 (Bonferroni
+      over its components), sigma from the joint fit at the optimum (the larger of whitened and cluster-robust).
+    The linearized partial test that proposed it uses the other effects' signatures from the nominal pass; these
+    two checks use the refitted model itself.
+    """
+    from scipy import stats as sst
+    name = sel2[1]
+    k2 = len(eff_idx[name])
+    arcs1, _, _, _ = d.make_arcs(d.train, runs_one, d.fit_idx, [], struct=False)
+    r1, _ = _whitened_vector(arcs1, ar_one)
+    cost1 = float(0.5 * r1 @ r1)
+    cost2 = float(refit2.get("cost_end", math.inf))
+    lr = 2.0 * (cost1 - cost2)
+    lr_crit = float(sst.chi2.ppf(1.0 - st.alpha, k2))
+    idx = [i for n in sel2 for i in eff_idx[n]]
+    joint = _subsystem(sys2, all_eff).fit(idx)
+    sig = np.asarray(joint.sigma[len(eff_idx[sel2[0]]):], dtype=float)
+    e = d.library[name]
+    cur = _current(d, theta2)[name]
+    nominal = np.array([k.nominal for k in e.keys]) if e.kind == "parameter" else np.zeros(1)
+    z = np.abs(cur - nominal) / np.maximum(sig, 1e-300)
+    z_crit = float(sst.norm.ppf(1.0 - st.alpha / (2.0 * k2)))
+    kept = bool(lr > lr_crit and float(np.max(z)) > z_crit)
+    return {"effect": name, "cost_single": cost1, "cost_pair": cost2, "lr": lr, "lr_crit": lr_crit,
+            "z_max": float(np.max(z)), "z_crit": z_crit, "kept": kept}
 
 
 def _system_at(d: "Diagnoser", runs_fit: Sequence["ArcRun"], runs0: Sequence["ArcRun"], pids: Sequence[str]
@@ -598,13 +671,32 @@ def _value_list(d: Diagnoser, name: str, beta: np.ndarray) -> list[float]:
     return [float(beta[0])]
 
 
-def _fit_entry(d: Diagnoser, name: str, theta: Theta, sigma: np.ndarray | None) -> dict[str, Any]:
+def _interval_sigma(fit: Any, system: Any, idx: Sequence[int], d: Diagnoser) -> tuple[np.ndarray, np.ndarray]:
+    """Standard errors for the reported intervals and their degrees of freedom, per parameter: the largest of the
+    whitened model-based, the cluster-robust sandwich and the delete-one-arc jackknife (``linear.jackknife_cov``)
+    ones; dof K - 1 (K training arcs) where an arc-clustered one is the largest (its small-sample t reference),
+    the whitened fit's residual dof where the model-based one is."""
+    from .linear import jackknife_cov
+    cm, cc = np.diag(fit.cov_model), np.diag(fit.cov_cluster)
+    cj = np.diag(jackknife_cov(system, idx))
+    cj = np.where(np.isfinite(cj), cj, 0.0)
+    clus = np.maximum(cc, cj)
+    sig = np.sqrt(np.maximum(cm, clus))
+    df = np.where(clus > cm, max(len(d.train) - 1, 1), max(int(fit.dof), 1)).astype(float)
+    return sig, df
+
+
+def _fit_entry(d: Diagnoser, name: str, theta: Theta, sigma: np.ndarray | None,
+               df: np.ndarray | None = None) -> dict[str, Any]:
+    from scipy import stats as sst
     e = d.library[name]
     cur = _current(d, theta)[name]
     sig = [float(s) for s in (sigma if sigma is not None else np.full(e.n_params, np.nan))]
-    z = 1.6448536269514722  # two-sided 90%
+    dfs = [float(x) for x in (df if df is not None else np.full(e.n_params, np.inf))]
+    zs = [float(sst.t.ppf(0.95, f)) if math.isfinite(f) else 1.6448536269514722 for f in dfs]  # two-sided 90%
     entry: dict[str, Any] = {"params": e.param_names, "value": [float(x) for x in cur], "sigma": sig,
-                             "ci90": [[float(c - z * s), float(c + z * s)] for c, s in zip(cur, sig)],
+                             "sigma_dof": dfs,
+                             "ci90": [[float(c - z * s), float(c + z * s)] for c, s, z in zip(cur, sig, zs)],
                              "prior": [list(p) for p in e.priors], "title": e.title}
     if e.report == "lambda_at_perigee":
         from ..core.atmosphere import rotation_lambda
@@ -854,11 +946,29 @@ def holdout_shrinkage(d: Diagnoser, theta: Theta, ar: Sequence[stats.ArModel]) -
     bsb = np.sqrt(wb[idx].sum(axis=1) / np.maximum(n_all[idx].sum(axis=1), 1))
     bsa = np.sqrt(wa[idx].sum(axis=1) / np.maximum(n_all[idx].sum(axis=1), 1))
     bs = np.array([_closed(x, y, 1.0) for x, y in zip(bsb, bsa)])
+    # held-out misfit of the corrected model per channel (noise-floor units), on the arcs where its flight logic
+    # took the flight's discrete decisions (coil firings, momentum dumps in the same bins): after a different
+    # decision an arc diverges for any model, the true one included, and says nothing about a continuous effect
+    ci = CH["coil_duty"]
+    same = []
+    for k, (plan, run) in enumerate(zip(d.holdout, after)):
+        fa = d.flight_arc(plan)
+        n = run.nominal.shape[0]
+        f_on = np.nan_to_num(fa["coil_duty"][:n]) > 0
+        m_on = np.nan_to_num(run.nominal[:, ci]) > 0
+        same.append(bool(np.all(f_on == m_on)))
+    keep = np.flatnonzero(same)
+    ratio = {}
+    for c in range(C):
+        nk = cnt[keep, c].sum()
+        ratio[d.fit_names[c]] = float(math.sqrt(ssa[keep, c].sum() / nk) / max(floor[c], 1e-300)) if nk else math.nan
+    out["misfit"] = {"arcs_used": int(keep.size), "arcs": K, "rms_after_over_floor": ratio}
     out["_series"] = {"bin_s": d.cfg.bin_s, "channels": list(d.fit_names),
                       "before": [[sb[k][c] * d.scale[d.fit_idx[c]] for c in range(C)] for k in range(K)],
                       "after": [[sa[k][c] * d.scale[d.fit_idx[c]] for c in range(C)] for k in range(K)]}
     out["all"] = {"rms_before_noise_units": rb, "rms_after_noise_units": ra, "gap_closed_share": _closed(rb, ra, 1.0),
-                  "gap_closed_ci": stats.percentile_ci(bs, d.cfg.ci_level)}
+                  "gap_closed_ci": stats.percentile_ci(bs, d.cfg.ci_level),
+                  "rms_after_noise_units_ci": stats.percentile_ci(bsa, d.cfg.ci_level)}
     return out
 
 

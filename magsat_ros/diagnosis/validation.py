@@ -2,7 +2,8 @@
 
 Cases (``make_cases``): at least 25% nulls; every library effect at several amplitudes (fractions of its prior
 half-width; model-form effects switched fully on); pairs; and effects outside the library, made from physics the
-core has but the library does not name (products of inertia Iyz and Ixy, a 3% error of the yaw moment of inertia). Each case: ``flight.generate_flight`` -> bag ->
+core has but the library does not name (a thermal bend of the trim boom, an IR scanner Sun interference once per
+orbit, products of inertia Iyz and Ixy, a 3% error of the yaw moment of inertia). Each case: ``flight.generate_flight`` -> bag ->
 ``bagio.read_flight_bag`` -> ``diagnose`` blind; the manifest is read only afterwards, for scoring and for the
 oracle (the same held-out arcs simulated with the true effect).
 
@@ -30,9 +31,15 @@ __all__ = ["make_cases", "run_case", "score", "validate", "OUT_OF_LIBRARY", "AMP
 
 #: fractions of an effect's prior half-width (from its nominal) used for single-effect cases
 AMPLITUDES = (0.05, 0.25, 1.0)
-#: out-of-library effects: label -> truth overrides (keys of config/magsat.yaml the library does not fit): mass-
-#: property errors the library has no switch for (products of inertia other than Ixz, a 3% yaw moment error)
+#: out-of-library effects: label -> truth overrides (keys of config/magsat.yaml the library does not fit): the
+#: issue's thermal boom bend and IR Sun interference, and mass-property errors the library has no switch for
+#: (products of inertia other than Ixz, a 3% yaw moment error)
 OUT_OF_LIBRARY: dict[str, dict[str, Any]] = {
+    # the issue's examples, truth-only physics the library has no switch for: a thermal bend of the trim boom
+    # (sim/thermal_boom.py: centre-of-pressure shift 0.2 m per unit across-boom Sun, lag 600 s) and a Sun spike
+    # in the IR scanner's roll/pitch once per orbit (flight.sun_interference_faults: 0.5 / 1 deg, 120 s)
+    "ool_thermal_boom_bend": {"boom_thermal_bend_cp_shift_m": 0.2},
+    "ool_ir_sun_interference": {"ir_sun_interference_roll_deg": 0.5, "ir_sun_interference_pitch_deg": 1.0},
     "ool_inertia_Iyz": {"inertia_Iyz_kg_m2": 1.5},
     "ool_inertia_Izz": {"inertia_Izz_kg_m2": 309.0},
     "ool_inertia_Ixy": {"inertia_Ixy_kg_m2": 1.5},
@@ -43,6 +50,9 @@ SMOKE_CASES: tuple[tuple[str, dict[str, Any], int], ...] = (
     ("superrotation", {"atmosphere_superrotation_scale": 1.0}, 102),
     ("ir_pitch_bias", {"ir_pitch_bias_deg": 0.2}, 103),
     ("ool_inertia_Iyz", OUT_OF_LIBRARY["ool_inertia_Iyz"], 104),
+    ("gyro_bias", {"gyro_bias_deg_s": 0.0008}, 105),
+    ("ool_thermal_boom_bend", OUT_OF_LIBRARY["ool_thermal_boom_bend"], 106),
+    ("ool_ir_sun_interference", OUT_OF_LIBRARY["ool_ir_sun_interference"], 107),
 )
 
 
@@ -123,6 +133,8 @@ def run_case(case: Mapping[str, Any], days: float, cfg: DiagnosisConfig, library
         "verdict": v["verdict"], "predicted": pred, "selected": sel, "snr": snr,
         "shrinkage": sh.get("all", {}).get("gap_closed_share", float("nan")),
         "oracle_shrinkage": osh.get("all", {}).get("gap_closed_share", float("nan")) if osh else float("nan"),
+        "rms_after_noise_units": sh.get("all", {}).get("rms_after_noise_units", float("nan")),
+        "oracle_rms_after_noise_units": o if osh else float("nan"),
         "wall_s": time.perf_counter() - t0,
     }
     # parameter error and 90% interval coverage for the true effect, when it was fitted

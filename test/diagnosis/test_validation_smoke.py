@@ -45,5 +45,13 @@ def test_sensor_bias_is_top1(results):
     assert abs(r["param_errors"][0]["error"]) < 0.01          # deg, of 0.2 deg
 
 
-def test_out_of_library_effect_is_flagged(results):
-    assert results["ool_inertia_Iyz"]["verdict"] == "not explained by the library"
+def test_gyro_bias_is_named_not_ambiguous_with_the_ir_pitch_bias(results):
+    """The sensor telemetry breaks the superposition degeneracy: a gyro bias is named alone (docs/DIAGNOSIS.md 6)."""
+    r = results["gyro_bias"]
+    assert r["verdict"] == "effect gyro_bias"
+    assert abs(r["param_errors"][0]["error"]) < 5e-5          # deg/s, of 8e-4 deg/s
+
+
+@pytest.mark.parametrize("label", ["ool_inertia_Iyz", "ool_thermal_boom_bend", "ool_ir_sun_interference"])
+def test_out_of_library_effect_is_flagged(results, label):
+    assert results[label]["verdict"] == "not explained by the library"
