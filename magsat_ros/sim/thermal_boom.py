@@ -33,7 +33,7 @@ import numpy as np
 
 from ..core.dynamics import P_DCOM
 
-__all__ = ["ThermalBoomBend", "bend_series"]
+__all__ = ["ThermalBoomBend", "bend_series", "thermal_lag"]
 
 
 def bend_series(params: Any, t_s: np.ndarray) -> np.ndarray:
@@ -60,12 +60,17 @@ def bend_series(params: Any, t_s: np.ndarray) -> np.ndarray:
     for k in range(tt.size):
         s_O = dcm_ON(np.ascontiguousarray(tr["r"][k]), np.ascontiguousarray(tr["v"][k])) @ sun[k]
         f[k] = (1.0 - ecl[k]) * np.array([s_O[0], s_O[2]])
-    b = np.empty_like(f)
+    return -A * thermal_lag(tt, f, tau)[n_pre:]
+
+
+def thermal_lag(t_s: np.ndarray, f: np.ndarray, tau_s: float) -> np.ndarray:
+    """First-order lag db/dt = (f - b) / tau with f held constant over [t_{k-1}, t_k) (exact step), b(t_0) = f_0."""
+    b = np.empty_like(np.asarray(f, dtype=float))
     b[0] = f[0]
-    for k in range(1, tt.size):
-        a = math.exp(-(tt[k] - tt[k - 1]) / tau)
+    for k in range(1, len(t_s)):
+        a = math.exp(-(t_s[k] - t_s[k - 1]) / tau_s)
         b[k] = f[k - 1] + (b[k - 1] - f[k - 1]) * a     # exact for the forcing held over [t_{k-1}, t_k)
-    return -A * b[n_pre:]
+    return b
 
 
 class ThermalBoomBend:
