@@ -581,22 +581,25 @@ def diagnose(flight: FlightData, model: Params, library: Mapping[str, Effect], c
 
 def _holdout_check(v: dict[str, Any], shrink: Mapping[str, Any] | None, st: Settings) -> dict[str, Any]:
     """A library explanation must predict the held-out days: in every fit channel the corrected model's held-out
-    RMS, in units of that channel's noise floor (1 = noise only), must not exceed ``holdout_misfit_max``, on the
-    held-out arcs where the model's flight logic made the flight's coil decisions (``holdout_shrinkage``).
+    RMS must not exceed ``holdout_misfit_max`` times its reference level (the channel's noise floor; for RA, Dec
+    and pitch at least the definitive attitude's specified accuracy per bin), on the held-out arcs where the
+    model's flight logic made the flight's coil decisions (``holdout_shrinkage``).
     Effects that fit the training days only by combining signatures that merely resemble an unmodelled one fail
     this, and the verdict becomes "not explained by the library"."""
     if shrink is None or v.get("kind") not in ("single", "pair", "ambiguous"):
         return v
     mf = shrink.get("misfit") or {}
-    ratio = {c: r for c, r in (mf.get("rms_after_over_floor") or {}).items() if math.isfinite(r)}
+    ratio = {c: r for c, r in (mf.get("rms_after_over_reference") or {}).items() if math.isfinite(r)}
     bad = {c: r for c, r in ratio.items() if r > st.holdout_misfit_max}
     if not bad:
         return v
     fx = list(v.get("effects", []))
-    where = [f"held-out {c} ({r:.1f} x noise)" for c, r in sorted(bad.items(), key=lambda kv: -kv[1])]
+    where = [f"held-out {c} ({r:.1f} x noise)"
+             for c, r in sorted(bad.items(), key=lambda kv: -kv[1])]
     return {"verdict": "not explained by the library", "kind": "not_explained", "where": where,
             "detail": f"the fitted {' and '.join(fx)} leave{'s' if len(fx) == 1 else ''} a held-out residual above "
-                      f"{st.holdout_misfit_max:g} x the noise floor in {', '.join(bad)} ({mf['arcs_used']} of "
+                      f"{st.holdout_misfit_max:g} x the noise floor in {', '.join(bad)} "
+                      f"({mf['arcs_used']} of "
                       f"{mf['arcs']} held-out arcs with the flight's coil decisions)",
             "partial_fit": fx, "rejected_verdict": v["verdict"]}
 
@@ -958,11 +961,19 @@ def holdout_shrinkage(d: Diagnoser, theta: Theta, ar: Sequence[stats.ArModel]) -
         m_on = np.nan_to_num(run.nominal[:, ci]) > 0
         same.append(bool(np.all(f_on == m_on)))
     keep = np.flatnonzero(same)
+    # reference level per channel: the noise floor, and for the attitude channels at least the definitive
+    # attitude's specified accuracy per bin (attitude_definitive_noise_arcsec per sample at the flight's 0.1 Hz):
+    # a graph bag's exact truth odometry has a far lower floor, and sub-arcsecond restart artefacts of any model,
+    # the true one included, would otherwise count as misfit
+    spec_deg = float(d.model["attitude_definitive_noise_arcsec"]) / 3600.0 / math.sqrt(max(d.cfg.bin_s / 10.0, 1.0))
+    ref = np.array([max(floor[c], spec_deg if d.fit_names[c] in ("ra_deg", "dec_deg", "pitch_deg") else 0.0)
+                    for c in range(C)])
     ratio = {}
     for c in range(C):
         nk = cnt[keep, c].sum()
-        ratio[d.fit_names[c]] = float(math.sqrt(ssa[keep, c].sum() / nk) / max(floor[c], 1e-300)) if nk else math.nan
-    out["misfit"] = {"arcs_used": int(keep.size), "arcs": K, "rms_after_over_floor": ratio}
+        ratio[d.fit_names[c]] = float(math.sqrt(ssa[keep, c].sum() / nk) / max(ref[c], 1e-300)) if nk else math.nan
+    out["misfit"] = {"arcs_used": int(keep.size), "arcs": K, "rms_after_over_reference": ratio,
+                     "reference": {d.fit_names[c]: float(ref[c]) for c in range(C)}}
     out["_series"] = {"bin_s": d.cfg.bin_s, "channels": list(d.fit_names),
                       "before": [[sb[k][c] * d.scale[d.fit_idx[c]] for c in range(C)] for k in range(K)],
                       "after": [[sa[k][c] * d.scale[d.fit_idx[c]] for c in range(C)] for k in range(K)]}
