@@ -1,6 +1,7 @@
 """`magsat launch --restart` and the `node_restart` fault (issue 6: a node dies mid-run, the run goes on).
 
-Graph tests on ROS_DOMAIN_ID 160-161 (localhost discovery; `launch` stops every process it started). Truths:
+Graph tests on ROS_DOMAIN_ID 160-168 (three per run, see BASE; localhost discovery; `launch` stops every
+process it started). Truths:
 - the steps the run must hold: `robustness.soak.predicted_counts` (the plant's publish schedule), and every
   step 0..n by header stamp on the step-driven topics;
 - the trajectory: `robustness.restart.reference_run`, the closed loop stepped from Python with `sim.Plant`
@@ -13,6 +14,7 @@ Headless checks (no ROS): validation of `node_restart`, `simulate` with it = wit
 """
 from __future__ import annotations
 
+import os
 from pathlib import Path
 
 import numpy as np
@@ -24,7 +26,11 @@ from magsat_ros.robustness.restart import reference_run
 from magsat_ros.robustness.soak import predicted_counts
 from magsat_ros.sim import simulate
 
-DOMAIN_RESTART, DOMAIN_NO_RESTART = 160, 161
+# this file's ROS domains: 160-168, three per pytest process (picked by pid, as test_graph_robustness does, so
+# that two test runs at once on one machine, e.g. two engineers' suites, rarely share a domain: a shared domain
+# cross-talks, docs/ROBUSTNESS.md)
+BASE = 160 + 3 * (os.getpid() % 3)
+DOMAIN_RESTART, DOMAIN_NO_RESTART, DOMAIN_OUTSIDE_KILL = BASE, BASE + 1, BASE + 2
 P = load_params()
 DT = float(P["control_period_s"])
 N = 100                                  # control steps of the graph runs
@@ -201,8 +207,6 @@ def test_without_restart_a_node_restart_fault_stops_the_run_naming_the_node(tmp_
     assert max(steps["/magsat/sensors/ir"]) == kill - 1
 
 
-DOMAIN_OUTSIDE_KILL = 163
-
 
 def test_an_outside_sigkill_of_the_ir_scanner_at_any_moment_is_survived_and_truth_equals_headless(tmp_path: Path
                                                                                                 ) -> None:
@@ -211,7 +215,6 @@ def test_an_outside_sigkill_of_the_ir_scanner_at_any_moment_is_survived_and_trut
     fastest, so the kill is inside the run). With --restart the run ends normally; every step is
     in the bag and the trajectory is the headless simulator's (a sensor restart changes nothing)."""
     import json
-    import os
     import signal
     import subprocess
     import sys
