@@ -273,3 +273,22 @@ def test_an_outside_sigkill_of_the_ir_scanner_at_any_moment_is_survived_and_trut
     q = np.array([odom[k] for k in range(n + 1)])
     q *= np.sign(np.sum(q * sim.q_BN[0], axis=1))[:, None]
     np.testing.assert_allclose(q, sim.q_BN[0], rtol=0, atol=EQUIV_ATOL)
+
+
+def test_restarts_per_node_are_bounded_by_the_config(tmp_path: Path) -> None:
+    """restart_max_per_node = 1: the gyro's first death (step 10) is restarted, its second (step 20) ends the
+    run naming it, as without --restart."""
+    from magsat_ros.core.params import default_config_path
+
+    text = Path(default_config_path()).read_text(encoding="utf-8")
+    assert text.count("restart_max_per_node: 5 ") == 1
+    cfg = tmp_path / "magsat.yaml"
+    cfg.write_text(text.replace("restart_max_per_node: 5 ", "restart_max_per_node: 1 "), encoding="utf-8")
+    f = tmp_path / "faults.yaml"
+    f.write_text("faults:\n  - {at: 10.0, fault: node_restart, node: gyro}\n"
+                 "  - {at: 20.0, fault: node_restart, node: gyro}\n")
+    res = launcher.launch(launcher.LaunchOptions(days=DAYS, domain=DOMAIN_NO_RESTART, config=str(cfg),
+                                                 faults=str(f), restart=True, progress=False))
+    assert res.code == 1 and res.failed_node == "gyro", res.message
+    assert "node 'gyro' died (killed by SIGKILL)" in res.message
+    assert [(r["node"], r["dying_at_step"], r["resumed_at_step"]) for r in res.restarts] == [("gyro", 10, 10)]
