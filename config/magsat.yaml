@@ -180,7 +180,7 @@
     # ---------------------------------------------------------------- ROS graph (ros engineer): node timing knobs
     lockstep_retry_s: 0.25                  # *assumed*: plant re-publishes the awaited step's truth this often (wall s)
     graph_wait_s: 60.0                      # *assumed*: how long the plant waits for ir_scanner, gyro, fsw at start
-    telemetry_every_n_steps: 1              # plant environment/Euler/torque telemetry decimation (1 = every step)
+    telemetry_every_n_steps: 10             # *assumed*: environment/Euler/torque telemetry every 10th control step (0.1 Hz; 1 = every step); truth, sensors, commands go every step
     fsw_status_every_n_steps: 10            # fsw DiagnosticArray status decimation (also sent at once after a command)
     # ---------------------------------------------------------------- diagnosis (owner: diagnosis): truth-only effects
     # outside the gap diagnoser's library (its out-of-library validation cases); all off by default. Honoured by the

@@ -152,7 +152,8 @@ def fsw_step_member(meas: np.ndarray, ephem: np.ndarray, st: np.ndarray, fp: np.
         st[F_RING + idx] = roll
         st[F_RSUM] += roll
         st[F_RIDX] = float((idx + 1) % n_avg)
-    roll_avg = st[F_RSUM] / st[F_RCOUNT]
+    # no valid IR sample since power-up (e.g. an fsw restarted inside an IR dropout): no roll estimate yet
+    roll_avg = st[F_RSUM] / st[F_RCOUNT] if st[F_RCOUNT] > 0.0 else math.nan
     st[F_RFILT] = roll_avg
     act[:] = 0.0
     act[4] = st[F_BOOM]

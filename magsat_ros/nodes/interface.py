@@ -50,17 +50,18 @@ TOPIC_TABLE: list[dict[str, str]] = [
          "1 per wall s + on pause/resume", _T, "plant", "ground", "keys: mode (lockstep|free_running), paused, "
          "step, t_s, done, real_time_factor, real_time_factor_target, wheel_speed_rpm"),
     _row("topic", "/magsat/events", "diagnostic_msgs/msg/DiagnosticArray", "-", "s", "at step 0 + on each fault "
-         "start/end/scheduling", _C, "plant", "-", "one status per event: name fault/NAME (fault/schedule at step 0: "
+         "start/end/scheduling", _C, "plant (a restarted node: its restart)", "-", "one status per event: name fault/NAME (fault/schedule at step 0: "
          "the loaded scenario in message), level WARN (start, scheduled) or OK (end, loaded), message = the "
          "one-line spec; keys fault, phase (loaded|scheduled|start|end), t_s, step, start, end (s; empty = until "
          "the end), params (JSON); stamp = sim time of the event (docs/FAULTS.md)"),
     _row("topic", "/magsat/sensors/ir", "geometry_msgs/msg/Vector3Stamped", "B", "rad", "every step", _T,
          "ir_scanner", "fsw", "x = roll, y = pitch (IR horizon scanner, noise/bias/quantization from config), "
-         "z = 0"),
+         "z = 0 (the plant subscribes to ir and gyro only after re-sending an awaited step, to name a silent "
+         "sensor at a lockstep timeout)"),
     _row("topic", "/magsat/sensors/wheel_tach", "sensor_msgs/msg/JointState", "B", "rad/s", "every step", _T,
          "ir_scanner", "fsw", "joint wheel: velocity = measured wheel speed relative to the body"),
     _row("topic", "/magsat/sensors/gyro", "sensor_msgs/msg/Imu", "B", "rad/s", "every step", _T, "gyro",
-         "fsw, plant", "angular_velocity.y = inertial pitch rate; x, z = NaN (not sensed); orientation and "
+         "fsw", "angular_velocity.y = inertial pitch rate; x, z = NaN (not sensed); orientation and "
          "acceleration covariance[0] = -1 (not provided)"),
     _row("topic", "/magsat/cmd/joints", "sensor_msgs/msg/JointState", "B", "N m, m", "every step", _C, "fsw",
          "plant", "joints [wheel, trim_boom]: effort[0] = wheel motor torque command, position[1] = boom length "

@@ -21,8 +21,8 @@ Reported:
 
 The prediction (plant publish schedule, nodes/plant.py and docs/ROS_INTERFACE.md): the state of step 0 and of
 every step k = 1..n is published, so every-step topics (truth odometry and joints, /clock, sensors, commands)
-carry n + 1 messages; the environment / Euler / torque telemetry is published at k = 1..n where
-k % telemetry_every_n_steps == 0, i.e. floor(n / N) messages; /magsat/events carries the one step-0 "loaded"
+carry n + 1 messages; the environment / Euler / torque telemetry is published with the truth of k = 0..n-1
+where k % telemetry_every_n_steps == 0, i.e. floor((n - 1) / N) + 1 messages (n for N = 1); /magsat/events carries the one step-0 "loaded"
 event when there is no fault scenario. Wall-clock-timed streams (plant and fsw status, /rosout,
 /parameter_events) have no step prediction and are reported as counted only.
 """
@@ -52,7 +52,8 @@ TELEMETRY_TOPICS = ("/magsat/truth/euler_BO", "/magsat/truth/external_torque", "
 def predicted_counts(n_steps: int, telemetry_every_n_steps: int) -> dict[str, int]:
     """Messages per topic the plant's publish schedule predicts for an n-step run without faults."""
     pred = {t: n_steps + 1 for t in EVERY_STEP_TOPICS}
-    pred.update({t: n_steps // int(telemetry_every_n_steps) for t in TELEMETRY_TOPICS})
+    # telemetry goes with the truth of steps k = 0 .. n-1 with k % N == 0 (the final state k = n carries none)
+    pred.update({t: (n_steps - 1) // int(telemetry_every_n_steps) + 1 if n_steps > 0 else 0 for t in TELEMETRY_TOPICS})
     pred["/magsat/events"] = 1
     return pred
 

@@ -141,3 +141,25 @@ def test_unknown_command_refused() -> None:
     f = _logic()
     ok, reason = f.apply_command("thrusters", 1.0)
     assert not ok and "unknown command" in reason
+
+
+def test_power_up_inside_an_ir_dropout_holds_the_initial_values_and_does_not_raise() -> None:
+    """An fsw that powers up (or restarts) while the IR scanner gives no valid sample: the documented hold rule
+    (docs/FAULTS.md: an invalid measurement is replaced by the last valid one, initially 0) means the action
+    equals that of a valid IR reading of exactly 0 (the roll-yaw logic needs a full averaging window either
+    way); the roll estimate is undefined (NaN) until the first valid sample, not a division by zero."""
+    import math
+
+    import numpy as np
+
+    from magsat_ros.core.flight_logic import FlightLogic
+    from magsat_ros.core.params import load_params
+
+    p = load_params()
+    eph = np.array([[0.3, 1.1e-3, 2.0e-5, -1.0e-6, 3.0e-5]])
+    a = FlightLogic(p, batch=1)
+    b = FlightLogic(p, batch=1)
+    for k in range(5):
+        act_a = a.step(float(k), np.array([[math.nan, math.nan, 1.0e-4, 1900.0]]), eph)
+        act_b = b.step(float(k), np.array([[0.0, 0.0, 1.0e-4, 1900.0]]), eph)
+        np.testing.assert_array_equal(act_a, act_b)

@@ -210,7 +210,7 @@ def test_ground_script_boom_command_changes_yaw_torque_and_attitude_as_core_pred
     for k in range(int(kt.max()) + 1):
         if k == 300:
             assert fl.apply_command("boom_length_m", 8.0)[0]
-        if k >= 320 and k % 25 == 0 and k in torque_at and k in wind_at:
+        if k >= 320 and k % 10 == 0 and k in torque_at and k in wind_at:
             row = np.ascontiguousarray(plant._rows()[0])
             m_b = delivered_dipole_B(np.ascontiguousarray(plant.last_act[1:4]), plant.pv)
             t_core = external_torque_B(plant.x, row, m_b, plant.pv, plant.geom)

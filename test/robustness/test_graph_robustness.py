@@ -237,6 +237,7 @@ def test_bad_messages_on_the_command_topics_are_rejected_and_change_nothing(tmp_
     # ~1 s of commands (sent once the graph steps) all reach the fsw before the run ends.
     days = 0.02
     n = int(round(days * 86400 / DT))
+    want = predicted_counts(n, int(load_params()["telemetry_every_n_steps"]))
     digests = {}
     for label in ("clean", "bad"):
         for attempt in range(3):       # redo a run whose recording missed the first steps (matching race)
@@ -257,8 +258,7 @@ def test_bad_messages_on_the_command_topics_are_rejected_and_change_nothing(tmp_
                 assert pub.returncode == 0, perr[-2000:]
             assert code == 0, err[-3000:]
             d = bag_digest(bag, exclude=())["topics"]
-            if all(t in d and d[t]["count"] - d[t]["repeats"] == (n + 1 if "euler" not in t and "external" not in t else n)
-                   for t in TRAJECTORY_TOPICS):
+            if all(t in d and d[t]["count"] - d[t]["repeats"] == want[t] for t in TRAJECTORY_TOPICS):
                 break
         else:
             pytest.fail(f"{label}: recording incomplete in 3 attempts")
