@@ -45,22 +45,27 @@ def measure_lockstep(days: float, record: bool, domain: int, ros_params: dict[st
 
 
 def bench_ros(args: Any) -> tuple[dict[str, Any], str]:
+    from ..core.params import load_params
+
     days = 0.02 if getattr(args, "quick", False) else 0.05
     domain = 30 + os.getpid() % 10
+    n_tel = int(load_params()["telemetry_every_n_steps"])
     runs = [measure_lockstep(days, record=True, domain=domain), measure_lockstep(days, record=False, domain=domain),
-            measure_lockstep(days, record=False, domain=domain, ros_params={"telemetry_every_n_steps": 10})]
+            measure_lockstep(days, record=True, domain=domain, ros_params={"telemetry_every_n_steps": 1})]
     best = runs[0]
     report = {"metric": "lockstep control cycles per wall second, full graph (4 node processes + recorder)",
               "cycles_per_s": best["cycles_per_s"], "target_cycles_per_s": 1000.0,
+              "telemetry_every_n_steps": n_tel,
               "cycles_per_s_without_recorder": runs[1]["cycles_per_s"],
-              "cycles_per_s_without_recorder_telemetry_every_10_steps": runs[2]["cycles_per_s"],
+              "cycles_per_s_with_recorder_telemetry_every_step": runs[2]["cycles_per_s"],
               "days": days, "runs": runs,
               "cpu_count": os.cpu_count(), "load_avg_1min": os.getloadavg()[0]}
     text = (f"lockstep graph: {best['cycles_per_s']:,.0f} cycles/s with the recorder "
-            f"({runs[1]['cycles_per_s']:,.0f} without; {runs[2]['cycles_per_s']:,.0f} without and with plant "
-            f"telemetry every 10th step), {best['steps']} steps of {days} d; target 1,000; "
-            f"load average {os.getloadavg()[0]:.1f} on {os.cpu_count()} cores; CPU per cycle with the recorder "
+            f"({runs[1]['cycles_per_s']:,.0f} without; {runs[2]['cycles_per_s']:,.0f} with the recorder and the "
+            f"plant's environment telemetry every step instead of every {n_tel}th), {best['steps']} steps of "
+            f"{days} d; target 1,000; load average {os.getloadavg()[0]:.1f} on {os.cpu_count()} cores; CPU per "
+            "cycle with the recorder "
             + ", ".join(f"{k} {v:.3f} ms" for k, v in best["cpu_ms_per_cycle"].items())
-            + f" (sum {best['cpu_ms_per_cycle_total']:.2f} ms of {os.cpu_count()} cores); lockstep re-sends "
-            f"{best['lockstep_retries']} / {runs[1]['lockstep_retries']}")
+            + f" (sum {best['cpu_ms_per_cycle_total']:.2f} ms of {os.cpu_count()} cores); recorder lost "
+            f"{best['recorder_lost']}; lockstep re-sends {best['lockstep_retries']} / {runs[1]['lockstep_retries']}")
     return report, text

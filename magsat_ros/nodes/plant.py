@@ -101,6 +101,7 @@ class PlantNode(MagsatNode):
         self._schedule_sent = False
         # hot path: truth and telemetry CDR written, actuator CDR read, through the fixed layouts (wire.py)
         self.wire = hot_layouts()
+        self._warm_up()
         self.cmd_j: dict[int, tuple[Any, ...]] = {}
         self.cmd_c: dict[int, tuple[Any, ...]] = {}
         self.latest_act = self.plant.last_act.copy()
@@ -130,6 +131,23 @@ class PlantNode(MagsatNode):
         self.done = False
         self.exit_code = 0
         self._status_next = 0.0
+
+    def _warm_up(self) -> None:
+        """Load (or compile) every kernel of a step and of its telemetry before joining the graph, on copies of
+        the state: a first call can take seconds after a core source change (numba cache), which would
+        otherwise stall the lockstep's first step."""
+        from ..core.dynamics import rk4_into
+
+        pl = self.plant
+        pl.measure()          # the step's own sensor sample of k (cached: step() reuses it, nothing changes)
+        rows = pl._rows()
+        rk4_into(pl.x.copy(), rows, pl.last_act.copy(), pl.pv, pl.mats, pl.geom, pl.dt, pl.substeps,
+                 pl._ws.copy(), pl._kb.copy())
+        row = np.ascontiguousarray(rows[0])
+        c_bn = dcm_from_quat(np.ascontiguousarray(pl.x[IQ:IQ + 4]))
+        euler312_from_dcm(c_bn @ dcm_ON(row[0:3], row[3:6]).T)
+        external_torque_B(pl.x.copy(), row, delivered_dipole_B(np.ascontiguousarray(pl.last_act[1:4]), pl.pv),
+                          pl.pv, pl.geom)
 
     # ---------------------------------------------------------------- subscriptions
     def _seen(self, who: str, msg: Any) -> None:
