@@ -23,6 +23,7 @@ time, messages published and received); the launcher aggregates them for its pro
 from __future__ import annotations
 
 import argparse
+import gc
 import json
 import sys
 import time
@@ -206,6 +207,10 @@ def run_node(factory: Callable[[], MagsatNode], description: str, args: Sequence
     code = 0
     try:
         node = factory()
+        # everything built so far (modules, tables, the node) lives for the whole run: move it out of the
+        # cyclic collector's generations, so that the collections the hot path's small allocations trigger
+        # scan only what the run creates
+        gc.freeze()
         FastLoop(node).run()
         code = int(getattr(node, "exit_code", 0))
     except NodeFailure as exc:
