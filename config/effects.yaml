@@ -140,9 +140,8 @@ diagnosis:
   min_library_share: 0.7   # below this share of the structured residual explained, "not explained by the library"
   pair_collinearity: 0.98  # signatures this collinear (canonical correlation) on the data: "ambiguous between X and Y"
   min_second_share: 0.05   # a second effect must explain >= 5% of the whitened residual left by the refitted first
-  holdout_misfit_max: 1.5  # the corrected model must predict the held-out days to <= 1.5 x the noise floor (RMS) in every
-                           # fit channel (arcs with the flight's coil decisions), else "not explained by the library";
-                           # measured: true effects 0.92-1.07 (as the oracle), a boom thermal bend fitted by com_offset 3.2
+  misfit_max: 1.5          # the corrected model must fit its training arcs to <= 1.5 x the noise floor (RMS) in every fit
+                           # channel (arcs with the flight's coil decisions), else "not explained by the library"
   prior_margin: 1.0        # fitted values more than one prior width outside the prior are not credible
   refit_max_nfev: 8        # scipy least_squares evaluations in the nonlinear refit (each one batched simulator pass)
   holdout_fraction: 0.4    # default share of the span held out when --train/--holdout are not given

@@ -40,8 +40,8 @@ class Settings:
     prior_margin: float = 1.0             # a fitted value more than this many prior widths outside is not credible
     pair_collinearity: float = 0.98       # signatures this collinear on the data: "ambiguous", not "X" or "X and Y"
     min_second_share: float = 0.05        # a second effect must explain this share of the residual left by the first
-    holdout_misfit_max: float = 1.5       # held-out RMS (noise-floor units) the corrected model must reach: above it
-                                          # (90% arc-bootstrap lower bound) the fit does not predict: "not explained"
+    misfit_max: float = 1.5               # RMS residual (noise-floor units, per channel, training arcs) the corrected
+                                          # model must reach; above it: "not explained by the library"
 
     @classmethod
     def from_mapping(cls, m: Mapping[str, Any]) -> "Settings":

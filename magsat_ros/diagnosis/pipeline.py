@@ -539,7 +539,10 @@ def diagnose(flight: FlightData, model: Params, library: Mapping[str, Effect], c
         att.selected = [order[0]]
     # ---- how far it shrinks (held-out)
     shrink = holdout_shrinkage(d, theta, arF) if d.holdout else None
-    v = _holdout_check(v, shrink, st)
+    floor_t = np.array([_stationary_sd(m) * d.scale[d.fit_idx[c]] for c, m in enumerate(arF)])
+    misfit_train = _misfit(d, d.train, d.run_all(d.train, theta, [], "training corrected"), floor_t) \
+        if v.get("kind") in ("single", "pair", "ambiguous") else None
+    v = _lack_of_fit_check(v, misfit_train, st)
     oracle_shrink = None
     if oracle is not None and d.holdout:
         oracle_shrink = holdout_shrinkage(d, _oracle_theta(d, oracle), arF)
@@ -561,6 +564,7 @@ def diagnose(flight: FlightData, model: Params, library: Mapping[str, Effect], c
             "refit": refit,
             "collinearity_with_best": att.collinearity,
             "second_effect_test": second_test,
+            "misfit_training": misfit_train,
             "library_share": library_share,
             "remaining_structure": [x for x in remaining if x["significant"]][:8],
         },
@@ -579,28 +583,25 @@ def diagnose(flight: FlightData, model: Params, library: Mapping[str, Effect], c
     return report
 
 
-def _holdout_check(v: dict[str, Any], shrink: Mapping[str, Any] | None, st: Settings) -> dict[str, Any]:
-    """A library explanation must predict the held-out days: in every fit channel the corrected model's held-out
-    RMS must not exceed ``holdout_misfit_max`` times its reference level (the channel's noise floor; for RA, Dec
-    and pitch at least the definitive attitude's specified accuracy per bin), on the held-out arcs where the
-    model's flight logic made the flight's coil decisions (``holdout_shrinkage``).
-    Effects that fit the training days only by combining signatures that merely resemble an unmodelled one fail
-    this, and the verdict becomes "not explained by the library"."""
-    if shrink is None or v.get("kind") not in ("single", "pair", "ambiguous"):
+def _lack_of_fit_check(v: dict[str, Any], mf: Mapping[str, Any] | None, st: Settings) -> dict[str, Any]:
+    """A library explanation must fit its own data: in every fit channel the corrected model's RMS residual on the
+    training arcs (``_misfit``: after the per-arc nuisance fit, arcs with the flight's coil decisions) must not
+    exceed ``misfit_max`` times the channel's reference level (noise floor). A "significant but small" leftover
+    (the share rule) is allowed; a leftover several times the noise is not: effects that fit the structure only
+    by combining signatures resembling an unmodelled one (e.g. a constant com_offset for a turning boom bend)
+    leave it, and the verdict becomes "not explained by the library"."""
+    if mf is None or v.get("kind") not in ("single", "pair", "ambiguous"):
         return v
-    mf = shrink.get("misfit") or {}
-    ratio = {c: r for c, r in (mf.get("rms_after_over_reference") or {}).items() if math.isfinite(r)}
-    bad = {c: r for c, r in ratio.items() if r > st.holdout_misfit_max}
+    ratio = {c: r for c, r in (mf.get("rms_over_reference") or {}).items() if math.isfinite(r)}
+    bad = {c: r for c, r in ratio.items() if r > st.misfit_max}
     if not bad:
         return v
     fx = list(v.get("effects", []))
-    where = [f"held-out {c} ({r:.1f} x noise)"
-             for c, r in sorted(bad.items(), key=lambda kv: -kv[1])]
+    where = [f"{c} ({r:.1f} x noise)" for c, r in sorted(bad.items(), key=lambda kv: -kv[1])]
     return {"verdict": "not explained by the library", "kind": "not_explained", "where": where,
-            "detail": f"the fitted {' and '.join(fx)} leave{'s' if len(fx) == 1 else ''} a held-out residual above "
-                      f"{st.holdout_misfit_max:g} x the noise floor in {', '.join(bad)} "
-                      f"({mf['arcs_used']} of "
-                      f"{mf['arcs']} held-out arcs with the flight's coil decisions)",
+            "detail": f"the fitted {' and '.join(fx)} leave{'s' if len(fx) == 1 else ''} a residual above "
+                      f"{st.misfit_max:g} x the noise floor in {', '.join(bad)} ({mf['arcs_used']} of "
+                      f"{mf['arcs']} training arcs with the flight's coil decisions)",
             "partial_fit": fx, "rejected_verdict": v["verdict"]}
 
 
@@ -949,31 +950,7 @@ def holdout_shrinkage(d: Diagnoser, theta: Theta, ar: Sequence[stats.ArModel]) -
     bsb = np.sqrt(wb[idx].sum(axis=1) / np.maximum(n_all[idx].sum(axis=1), 1))
     bsa = np.sqrt(wa[idx].sum(axis=1) / np.maximum(n_all[idx].sum(axis=1), 1))
     bs = np.array([_closed(x, y, 1.0) for x, y in zip(bsb, bsa)])
-    # held-out misfit of the corrected model per channel (noise-floor units), on the arcs where its flight logic
-    # took the flight's discrete decisions (coil firings, momentum dumps in the same bins): after a different
-    # decision an arc diverges for any model, the true one included, and says nothing about a continuous effect
-    ci = CH["coil_duty"]
-    same = []
-    for k, (plan, run) in enumerate(zip(d.holdout, after)):
-        fa = d.flight_arc(plan)
-        n = run.nominal.shape[0]
-        f_on = np.nan_to_num(fa["coil_duty"][:n]) > 0
-        m_on = np.nan_to_num(run.nominal[:, ci]) > 0
-        same.append(bool(np.all(f_on == m_on)))
-    keep = np.flatnonzero(same)
-    # reference level per channel: the noise floor, and for the attitude channels at least the definitive
-    # attitude's specified accuracy per bin (attitude_definitive_noise_arcsec per sample at the flight's 0.1 Hz):
-    # a graph bag's exact truth odometry has a far lower floor, and sub-arcsecond restart artefacts of any model,
-    # the true one included, would otherwise count as misfit
-    spec_deg = float(d.model["attitude_definitive_noise_arcsec"]) / 3600.0 / math.sqrt(max(d.cfg.bin_s / 10.0, 1.0))
-    ref = np.array([max(floor[c], spec_deg if d.fit_names[c] in ("ra_deg", "dec_deg", "pitch_deg") else 0.0)
-                    for c in range(C)])
-    ratio = {}
-    for c in range(C):
-        nk = cnt[keep, c].sum()
-        ratio[d.fit_names[c]] = float(math.sqrt(ssa[keep, c].sum() / nk) / max(ref[c], 1e-300)) if nk else math.nan
-    out["misfit"] = {"arcs_used": int(keep.size), "arcs": K, "rms_after_over_reference": ratio,
-                     "reference": {d.fit_names[c]: float(ref[c]) for c in range(C)}}
+    out["misfit_holdout"] = _misfit(d, d.holdout, after, floor)
     out["_series"] = {"bin_s": d.cfg.bin_s, "channels": list(d.fit_names),
                       "before": [[sb[k][c] * d.scale[d.fit_idx[c]] for c in range(C)] for k in range(K)],
                       "after": [[sa[k][c] * d.scale[d.fit_idx[c]] for c in range(C)] for k in range(K)]}
@@ -981,6 +958,37 @@ def holdout_shrinkage(d: Diagnoser, theta: Theta, ar: Sequence[stats.ArModel]) -
                   "gap_closed_ci": stats.percentile_ci(bs, d.cfg.ci_level),
                   "rms_after_noise_units_ci": stats.percentile_ci(bsa, d.cfg.ci_level)}
     return out
+
+
+def _misfit(d: "Diagnoser", plans: Sequence[ArcPlan], runs: Sequence["ArcRun"], floor: np.ndarray) -> dict[str, Any]:
+    """RMS residual of a model per fit channel over its reference level, after the per-arc nuisance fit, on the
+    arcs where the model's flight logic took the flight's discrete decisions (coil firings and momentum dumps in
+    the same bins: after a different decision an arc diverges for any model, the true one included, and says
+    nothing about a continuous effect). Reference: the channel's noise floor, for RA, Dec and pitch at least the
+    definitive attitude's specified accuracy per bin (attitude_definitive_noise_arcsec per sample at 0.1 Hz), so
+    that a graph bag's exact truth odometry does not turn sub-arcsecond restart artefacts into misfit."""
+    ci = CH["coil_duty"]
+    same = []
+    for plan, run in zip(plans, runs):
+        fa = d.flight_arc(plan)
+        n = run.nominal.shape[0]
+        same.append(bool(np.all((np.nan_to_num(fa["coil_duty"][:n]) > 0) == (np.nan_to_num(run.nominal[:, ci]) > 0))))
+    keep = [k for k, ok in enumerate(same) if ok]
+    C = len(d.fit_idx)
+    spec_deg = float(d.model["attitude_definitive_noise_arcsec"]) / 3600.0 / math.sqrt(max(d.cfg.bin_s / 10.0, 1.0))
+    ref = np.array([max(floor[c], spec_deg if d.fit_names[c] in ("ra_deg", "dec_deg", "pitch_deg") else 0.0)
+                    for c in range(C)])
+    ratio = {n: math.nan for n in d.fit_names}
+    if keep:
+        arcs, _, _, _ = d.make_arcs([plans[k] for k in keep], [runs[k] for k in keep], d.fit_idx, [], struct=False)
+        ser = general_residuals(arcs, beta=np.zeros(0))
+        for c in range(C):
+            x = np.concatenate([s_[c] for s_ in ser]) * d.scale[d.fit_idx[c]]
+            x = x[np.isfinite(x)]
+            if x.size:
+                ratio[d.fit_names[c]] = float(np.sqrt(np.mean(x * x)) / max(ref[c], 1e-300))
+    return {"arcs_used": len(keep), "arcs": len(plans), "rms_over_reference": ratio,
+            "reference": {d.fit_names[c]: float(ref[c]) for c in range(C)}}
 
 
 def _closed(rb: float, ra: float, floor: float) -> float:
