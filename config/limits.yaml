@@ -79,6 +79,7 @@ numbers:
   restart_settle_s: [0.0, 60.0]              # restart engineer
   restart_lockstep_timeout_s: [0.1, 3600.0]  # restart engineer
   recorder_settle_s: [0.0, 60.0]
+  start_match_timeout_s: [0.0, 600.0]
   initial_roll_deg: [-90.0, 90.0]
   initial_pitch_deg: [-90.0, 90.0]
   initial_yaw_deg: [-180.0, 180.0]

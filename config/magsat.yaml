@@ -123,8 +123,10 @@
     # ---------------------------------------------------------------- simulation and graph
     seed: 0                                 # master random seed
     dynamics_substeps: 1                    # RK4 substeps per control period
-    recorder_settle_s: 2.0                  # *assumed*: with --record, the plant waits this long after the recorder's
-                                            # subscriptions appear on every topic, so the bag holds step 0
+    recorder_settle_s: 0.5                  # *assumed*: with --record, the plant waits this long after every match of the
+                                            # recorder is seen from both sides (nodes/plant.py _recorder_ready), a margin
+    start_match_timeout_s: 5.0              # *assumed*: a node waits at most this long before its first lockstep message
+                                            # for its publishers to match every reader in the graph
     lockstep_timeout_s: 5.0                 # a node silent this long in lockstep is named and the run stops
     initial_roll_deg: 0.0                   # *assumed*
     initial_pitch_deg: 0.0                  # *assumed*

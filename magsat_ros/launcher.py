@@ -270,6 +270,13 @@ def launch(opt: LaunchOptions) -> LaunchResult:
                 break
             plant_code = children["plant"].proc.poll()
             if plant_code is not None:
+                if plant_code == 0 and "ground" in children:
+                    # a timed script resumes the plant as its last act: let the console exit and tell its verdict
+                    try:
+                        if children["ground"].proc.wait(timeout=5.0) == 3:
+                            run_start["ground_note"] = True
+                    except subprocess.TimeoutExpired:
+                        pass
                 if plant_code == 0:
                     result = LaunchResult(code=0, message=f"done: {n_steps} steps" + (
                         "; ground script: some commands were refused or unacknowledged"

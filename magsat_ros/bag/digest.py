@@ -6,7 +6,8 @@ CDR bytes. The bag digest is the SHA-256 of the lines ``name type count topic_he
 Log and receive times are not hashed (only payloads), and the order across topics does not matter (only the
 order within each topic), so two deterministic runs with the same seed give the same digest even though the
 middleware interleaves topics differently. Excluded by default: ``/rosout`` and ``/parameter_events`` (wall-clock
-stamps, node-specific events) and the graph's status streams ``/magsat/plant/status`` and ``/magsat/fsw/status``
+stamps, node-specific events) and the graph's status streams ``/magsat/plant/status``, ``/magsat/fsw/status`` and
+``/magsat/recorder/status``
 (also sent on wall-clock seconds).
 
 ``collapse_repeats`` (default on): a message whose payload equals the previous one on the same topic counts
@@ -28,7 +29,8 @@ __all__ = ["bag_digest", "DEFAULT_DIGEST_EXCLUDE"]
 # /rosout, /parameter_events: wall-clock stamps, node-specific events. The magsat graph's status streams
 # (docs/ROS_INTERFACE.md) are also sent on wall-clock seconds, so their number and content vary between
 # otherwise identical lockstep runs.
-DEFAULT_DIGEST_EXCLUDE: tuple[str, ...] = ("/rosout", "/parameter_events", "/magsat/plant/status", "/magsat/fsw/status")
+DEFAULT_DIGEST_EXCLUDE: tuple[str, ...] = ("/rosout", "/parameter_events", "/magsat/plant/status", "/magsat/fsw/status",
+                                            "/magsat/recorder/status")
 
 
 def bag_digest(path: str | os.PathLike[str] | BagReader, exclude: Iterable[str] = DEFAULT_DIGEST_EXCLUDE,

@@ -105,6 +105,36 @@ class MagsatNode(Node):
     def param(self, key: str) -> Any:
         return self.get_parameter(key).value
 
+    def readers_to_match(self, pub: Any) -> int:
+        """Subscriptions in the graph on ``pub``'s topic whose QoS can match ``pub`` (an incompatible one, e.g. a
+        reliable reader of a best-effort topic, never matches and is not waited for)."""
+        from rclpy.qos import QoSCompatibility, qos_check_compatible
+
+        n = 0
+        for info in self.get_subscriptions_info_by_topic(pub.topic_name):
+            try:
+                ok = qos_check_compatible(pub.qos_profile, info.qos_profile)[0] != QoSCompatibility.ERROR
+            except Exception:  # noqa: BLE001 - an endpoint QoS rclpy cannot compare: count it
+                ok = True
+            n += ok
+        return n
+
+    def await_readers(self) -> list[str]:
+        """Before a node's first lockstep message: wait, at most ``start_match_timeout_s``, until each of its
+        /magsat publishers has matched every subscription the graph shows on that topic (the writer's side of
+        the match: a reader the writer has not matched yet gets nothing, e.g. a recorder's first samples).
+        Returns the topics still unmatched at the timeout (also logged)."""
+        pubs = [pb for pb in self.publishers if pb.topic_name.startswith("/magsat/")]
+        deadline = time.monotonic() + float(self.params["start_match_timeout_s"])
+        while True:
+            missing = [pb.topic_name for pb in pubs if pb.get_subscription_count() < self.readers_to_match(pb)]
+            if not missing or time.monotonic() > deadline:
+                break
+            time.sleep(0.01)
+        if missing:
+            self.get_logger().warning(f"readers not matched within start_match_timeout_s on {', '.join(missing)}")
+        return missing
+
     def hot_subscription(self, msg_type: Any, topic: str, callback: Callable[[Any], None], qos: Any,
                          raw: bool = False) -> Any:
         """A subscription taken by the FastLoop (lockstep path); ``raw``: the callback gets the CDR bytes."""
@@ -273,6 +303,7 @@ class SensorNode(MagsatNode):
         from ..core.sensors import S_GSIG
 
         self.wire = hot_layouts(float(self.sp[S_GSIG]))
+        self._readers_checked = False
         self._odom: dict[int, tuple[Any, ...]] = {}
         self._joints: dict[int, tuple[Any, ...]] = {}
 
@@ -342,6 +373,9 @@ class SensorNode(MagsatNode):
         measure_row(x, self._env_row, row, self.sp, k, self.hold)
         self.last_k = k
         self.sim_time_s = k * self.dt
+        if not self._readers_checked:
+            self._readers_checked = True
+            self.await_readers()
         self.publish_measurement(k)
 
     def publish_measurement(self, k: int) -> None:

@@ -49,6 +49,10 @@ TOPIC_TABLE: list[dict[str, str]] = [
     _row("topic", "/magsat/plant/status", "diagnostic_msgs/msg/DiagnosticArray", "-", "-",
          "1 per wall s + on pause/resume", _T, "plant", "ground", "keys: mode (lockstep|free_running), paused, "
          "step, t_s, done, real_time_factor, real_time_factor_target, wheel_speed_rpm"),
+    _row("topic", "/magsat/recorder/status", "diagnostic_msgs/msg/DiagnosticArray", "-", "count",
+         "on change of a count + 1 per wall s (while recording)", "reliable keep_last(1) transient_local", "recorder", "plant",
+         "one status 'recorder': key = each recorded topic, value = publishers its subscription has matched "
+         "(reader side); with --record the plant starts stepping once these cover every publisher; not recorded"),
     _row("topic", "/magsat/events", "diagnostic_msgs/msg/DiagnosticArray", "-", "s", "at step 0 + on each fault "
          "start/end/scheduling", _C, "plant (a restarted node: its restart)", "-", "one status per event: name fault/NAME (fault/schedule at step 0: "
          "the loaded scenario in message), level WARN (start, scheduled) or OK (end, loaded), message = the "

@@ -110,6 +110,12 @@ class PlantNode(MagsatNode):
         # sensor outputs, slow path, subscribed on the first re-send only (_watch_sensors)
         self.last_seen = {"ir_scanner": -1, "gyro": -1}
         self._sensor_watch = False
+        # --record: the recorder's matched-publisher counts (_recorder_ready)
+        self._rec_sub: Any = None
+        self._rec_counts: dict[str, int] | None = None
+        self._recorder_seen_s: float | None = None
+        self._rec_wait0: float | None = None
+        self._rec_counts_ok = False
         # run control
         self.budget: int | None = 0 if bool(self.param("start_paused")) else None
         self.create_service(Trigger, "/magsat/plant/pause", self._srv_pause)
@@ -394,19 +400,55 @@ class PlantNode(MagsatNode):
         return [n for n in PARTNERS if n not in names]
 
     def _recorder_ready(self, now: float) -> bool:
-        """With ``wait_for_recorder`` (the launcher's --record): the recorder's subscription is in the graph on
-        every topic of the interface table, then RECORDER_SETTLE_S more for the other nodes' publishers to
-        match it too, so the bag holds the run from step 0."""
-        if not bool(self.param("wait_for_recorder")):
+        """With ``wait_for_recorder`` (the launcher's --record), the bag must hold the run from step 0. Ready when
+        (1) the recorder's latched /magsat/recorder/status says its subscription on every topic of the interface
+        table that has publishers has matched all of them (the reader's side of each match), (2) every publisher
+        of this plant has matched every subscription the graph shows on its topic (the writer's side; the
+        sensors and the fsw check theirs before their first message, ``MagsatNode.await_readers``), then
+        ``recorder_settle_s`` more."""
+        if not bool(self.param("wait_for_recorder")) or self._rec_counts_ok:
             return True
         from .interface import TOPIC_TABLE
+        from .recorder import STATUS_QOS, STATUS_TOPIC
 
-        for row in TOPIC_TABLE:
-            if row.get("kind") == "topic" and not any(
-                    i.node_name == "recorder" for i in self.get_subscriptions_info_by_topic(row["topic"])):
-                self._recorder_seen_s = None
-                return False
-        if getattr(self, "_recorder_seen_s", None) is None:
+        if self._rec_sub is None:
+            from diagnostic_msgs.msg import DiagnosticArray
+
+            def on_status(msg: Any) -> None:
+                if msg.status:
+                    self._rec_counts = {kv.key: int(kv.value) for kv in msg.status[0].values if kv.value.isdigit()}
+
+            self._rec_sub = self.create_subscription(DiagnosticArray, STATUS_TOPIC, on_status, STATUS_QOS)
+        ok = self._rec_counts is not None
+        if ok:
+            for row in TOPIC_TABLE:
+                t = row["topic"]
+                if row.get("kind") != "topic" or t == STATUS_TOPIC:
+                    continue
+                if not any(i.node_name == "recorder" for i in self.get_subscriptions_info_by_topic(t)):
+                    ok = False
+                    break
+                n_pub = self.count_publishers(t)
+                if n_pub and self._rec_counts.get(t, 0) < n_pub:
+                    ok = False
+                    break
+        if ok:
+            ok = all(pub.get_subscription_count() >= self.readers_to_match(pub)
+                     for pub in self.publishers if pub.topic_name.startswith("/magsat/") or pub.topic_name == "/clock")
+        if not ok:
+            self._recorder_seen_s = None
+            # bounded: a match that never completes (a reader gone from the graph but not from discovery) costs
+            # start_match_timeout_s after the recorder is up, then the run starts anyway, with a warning
+            if self._rec_counts is not None:
+                if self._rec_wait0 is None:
+                    self._rec_wait0 = now
+                elif now - self._rec_wait0 > float(self.params["start_match_timeout_s"]):
+                    self.get_logger().warning("recorder: not every match seen within start_match_timeout_s; "
+                                              "starting anyway (the bag's missed_before_subscribe counts tell)")
+                    self._rec_counts_ok = True
+                    return True
+            return False
+        if self._recorder_seen_s is None:
             self._recorder_seen_s = now
         return now - self._recorder_seen_s >= float(self.params["recorder_settle_s"])
 

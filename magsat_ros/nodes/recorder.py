@@ -100,6 +100,10 @@ def qos_to_dict(q: QoSProfile) -> dict[str, Any]:
 
 
 _CLOCK_LE = struct.Struct("<iI")
+STATUS_TOPIC = "/magsat/recorder/status"
+# latched (reliable, transient local, last sample): a plant that subscribes later still gets the current counts
+STATUS_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1, reliability=ReliabilityPolicy.RELIABLE,
+                        durability=DurabilityPolicy.TRANSIENT_LOCAL)
 
 
 @dataclass
@@ -145,6 +149,14 @@ class Recorder(Node):
         self._clock_holder: dict[str, Any] | None = None
         self._drains: list[Any] = []           # one queue-draining function per subscription
         self._cpu_first: float | None = None   # process CPU time at the first message (benchmarks)
+        # readiness for lockstep graphs: per recorded topic, how many publishers this recorder's subscription has
+        # matched (reader side), on a latched topic the plant waits on before its first step
+        from diagnostic_msgs.msg import DiagnosticArray
+
+        self._status_cls = DiagnosticArray
+        self.pub_status = self.create_publisher(DiagnosticArray, STATUS_TOPIC, STATUS_QOS)
+        self._matched_sent: dict[str, int] | None = None
+        self._matched_next = 0.0
         self._pending: collections.deque[Any] = collections.deque()   # messages waiting for /clock to catch up
         self._clock_settle_s = float(params["bag_clock_settle_s"])
         self.batch_period_s = float(params["bag_batch_period_s"])
@@ -154,6 +166,8 @@ class Recorder(Node):
     # ------------------------------------------------------------------ discovery
     def _wanted(self, name: str) -> bool:
         if any(part.startswith("_") for part in name.split("/") if part):
+            return False
+        if name == STATUS_TOPIC:        # its own readiness report is about the recording, not graph traffic
             return False
         if self.include is not None and not self.include.search(name):
             return False
@@ -378,6 +392,26 @@ class Recorder(Node):
                 "missed_before_subscribe": sum(c.missed_before_subscribe for c in self.counters.values()),
                 "cpu_s": time.process_time(), "cpu_s_at_first_message": self._cpu_first}
 
+    def matched_publishers(self) -> dict[str, int]:
+        """Per recorded topic: publishers matched by this recorder's subscription (the reader's own view)."""
+        return {name: int(sub.get_publisher_count()) for name, sub in self._subs.items()}
+
+    def publish_status(self, now: float) -> None:
+        """/magsat/recorder/status: the matched-publisher counts, on change and once a wall second."""
+        counts = self.matched_publishers()
+        if counts == self._matched_sent and now < self._matched_next:
+            return
+        from diagnostic_msgs.msg import DiagnosticStatus, KeyValue
+
+        self._matched_sent = counts
+        self._matched_next = now + 1.0
+        st = DiagnosticStatus(name="recorder", hardware_id="magsat", message="matched publishers per topic")
+        st.values = [KeyValue(key=k, value=str(v)) for k, v in sorted(counts.items())]
+        msg = self._status_cls()
+        msg.header.stamp = self.get_clock().now().to_msg()
+        msg.status = [st]
+        self.pub_status.publish(msg)
+
     def periodic(self) -> None:
         if self._pending:
             self._release(False)
@@ -385,6 +419,7 @@ class Recorder(Node):
         if now - self._last_discovery >= float(self.params["bag_discovery_period_s"]):
             self._last_discovery = now
             self.discover()
+            self.publish_status(now)
         if now - self._last_flush >= float(self.params["bag_flush_period_s"]):
             self._last_flush = now
             self.writer.flush(fsync=True)
@@ -533,7 +568,7 @@ def expect_specs_from_interface() -> list[str]:
 
     out = []
     for row in TOPIC_TABLE:
-        if row.get("kind") != "topic":
+        if row.get("kind") != "topic" or row["topic"] == STATUS_TOPIC:
             continue
         words = row["qos"].split()
         spec = [row["topic"], row["type"], "best_effort" if "best_effort" in words else "reliable"]
