@@ -119,7 +119,12 @@ def test_two_lockstep_runs_give_the_same_digest(runs) -> None:
     assert _complete(st_a) and _complete(st_b)
     da, db = bag_digest(tmp / "a"), bag_digest(tmp / "b")
     assert CORE_TOPICS <= set(da["topics"])
-    assert da["topics"] == db["topics"] and da["sha256"] == db["sha256"]
+    # per topic: the payload hash and the count with lockstep re-sends collapsed; how many re-sends a run needed
+    # ("repeats") depends on wall-clock timing and is not part of the digest
+    def key(d):
+        return {t: (v["sha256"], v["count"]) for t, v in d["topics"].items()}
+
+    assert key(da) == key(db) and da["sha256"] == db["sha256"]
 
 
 def _substitute(bag: Path, *params: str) -> dict:
