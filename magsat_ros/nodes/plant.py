@@ -201,6 +201,8 @@ class PlantNode(MagsatNode):
         return self.budget is not None and self.budget <= 0
 
     def _try_advance(self) -> None:
+        if self.done:                      # the run is over: commands answering the final state change nothing
+            return
         k = self.k
         if k in self.cmd_j and k in self.cmd_c:
             act = cv.act_from_values(self.cmd_j.pop(k), self.cmd_c.pop(k))
