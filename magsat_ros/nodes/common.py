@@ -93,6 +93,7 @@ class MagsatNode(Node):
             if not self.has_parameter(key):
                 self.declare_parameter(key, default)
         self.params = params_from_node(self)
+        self._period_s = float(self.params["control_period_s"])
         self.hot = HotPathGroup()
         self.hot_subs: list[Any] = []
         self.n_pub = 0
@@ -104,6 +105,15 @@ class MagsatNode(Node):
 
     def param(self, key: str) -> Any:
         return self.get_parameter(key).value
+
+    def read_step(self, layout: Any, data: bytes) -> tuple[int, tuple[Any, ...]] | None:
+        """(control step of its stamp, field values) of a hot message through its fixed layout (wire.py), or
+        None (counted in ``n_bad``) for a message that does not parse; layouts start with the header stamp."""
+        vals = layout.read(data)
+        if vals is None:
+            self.n_bad += 1
+            return None
+        return step_of_parts(vals[0], vals[1], self._period_s), vals
 
     def readers_to_match(self, pub: Any) -> int:
         """Subscriptions in the graph on ``pub``'s topic whose QoS can match ``pub`` (an incompatible one, e.g. a
@@ -330,22 +340,16 @@ class SensorNode(MagsatNode):
         self.restart.wait_for_readers()              # a restarted node: its readers match before it answers
 
     def _on_odom(self, data: bytes) -> None:
-        vals = self.wire["truth"].read(data)
-        if vals is None:
-            self.n_bad += 1
-            return
-        k = step_of_parts(vals[0], vals[1], self.dt)
-        self._odom = {k: vals}
-        self._try(k)
+        got = self.read_step(self.wire["truth"], data)
+        if got is not None:
+            self._odom = {got[0]: got[1]}
+            self._try(got[0])
 
     def _on_joints(self, data: bytes) -> None:
-        vals = self.wire["joints"].read(data)
-        if vals is None:
-            self.n_bad += 1
-            return
-        k = step_of_parts(vals[0], vals[1], self.dt)
-        self._joints = {k: vals}
-        self._try(k)
+        got = self.read_step(self.wire["joints"], data)
+        if got is not None:
+            self._joints = {got[0]: got[1]}
+            self._try(got[0])
 
     def _try(self, k: int) -> None:
         if k not in self._odom or (self.needs_joints and k not in self._joints):

@@ -30,7 +30,7 @@ from ..sim.plant import CHUNK_STEPS, EnvironmentChunks, ephemeris_from_row
 from . import conversions as cv
 from .common import MagsatNode, run_node
 from .qos import COMMAND, TELEMETRY
-from .wire import hot_layouts, stamp_parts, step_of_parts
+from .wire import hot_layouts, stamp_parts
 
 __all__ = ["FswNode", "main", "STATUS_TOPIC"]
 
@@ -88,11 +88,10 @@ class FswNode(MagsatNode):
 
     # ---------------------------------------------------------------- control steps
     def _on(self, which: str, data: bytes) -> None:
-        vals = self.wire[which].read(data)
-        if vals is None:
-            self.n_bad += 1
+        got = self.read_step(self.wire[which], data)
+        if got is None:
             return
-        k = step_of_parts(vals[0], vals[1], self.dt)
+        k, vals = got
         self._in[which] = {k: vals}
         if all(k in d for d in self._in.values()):
             self._control(k)

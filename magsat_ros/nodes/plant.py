@@ -48,7 +48,7 @@ from ..sim.plant import Plant
 from . import conversions as cv
 from .common import FastLoop, MagsatNode, NodeFailure, run_node
 from .qos import CLOCK, COMMAND, TELEMETRY
-from .wire import hot_layouts, stamp_parts, step_of_parts
+from .wire import hot_layouts, stamp_parts
 
 __all__ = ["PlantNode", "main", "TOPICS"]
 
@@ -170,11 +170,10 @@ class PlantNode(MagsatNode):
         self.create_subscription(Imu, TOPICS["gyro"], lambda m: self._seen("gyro", m), TELEMETRY)
 
     def _on_cmd_joints(self, data: bytes) -> None:
-        vals = self.wire["cmd_joints"].read(data)
-        if vals is None:
-            self.n_bad += 1
+        got = self.read_step(self.wire["cmd_joints"], data)
+        if got is None:
             return
-        k = step_of_parts(vals[0], vals[1], self.dt)
+        k, vals = got
         if self.lockstep:
             if k == self.k:
                 self.cmd_j[k] = vals
@@ -184,11 +183,10 @@ class PlantNode(MagsatNode):
             self.latest_act[4] = vals[2]
 
     def _on_cmd_coil(self, data: bytes) -> None:
-        vals = self.wire["cmd_coil"].read(data)
-        if vals is None:
-            self.n_bad += 1
+        got = self.read_step(self.wire["cmd_coil"], data)
+        if got is None:
             return
-        k = step_of_parts(vals[0], vals[1], self.dt)
+        k, vals = got
         if self.lockstep:
             if k == self.k:
                 self.cmd_c[k] = vals

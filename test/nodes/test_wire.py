@@ -13,6 +13,7 @@ from __future__ import annotations
 import math
 import random
 import struct
+import zlib
 
 import numpy as np
 import pytest
@@ -63,7 +64,7 @@ def _content_mask(msg):
 @pytest.mark.parametrize("name", sorted(LAYOUTS))
 def test_encode_is_what_rclpy_reads_and_writes(name: str) -> None:
     layout = LAYOUTS[name]
-    rng = random.Random(hash(name) & 0xFFFF)
+    rng = random.Random(zlib.crc32(name.encode()))          # fixed per layout (hash() is salted per process)
     template = deserialize_message(layout.template, layout.msg_type)
     for _ in range(20):
         vals = _rand_values(layout, rng)
