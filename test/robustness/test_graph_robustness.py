@@ -124,7 +124,13 @@ def test_a_node_killed_mid_run_is_named_and_the_bag_is_finalized(tmp_path: Path,
     assert rec["received"] == rec["written"] == info["message_count"]
     assert sum(t["count"] for t in info["topics"]) == info["message_count"]
     odom = next(t for t in info["topics"] if t["name"] == "/magsat/truth/odom")
-    assert 0 < odom["count"] <= rep["steps"] + 1
+    # distinct states (the plant re-sends the awaited truth every lockstep_retry_s while the dead node is being
+    # noticed; those repeats carry the same bytes and are counted apart)
+    from magsat_ros.bag.digest import bag_digest
+
+    d = bag_digest(bag, exclude=())["topics"]["/magsat/truth/odom"]
+    assert odom["count"] == d["count"] + d["repeats"]
+    assert 0 < d["count"] <= rep["steps"] + 1
 
 
 def test_two_graphs_side_by_side_do_not_cross_talk(tmp_path: Path) -> None:
