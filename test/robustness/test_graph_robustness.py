@@ -56,15 +56,16 @@ def _finish(p: subprocess.Popen[str], timeout: float) -> tuple[int, dict, str]:
 
 
 # Memory bound of the short soak: no process may grow by more than 8 MiB between the first and the last window
-# of a 0.03-day run (long enough for the launcher's once-per-wall-second progress to reach the last window).
-# A leak of one 80-byte message per step would add ~0.2 MB here, so this short run cannot
+# of a 0.1-day run (8,640 steps: several wall seconds even at ~1,000 steps/s, so the launcher's once-per-wall-second
+# progress, which dates the samples, reaches both the first and the last window).
+# A leak of one 80-byte message per step would add ~0.35 MB between the halves here, so this short run cannot
 # see small leaks (the 5-day `magsat soak` figure in docs/ROBUSTNESS.md does); it catches a per-step leak of a
-# buffer-sized object (> ~20 kB a step) and unbounded queues in the recorder (a bag's worth of messages).
+# buffer-sized object (> ~2 kB a step) and unbounded queues in the recorder (a bag's worth of messages).
 RSS_GROWTH_BOUND_KB = 8 * 1024
 
 
 def test_soak_count_equals_the_step_prediction_and_memory_is_flat(tmp_path: Path) -> None:
-    days = 0.03
+    days = 0.1
     n = int(round(days * 86400 / DT))
     for attempt in range(3):        # the recorder's subscription-matching race can miss the first steps
         code, rep, err = _finish(_start(BASE, "soak", "--days", str(days), "--sample-s", "0.25"), 300)
