@@ -74,6 +74,10 @@ def format_report(rep: Mapping[str, Any]) -> str:
         lines.append(f"  all fit channels (noise units): {_f(a['rms_before_noise_units'])} -> "
                      f"{_f(a['rms_after_noise_units'])}, gap closed {_pct(a['gap_closed_share'])} "
                      f"[{_pct(a['gap_closed_ci'][0])}, {_pct(a['gap_closed_ci'][1])}]")
+        shares = [c["gap_closed_share"] for c in sh["channels"].values()] + [a["gap_closed_share"]]
+        if any(isinstance(v, (int, float)) and math.isfinite(v) and v > 1.0 for v in shares):
+            lines.append("  (a share above 100%: the corrected residual is below that channel's noise-floor "
+                         "estimate, i.e. the gap is closed)")
     c = rep["cost"]
     lines += ["", f"cost: {c['wall_s']:.1f} s wall, {c['simulator_calls']} batched simulator calls, "
                   f"{c['member_steps'] / 1e6:.2f} M member-steps"]
