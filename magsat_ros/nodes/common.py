@@ -94,6 +94,7 @@ class MagsatNode(Node):
                 self.declare_parameter(key, default)
         self.params = params_from_node(self)
         self._period_s = float(self.params["control_period_s"])
+        self._readers_checked = False
         self.hot = HotPathGroup()
         self.hot_subs: list[Any] = []
         self.n_pub = 0
@@ -128,6 +129,12 @@ class MagsatNode(Node):
                 ok = True
             n += ok
         return n
+
+    def await_readers_once(self) -> None:
+        """``await_readers`` before this node's first lockstep message, a no-op afterwards."""
+        if not self._readers_checked:
+            self._readers_checked = True
+            self.await_readers()
 
     def await_readers(self) -> list[str]:
         """Before a node's first lockstep message: wait, at most ``start_match_timeout_s``, until each of its
@@ -313,7 +320,6 @@ class SensorNode(MagsatNode):
         from ..core.sensors import S_GSIG
 
         self.wire = hot_layouts(float(self.sp[S_GSIG]))
-        self._readers_checked = False
         self._odom: dict[int, tuple[Any, ...]] = {}
         self._joints: dict[int, tuple[Any, ...]] = {}
 
@@ -377,9 +383,7 @@ class SensorNode(MagsatNode):
         measure_row(x, self._env_row, row, self.sp, k, self.hold)
         self.last_k = k
         self.sim_time_s = k * self.dt
-        if not self._readers_checked:
-            self._readers_checked = True
-            self.await_readers()
+        self.await_readers_once()
         self.publish_measurement(k)
 
     def publish_measurement(self, k: int) -> None:

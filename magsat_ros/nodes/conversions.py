@@ -28,9 +28,9 @@ from nav_msgs.msg import Odometry
 from sensor_msgs.msg import Imu, JointState, MagneticField
 from std_msgs.msg import Bool, Float64, String
 
-from ..core.dynamics import IH, IL, IQ, IW, NA, NX, RPM_PER_RAD_S
+from ..core.dynamics import E_LAM, E_V, E_WXR, IH, IL, IQ, IW, NA, NX, RPM_PER_RAD_S
 
-__all__ = ["FRAME_N", "FRAME_B", "FRAME_O", "stamp", "step_of", "fill_truth", "state_from_truth",
+__all__ = ["FRAME_N", "FRAME_B", "FRAME_O", "stamp", "step_of", "stamp_parts", "step_of_parts", "fill_truth", "state_from_truth",
            "fill_ir", "fill_tach", "fill_gyro", "meas_from_msgs", "fill_actuators", "act_from_msgs",
            "status_to_diagnostics", "diagnostics_to_dict", "GROUND_COMMANDS", "ground_to_msg",
            "ground_from_msg", "relative_wind_N", "JOINT_WHEEL", "JOINT_BOOM"]
@@ -39,17 +39,26 @@ FRAME_N, FRAME_B, FRAME_O = "N", "B", "O"
 JOINT_WHEEL, JOINT_BOOM = "wheel", "trim_boom"
 
 
+def stamp_parts(k: int, dt_s: float) -> tuple[int, int]:
+    """(sec, nanosec) of the header stamp of control step k (t = k dt), integer nanoseconds."""
+    return divmod(int(round(k * dt_s * 1e9)), 1_000_000_000)
+
+
+def step_of_parts(sec: int, nanosec: int, dt_s: float) -> int:
+    """Control step index of a (sec, nanosec) header stamp."""
+    return int(round((sec * 1_000_000_000 + nanosec) / (dt_s * 1e9)))
+
+
 def stamp(k: int, dt_s: float, out: Time | None = None) -> Time:
     """Header stamp of control step k (t = k dt), integer nanoseconds."""
-    ns = int(round(k * dt_s * 1e9))
     t = out if out is not None else Time()
-    t.sec, t.nanosec = divmod(ns, 1_000_000_000)
+    t.sec, t.nanosec = stamp_parts(k, dt_s)
     return t
 
 
 def step_of(header_stamp: Time, dt_s: float) -> int:
     """Control step index of a header stamp."""
-    return int(round((header_stamp.sec * 1_000_000_000 + header_stamp.nanosec) / (dt_s * 1e9)))
+    return step_of_parts(header_stamp.sec, header_stamp.nanosec, dt_s)
 
 
 # ---------------------------------------------------------------- truth (plant -> sensors, recorder)
@@ -99,7 +108,7 @@ def truth_values(x: np.ndarray, r_N_m: np.ndarray, v_N_m_s: np.ndarray, wheel_sp
                  wheel_torque_Nm: float, k: int, dt_s: float) -> tuple[tuple[Any, ...], tuple[Any, ...]]:
     """The numbers of the two truth messages as ``fill_truth`` writes them, in the field order of
     ``wire.hot_layouts()["truth"]`` and ``["joints"]``."""
-    sec, nsec = divmod(int(round(k * dt_s * 1e9)), 1_000_000_000)
+    sec, nsec = stamp_parts(k, dt_s)
     odom = (sec, nsec, float(r_N_m[0]), float(r_N_m[1]), float(r_N_m[2]), float(x[IQ]), float(x[IQ + 1]),
             float(x[IQ + 2]), float(x[IQ + 3]), float(v_N_m_s[0]), float(v_N_m_s[1]), float(v_N_m_s[2]),
             float(x[IW]), float(x[IW + 1]), float(x[IW + 2]))
@@ -121,13 +130,12 @@ def state_from_truth_values(odom: tuple[Any, ...], joints: tuple[Any, ...] | Non
     return x, np.array(odom[2:5]), np.array(odom[9:12])
 
 
-def relative_wind_N(env: dict[str, Any], superrotation_scale: float) -> np.ndarray:
-    """Air velocity relative to the spacecraft, N frame: v_N - Lambda (omega_E x r), Lambda = 1 + s (L_kh - 1).
-
-    The contract of the environment layer (docs/INTERFACES.md, "Environment layer"), evaluated for telemetry.
-    """
-    lam = 1.0 + superrotation_scale * (env["lambda_kh"] - 1.0)
-    return np.asarray(env["v_N_m_s"]) - lam * np.asarray(env["omega_cross_r_N_m_s"])
+def relative_wind_N(env_row: np.ndarray, superrotation_scale: float) -> np.ndarray:
+    """Air velocity relative to the spacecraft, N frame, from a packed environment row (core.dynamics E_*):
+    v_N - Lambda (omega_E x r), Lambda = 1 + s (Lambda_KH - 1), the environment layer's contract
+    (docs/INTERFACES.md, "Environment layer"), evaluated for telemetry."""
+    lam = 1.0 + superrotation_scale * (float(env_row[E_LAM]) - 1.0)
+    return env_row[E_V:E_V + 3] - lam * env_row[E_WXR:E_WXR + 3]
 
 
 # ---------------------------------------------------------------- sensors (sensor nodes -> fsw)

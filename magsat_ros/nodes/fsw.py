@@ -76,7 +76,6 @@ class FswNode(MagsatNode):
         # hot path: sensor CDR read and actuator CDR written through the fixed layouts (wire.py)
         self.wire = hot_layouts()
         self.b_j = self.b_c = b""
-        self._readers_checked = False
         self.hot_subscription(Vector3Stamped, "/magsat/sensors/ir", lambda m: self._on("ir", m), TELEMETRY, raw=True)
         self.hot_subscription(JointState, "/magsat/sensors/wheel_tach", lambda m: self._on("tach", m), TELEMETRY,
                               raw=True)
@@ -123,9 +122,7 @@ class FswNode(MagsatNode):
         self.b_c = self.wire["cmd_coil"].encode((sec, nsec, float(act[1]), float(act[2]), float(act[3])))
         self.last_k = k
         self.sim_time_s = k * self.dt
-        if not self._readers_checked:
-            self._readers_checked = True
-            self.await_readers()
+        self.await_readers_once()
         self._send()
         if k % self.status_every == 0:
             self.publish_status()

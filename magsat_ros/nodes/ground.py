@@ -239,22 +239,24 @@ class GroundConsole:
         from rcl_interfaces.srv import SetParameters
         from std_srvs.srv import Trigger
 
+        def set_plant_param(name: str, value: ParameterValue) -> str | None:
+            """Set one parameter of the plant; None, or why not."""
+            if not self.set_params.wait_for_service(timeout_sec=self.ack_timeout_s):
+                return "plant parameter service not available"
+            res = self._call(self.set_params, SetParameters.Request(parameters=[Parameter(name=name, value=value)]))
+            if res is None or not res.results[0].successful:
+                return f"could not set the plant's {name}"
+            return None
+
+        why = None
         if word == "run_until":
-            if not self.set_params.wait_for_service(timeout_sec=self.ack_timeout_s):
-                return False, "plant parameter service not available"
-            req = SetParameters.Request(parameters=[Parameter(name="run_until_s", value=ParameterValue(
-                type=ParameterType.PARAMETER_DOUBLE, double_value=float(run_until_s)))])
-            res = self._call(self.set_params, req)
-            if res is None or not res.results[0].successful:
-                return False, "could not set the plant's run_until_s"
-        if word == "fault":
-            if not self.set_params.wait_for_service(timeout_sec=self.ack_timeout_s):
-                return False, "plant parameter service not available"
-            req = SetParameters.Request(parameters=[Parameter(name="fault_spec", value=ParameterValue(
-                type=ParameterType.PARAMETER_STRING, string_value=str(run_until_s)))])
-            res = self._call(self.set_params, req)
-            if res is None or not res.results[0].successful:
-                return False, "could not set the plant's fault_spec"
+            why = set_plant_param("run_until_s", ParameterValue(type=ParameterType.PARAMETER_DOUBLE,
+                                                                double_value=float(run_until_s)))
+        elif word == "fault":
+            why = set_plant_param("fault_spec", ParameterValue(type=ParameterType.PARAMETER_STRING,
+                                                               string_value=str(run_until_s)))
+        if why is not None:
+            return False, why
         cli = self.trig[word]
         if not cli.wait_for_service(timeout_sec=self.ack_timeout_s):
             return False, f"/magsat/plant/{word} not available (is the plant up?)"

@@ -39,8 +39,7 @@ from sensor_msgs.msg import Imu, JointState, MagneticField
 from std_msgs.msg import Float64
 from std_srvs.srv import Trigger
 
-from ..core.dynamics import (E_B, E_LAM, E_RHO, E_WXR, IH, IQ, IW, P_DENS, delivered_dipole_B,
-                             external_torque_B)
+from ..core.dynamics import E_B, E_RHO, IH, IQ, IW, P_DENS, delivered_dipole_B, external_torque_B
 from ..core.errors import MagsatError
 from ..core.faults import load_faults, parse_fault_spec
 from ..core.frames import dcm_from_quat, dcm_ON, euler312_from_dcm
@@ -294,8 +293,7 @@ class PlantNode(MagsatNode):
         b_b = c_bn @ row[E_B:E_B + 3]
         self.pub_field.publish(w["field"].encode((sec, nsec, float(b_b[0]), float(b_b[1]), float(b_b[2]))))
         self.pub_density.publish(w["density"].encode((float(row[E_RHO] * pl.pv[P_DENS]),)))
-        lam = 1.0 + self.superrot * (float(row[E_LAM]) - 1.0)
-        v_b = c_bn @ (v - lam * row[E_WXR:E_WXR + 3])
+        v_b = c_bn @ cv.relative_wind_N(row, self.superrot)
         self.pub_wind.publish(w["wind"].encode((sec, nsec, float(v_b[0]), float(v_b[1]), float(v_b[2]))))
         self.n_pub += 5
 

@@ -51,6 +51,7 @@ from pathlib import Path
 from typing import Any, Mapping, Sequence
 
 import rclpy
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
@@ -151,9 +152,6 @@ class Recorder(Node):
         self._cpu_first: float | None = None   # process CPU time at the first message (benchmarks)
         # readiness for lockstep graphs: per recorded topic, how many publishers this recorder's subscription has
         # matched (reader side), on a latched topic the plant waits on before its first step
-        from diagnostic_msgs.msg import DiagnosticArray
-
-        self._status_cls = DiagnosticArray
         self.pub_status = self.create_publisher(DiagnosticArray, STATUS_TOPIC, STATUS_QOS)
         self._matched_sent: dict[str, int] | None = None
         self._matched_next = 0.0
@@ -401,13 +399,11 @@ class Recorder(Node):
         counts = self.matched_publishers()
         if counts == self._matched_sent and now < self._matched_next:
             return
-        from diagnostic_msgs.msg import DiagnosticStatus, KeyValue
-
         self._matched_sent = counts
         self._matched_next = now + 1.0
         st = DiagnosticStatus(name="recorder", hardware_id="magsat", message="matched publishers per topic")
         st.values = [KeyValue(key=k, value=str(v)) for k, v in sorted(counts.items())]
-        msg = self._status_cls()
+        msg = DiagnosticArray()
         msg.header.stamp = self.get_clock().now().to_msg()
         msg.status = [st]
         self.pub_status.publish(msg)

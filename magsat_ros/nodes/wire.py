@@ -27,6 +27,8 @@ from typing import Any, Sequence
 
 from rclpy.serialization import serialize_message
 
+from .conversions import stamp_parts, step_of_parts   # re-exported: the nodes' hot paths take them from here
+
 __all__ = ["FixedLayout", "cdr_layout", "hot_layouts", "stamp_parts", "step_of_parts"]
 
 _PRIM = {"double": "d", "float": "f", "int64": "q", "uint64": "Q", "int32": "i", "uint32": "I", "int16": "h",
@@ -223,16 +225,6 @@ def _value(msg: Any, path: str) -> Any:
 # ---------------------------------------------------------------- the graph's hot layouts (docs/ROS_INTERFACE.md)
 _STAMP = ("header.stamp.sec", "header.stamp.nanosec")
 _XYZ = (".x", ".y", ".z")
-
-
-def stamp_parts(k: int, dt_s: float) -> tuple[int, int]:
-    """(sec, nanosec) of control step k, exactly as conversions.stamp."""
-    return divmod(int(round(k * dt_s * 1e9)), 1_000_000_000)
-
-
-def step_of_parts(sec: int, nanosec: int, dt_s: float) -> int:
-    """Control step of a (sec, nanosec) stamp, exactly as conversions.step_of."""
-    return int(round((sec * 1_000_000_000 + nanosec) / (dt_s * 1e9)))
 
 
 def hot_layouts(gyro_sigma_rad_s: float = 0.0) -> dict[str, FixedLayout]:
