@@ -74,6 +74,7 @@ numbers:
   rollyaw_equator_window_deg: [1.0, 45.0]
   rollyaw_pole_window_deg: [1.0, 45.0]
   lockstep_timeout_s: [0.1, 600.0]
+  end_linger_s: [0.0, 60.0]
   restart_max_per_node: [0, 1000]            # restart engineer: magsat launch --restart
   restart_match_timeout_s: [0.0, 600.0]      # restart engineer
   restart_settle_s: [0.0, 60.0]              # restart engineer
@@ -167,7 +168,7 @@ choices:
   magnetic_model: [igrf, dipole]
   fsw_mode: [mission, pitch_only, standby]
 booleans: [orbit_j2_enabled, orbit_drag_decay_enabled, coils_enabled, gravity_gradient_enabled, aero_enabled,
-           magnetic_torque_enabled, srp_enabled]
+           magnetic_torque_enabled, srp_enabled, lockstep_sched_batch]
 strings:
   epoch_utc: iso8601_utc
   paper_reentry_utc: iso8601_utc

@@ -128,6 +128,12 @@
     start_match_timeout_s: 5.0              # *assumed*: a node waits at most this long before its first lockstep message
                                             # for its publishers to match every reader in the graph
     lockstep_timeout_s: 5.0                 # a node silent this long in lockstep is named and the run stops
+    end_linger_s: 0.3                       # *assumed*: with --record, the plant stays up this long after the final state's
+                                            # commands (nodes/plant.py finished()), so the recorder takes the last messages
+                                            # before their writers exit; at full load it lags by a few ms
+    lockstep_sched_batch: true              # measured (magsat bench ros): the launcher runs a lockstep graph's processes under
+                                            # Linux SCHED_BATCH (no wake-up preemption: a publisher finishes its burst of
+                                            # messages before the woken readers run); +6-15 % cycles/s here; false = default policy
     initial_roll_deg: 0.0                   # *assumed*
     initial_pitch_deg: 0.0                  # *assumed*
     initial_yaw_deg: 0.0                    # *assumed*

@@ -114,12 +114,27 @@ def node_command(node: str, config: str, params: dict[str, Any]) -> list[str]:
     return cmd
 
 
+def batch_policy() -> Callable[[], None] | None:
+    """A ``preexec_fn`` that puts the child under SCHED_BATCH (``lockstep_sched_batch``); None where the OS has no
+    such policy. SCHED_BATCH keeps the normal fair share but never preempts a running task on wake-up: in a
+    lockstep cycle each publish wakes 2-5 readers, and with wake-up preemption on 2 cores the publisher is
+    switched out after each one (perf: ~20 us per reader per publish, mostly in the context switch); under
+    SCHED_BATCH it finishes its burst and the readers run when it waits. Switching between the normal
+    policies needs no privilege."""
+    if not hasattr(os, "SCHED_BATCH"):
+        return None
+
+    def apply() -> None:
+        os.sched_setscheduler(0, os.SCHED_BATCH, os.sched_param(0))
+    return apply
+
+
 class _Child:
     def __init__(self, name: str, cmd: list[str], env: dict[str, str], on_stat: Callable[[dict[str, Any]], None],
-                 echo: TextIO) -> None:
+                 echo: TextIO, preexec: Callable[[], None] | None = None) -> None:
         self.name = name
         self.proc = subprocess.Popen(cmd, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
-                                     bufsize=1)
+                                     bufsize=1, preexec_fn=preexec)
         self.stderr_tail: list[str] = []
         self._threads = [threading.Thread(target=self._read_out, args=(on_stat, echo), daemon=True),
                          threading.Thread(target=self._read_err, args=(echo,), daemon=True)]
@@ -179,6 +194,7 @@ def launch(opt: LaunchOptions) -> LaunchResult:
     if not 0 <= domain <= 232:
         raise MagsatError(f"--domain: {domain} is out of range [0, 232]")
     env = graph_env(domain)
+    preexec = batch_policy() if opt.lockstep and bool(params["lockstep_sched_batch"]) else None
     dt = float(params["control_period_s"])
     n_steps = int(round(float(opt.days) * 86400.0 / dt))
 
@@ -228,7 +244,7 @@ def launch(opt: LaunchOptions) -> LaunchResult:
         if opt.record:
             from .nodes import recorder as rec_mod
 
-            recorder = rec_mod.start_recorder(opt.record, env=env, extra_args=["--params", config])
+            recorder = rec_mod.start_recorder(opt.record, env=env, extra_args=["--params", config], preexec=preexec)
         common = dict(opt.ros_params)
         if opt.faults:
             common["faults_file"] = str(Path(opt.faults).resolve())
@@ -244,11 +260,11 @@ def launch(opt: LaunchOptions) -> LaunchResult:
                     p["lockstep_timeout_s"] = max(float(params["lockstep_timeout_s"]),
                                                   float(params["restart_lockstep_timeout_s"]))
             node_params[name] = p
-            children[name] = _Child(name, node_command(name, config, p), env, on_stat, out)
+            children[name] = _Child(name, node_command(name, config, p), env, on_stat, out, preexec)
         if opt.script:
             gcmd = [sys.executable, "-m", "magsat_ros.nodes.ground", "--script", opt.script,
                     "--lockstep" if opt.lockstep else "--free-running", "--ros-args", "--params-file", config]
-            children["ground"] = _Child("ground", gcmd, env, on_stat, out)
+            children["ground"] = _Child("ground", gcmd, env, on_stat, out, preexec)
         out.write(f"magsat launch: ROS_DOMAIN_ID={domain} ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST "
                   f"({'lockstep' if opt.lockstep else f'{opt.rate:g} x real time'}, {opt.days:g} d = "
                   f"{n_steps} steps); console: ROS_DOMAIN_ID={domain} magsat-ground\n")
@@ -318,7 +334,7 @@ def launch(opt: LaunchOptions) -> LaunchResult:
                     if name == "fsw" and gs:
                         # a YAML single-quoted string: every -p value is parsed as YAML
                         p["restore_state"] = "'" + json.dumps(gs, sort_keys=True).replace("'", "''") + "'"
-                    children[name] = _Child(name, node_command(name, config, p), env, on_stat, out)
+                    children[name] = _Child(name, node_command(name, config, p), env, on_stat, out, preexec)
                     at = rec["dying_at_step"] if rec["dying_at_step"] is not None else f"~{rec['plant_step']}"
                     out.write(f"magsat launch: node '{name}' died ({rec['exit']}) at step {at}; restarting it "
                               f"(restart {idx} of at most {int(params['restart_max_per_node'])})\n")

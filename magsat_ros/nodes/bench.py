@@ -33,6 +33,8 @@ def measure_lockstep(days: float, record: bool, domain: int, ros_params: dict[st
     for name, st in res.stats.items():
         if st.get("cpu_s_at_first_step") is not None and steps > 0:
             cpu_ms[name] = 1e3 * (float(st["cpu_s"]) - float(st["cpu_s_at_first_step"])) / steps
+    # wake-ups of each node's fast loop with a hot message ready, per cycle (1 = it slept once per step)
+    wakes = {name: float(st["wake"]) / steps for name, st in res.stats.items() if st.get("wake") and steps > 0}
     if rec.get("cpu_s_at_first_message") is not None and steps > 0:
         cpu_ms["recorder"] = 1e3 * (float(rec["cpu_s"]) - float(rec["cpu_s_at_first_message"])) / steps
 
@@ -41,7 +43,7 @@ def measure_lockstep(days: float, record: bool, domain: int, ros_params: dict[st
             "startup_s": res.wall_s - run_wall, "messages_published": res.messages,
             "recorder_written": rec.get("written"), "recorder_lost": rec.get("lost"),
             "lockstep_retries": ps.get("lockstep_retries"), "cpu_ms_per_cycle": cpu_ms,
-            "cpu_ms_per_cycle_total": sum(cpu_ms.values())}
+            "cpu_ms_per_cycle_total": sum(cpu_ms.values()), "wakeups_per_cycle": wakes}
 
 
 def bench_ros(args: Any) -> tuple[dict[str, Any], str]:
@@ -58,7 +60,7 @@ def bench_ros(args: Any) -> tuple[dict[str, Any], str]:
               "telemetry_every_n_steps": n_tel,
               "cycles_per_s_without_recorder": runs[1]["cycles_per_s"],
               "cycles_per_s_with_recorder_telemetry_every_step": runs[2]["cycles_per_s"],
-              "days": days, "runs": runs,
+              "days": days, "lockstep_sched_batch": bool(load_params()["lockstep_sched_batch"]), "runs": runs,
               "cpu_count": os.cpu_count(), "load_avg_1min": os.getloadavg()[0]}
     text = (f"lockstep graph: {best['cycles_per_s']:,.0f} cycles/s with the recorder "
             f"({runs[1]['cycles_per_s']:,.0f} without; {runs[2]['cycles_per_s']:,.0f} with the recorder and the "

@@ -97,9 +97,11 @@ class MagsatNode(Node):
         self._readers_checked = False
         self.hot = HotPathGroup()
         self.hot_subs: list[Any] = []
+        self.hot_followers: list[Any] = []   # hot subscriptions that do not wake the loop (hot_subscription)
         self.n_pub = 0
         self.n_sub = 0
         self.n_bad = 0              # hot-path messages that did not parse (ignored)
+        self.n_wake = 0             # FastLoop wake-ups with a hot message ready
         self.sim_time_s = 0.0
         self.cpu_at_first: float | None = None        # process CPU time when the lockstep work began
         self._stat_next = time.monotonic() + 1.0
@@ -153,17 +155,28 @@ class MagsatNode(Node):
         return missing
 
     def hot_subscription(self, msg_type: Any, topic: str, callback: Callable[[Any], None], qos: Any,
-                         raw: bool = False) -> Any:
-        """A subscription taken by the FastLoop (lockstep path); ``raw``: the callback gets the CDR bytes."""
+                         raw: bool = False, wakes: bool = True) -> Any:
+        """A subscription taken by the FastLoop (lockstep path); ``raw``: the callback gets the CDR bytes.
+
+        ``wakes=False`` for a topic whose partner node publishes it just before another hot topic of this
+        node (the plant: joints after odom, the ir_scanner: tach after ir, the fsw: joints after coil): the loop
+        then sleeps on the later one only and takes this one on every turn, which saves a wake-up per step; it
+        waits on it too while ``partial()`` says a step is half-received (a reordered or lost message)."""
         sub = self.create_subscription(msg_type, topic, callback, qos, callback_group=self.hot, raw=raw)
         self.hot_subs.append(sub)
+        if not wakes:
+            self.hot_followers.append(sub)
         return sub
+
+    def partial(self) -> bool:
+        """True while this node holds some but not all hot messages of a step it has yet to answer."""
+        return False
 
     def print_stat(self, now: float, force: bool = False, **extra: Any) -> None:
         if force or now >= self._stat_next:
             self._stat_next = now + 1.0
             rec = {"node": self.get_name(), "t_s": self.sim_time_s, "pub": self.n_pub, "sub": self.n_sub,
-                   "bad": self.n_bad,
+                   "bad": self.n_bad, "wake": self.n_wake,
                    "cpu_s": time.process_time(), "cpu_s_at_first_step": self.cpu_at_first}
             rec.update(self.stat_fields())
             rec.update(extra)
@@ -199,29 +212,41 @@ class FastLoop:
     def run(self) -> None:
         node = self.node
         ctx = node.context
-        subs = list(node.hot_subs)
-        ws = _rclpy.WaitSet(len(subs), 0, 0, 0, 0, 0, ctx.handle) if subs else None
+        follow = list(node.hot_followers)
+        leads = [s for s in node.hot_subs if s not in follow]
+        ws = _rclpy.WaitSet(len(leads) + len(follow), 0, 0, 0, 0, 0, ctx.handle) if leads else None
         next_service = 0.0
         wait_s = 0.0
+
+        def take(s: Any) -> None:
+            while True:
+                got = s.handle.take_message(s.msg_type, s.raw)
+                if got is None:
+                    return
+                node.n_sub += 1
+                if node.cpu_at_first is None:
+                    node.cpu_at_first = time.process_time()
+                s.callback(got[0])
+
         try:
             while ctx.ok() and not node.finished():
                 ready: Any = ()
                 if ws is not None:
                     ws.clear_entities()
-                    for s in subs:
+                    for s in leads:
                         ws.add_subscription(s.handle)
+                    if follow and node.partial():
+                        for s in follow:
+                            ws.add_subscription(s.handle)
                     ws.wait(int(max(0.0, wait_s) * 1e9))
                     ready = ws.get_ready_entities("subscription")
-                    for s in subs:
+                    if ready:
+                        node.n_wake += 1
+                    for s in follow:             # published before a lead topic: usually here already
+                        take(s)
+                    for s in leads:
                         if s.handle.pointer in ready:
-                            while True:
-                                got = s.handle.take_message(s.msg_type, s.raw)
-                                if got is None:
-                                    break
-                                node.n_sub += 1
-                                if node.cpu_at_first is None:
-                                    node.cpu_at_first = time.process_time()
-                                s.callback(got[0])
+                            take(s)
                 elif wait_s > 0.0:
                     self.executor.spin_once(timeout_sec=min(wait_s, 0.02))
                 now = time.monotonic()
@@ -340,7 +365,9 @@ class SensorNode(MagsatNode):
 
         from .qos import TELEMETRY
 
-        self.hot_subscription(Odometry, "/magsat/truth/odom", self._on_odom, TELEMETRY, raw=True)
+        # with joints, odom (published just before them) does not wake the loop (hot_subscription)
+        self.hot_subscription(Odometry, "/magsat/truth/odom", self._on_odom, TELEMETRY, raw=True,
+                              wakes=not self.needs_joints)
         if self.needs_joints:
             self.hot_subscription(JointState, "/magsat/truth/joints", self._on_joints, TELEMETRY, raw=True)
         self.restart.wait_for_readers()              # a restarted node: its readers match before it answers
@@ -356,6 +383,12 @@ class SensorNode(MagsatNode):
         if got is not None:
             self._joints = {got[0]: got[1]}
             self._try(got[0])
+
+    def partial(self) -> bool:
+        if not self.needs_joints:
+            return False
+        ko, kj = next(iter(self._odom), -1), next(iter(self._joints), -1)
+        return ko != kj and max(ko, kj) > self.last_k
 
     def _try(self, k: int) -> None:
         if k not in self._odom or (self.needs_joints and k not in self._joints):

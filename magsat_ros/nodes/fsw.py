@@ -76,7 +76,9 @@ class FswNode(MagsatNode):
         # hot path: sensor CDR read and actuator CDR written through the fixed layouts (wire.py)
         self.wire = hot_layouts()
         self.b_j = self.b_c = b""
-        self.hot_subscription(Vector3Stamped, "/magsat/sensors/ir", lambda m: self._on("ir", m), TELEMETRY, raw=True)
+        # ir (published just before tach) does not wake the loop (common.MagsatNode.hot_subscription)
+        self.hot_subscription(Vector3Stamped, "/magsat/sensors/ir", lambda m: self._on("ir", m), TELEMETRY, raw=True,
+                              wakes=False)
         self.hot_subscription(JointState, "/magsat/sensors/wheel_tach", lambda m: self._on("tach", m), TELEMETRY,
                               raw=True)
         self.hot_subscription(Imu, "/magsat/sensors/gyro", lambda m: self._on("gyro", m), TELEMETRY, raw=True)
@@ -94,6 +96,10 @@ class FswNode(MagsatNode):
         self._in[which] = {k: vals}
         if all(k in d for d in self._in.values()):
             self._control(k)
+
+    def partial(self) -> bool:
+        steps = [next(iter(d), -1) for d in self._in.values()]
+        return max(steps) > self.last_k and min(steps) != max(steps)
 
     def ephemeris(self, k: int) -> np.ndarray:
         """On-board ephemeris of step k from this node's environment tables (the plant's very rows)."""

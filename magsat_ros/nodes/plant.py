@@ -105,7 +105,8 @@ class PlantNode(MagsatNode):
         self.cmd_c: dict[int, tuple[Any, ...]] = {}
         self.latest_act = self.plant.last_act.copy()
         self.hot_subscription(JointState, TOPICS["cmd_joints"], self._on_cmd_joints, COMMAND, raw=True)
-        self.hot_subscription(Vector3Stamped, TOPICS["cmd_coil"], self._on_cmd_coil, COMMAND, raw=True)
+        # the coil command (published just before the joints one) does not wake the loop (hot_subscription)
+        self.hot_subscription(Vector3Stamped, TOPICS["cmd_coil"], self._on_cmd_coil, COMMAND, raw=True, wakes=False)
         # sensor outputs, slow path, subscribed on the first re-send only (_watch_sensors)
         self.last_seen = {"ir_scanner": -1, "gyro": -1}
         self._sensor_watch = False
@@ -134,6 +135,8 @@ class PlantNode(MagsatNode):
         self.wall_run0: float | None = None
         self.next_step_wall = 0.0
         self.done = False
+        self.t_done: float | None = None          # wall time the final state went out
+        self.t_final_answer: float | None = None  # wall time the final state's commands arrived (lockstep)
         self.exit_code = 0
         self._status_next = 0.0
 
@@ -193,6 +196,9 @@ class PlantNode(MagsatNode):
         else:
             self.latest_act[1:4] = vals[2:5]
 
+    def partial(self) -> bool:
+        return bool(self.cmd_j) != bool(self.cmd_c)
+
     # ---------------------------------------------------------------- stepping
     def _paused(self) -> bool:
         return self.budget is not None and self.budget <= 0
@@ -221,6 +227,8 @@ class PlantNode(MagsatNode):
             self.done = True
             self._publish_truth()          # the final state, for listeners
             self._publish_status()
+            self.t_done = time.monotonic()
+            self.t_retry = self.t_done + self.retry_s
 
     def _publish_events(self) -> None:
         """Fault starts/ends due at this step (and, once, the loaded schedule) on /magsat/events."""
@@ -391,7 +399,22 @@ class PlantNode(MagsatNode):
                 "lockstep_retries": self.n_retry}
 
     def finished(self) -> bool:
-        return self.done
+        """The run is over and its last traffic is out: in lockstep the sensors and the fsw have answered the
+        final state (its commands are here, or ``lockstep_timeout_s`` passed), and, when recording, every
+        process stays up ``end_linger_s`` longer, so that the recorder takes the last messages while their
+        writers still exist (a sample whose writer process has exited before the recorder took it is gone)."""
+        if not self.done or self.t_done is None:
+            return self.done
+        now = time.monotonic()
+        if self.lockstep and self.t_final_answer is None:
+            if self.k in self.cmd_j and self.k in self.cmd_c:
+                self.t_final_answer = now
+            elif now - self.t_done < self.timeout_s:
+                return False
+            else:
+                self.t_final_answer = now
+        linger = float(self.params["end_linger_s"]) if bool(self.param("wait_for_recorder")) else 0.0
+        return now - (self.t_final_answer or self.t_done) >= linger
 
     def _missing_partners(self) -> list[str]:
         names = {n for n, _ in self.get_node_names_and_namespaces()}
@@ -476,7 +499,13 @@ class PlantNode(MagsatNode):
         if not self.ready:
             self._check_ready(now)
             return 0.05
-        if self.done or self._paused():
+        if self.done:
+            if self.lockstep and self.t_final_answer is None and now >= self.t_retry:
+                self.t_retry = now + self.retry_s
+                self._publish_truth()          # re-send the final state until it is answered (finished())
+                self.n_retry += 1
+            return 0.01
+        if self._paused():
             return 0.02
         if self.lockstep:
             if self.published_k == self.k:

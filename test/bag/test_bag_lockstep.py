@@ -113,6 +113,26 @@ def test_message_counts_match_what_the_nodes_published(runs, which) -> None:
     assert all(stats["topics"][t]["missed_before_subscribe"] == 0 for t in CORE_TOPICS)
 
 
+@pytest.mark.parametrize("which", ["a", "b"])
+def test_every_lockstep_stream_holds_every_step_through_the_final_one(runs, which) -> None:
+    """Truth, sensor and command streams: the distinct header stamps in the bag are exactly the steps 0..n of
+    the run, the final state and its answers included (the plant stays up ``end_linger_s`` after the final
+    commands; a sample whose writer has exited before the recorder took it would be missing here)."""
+    import struct
+
+    from mcap.reader import make_reader
+
+    tmp, (res_a, _), (res_b, _) = runs
+    n = (res_a if which == "a" else res_b).steps
+    steps: dict[str, set[int]] = {t: set() for t in CORE_TOPICS | {"/magsat/truth/joints", "/clock"}}
+    with open(next((tmp / which).glob("*.mcap")), "rb") as f:
+        for _s, ch, m in make_reader(f).iter_messages(topics=list(steps)):
+            sec, nsec = struct.unpack_from("<iI", m.data, 4)     # header stamp (Clock: clock) after the CDR header
+            steps[ch.topic].add(round(sec + nsec * 1e-9))        # t_k = k * 1 s
+    for topic, got in steps.items():
+        assert got == set(range(n + 1)), (topic, sorted(set(range(n + 1)) - got))
+
+
 def test_two_lockstep_runs_give_the_same_digest(runs) -> None:
     """Same seed, same config, both recorded by ``magsat launch --record``: the default ``--digest`` agrees."""
     tmp, (_ra, st_a), (_rb, st_b) = runs
