@@ -70,6 +70,7 @@ class LaunchOptions:
     progress: bool = True
     stop_timeout_s: float = 10.0
     stream: TextIO | None = None
+    sched_batch: bool | None = None         # lockstep under SCHED_BATCH; None = the config's lockstep_sched_batch
 
 
 @dataclass
@@ -194,7 +195,8 @@ def launch(opt: LaunchOptions) -> LaunchResult:
     if not 0 <= domain <= 232:
         raise MagsatError(f"--domain: {domain} is out of range [0, 232]")
     env = graph_env(domain)
-    preexec = batch_policy() if opt.lockstep and bool(params["lockstep_sched_batch"]) else None
+    batch = bool(params["lockstep_sched_batch"]) if opt.sched_batch is None else bool(opt.sched_batch)
+    preexec = batch_policy() if opt.lockstep and batch else None
     dt = float(params["control_period_s"])
     n_steps = int(round(float(opt.days) * 86400.0 / dt))
 

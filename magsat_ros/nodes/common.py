@@ -12,7 +12,9 @@ messages between processes here and ignored SIGTERM. ``FastLoop`` therefore wait
 subscriptions with a persistent rcl wait set and takes messages straight from their handles; those
 subscriptions sit in ``HotPathGroup``, a callback group the executor may never run, so nothing is taken twice.
 Everything else (services, parameter services, the ``/clock`` time source, slow subscriptions) stays with a
-``SingleThreadedExecutor`` that the loop gives ``spin_once(0)`` turns every ``service_period_s``.
+``SingleThreadedExecutor``: every ``service_period_s`` the loop hands the newest ``/clock`` to the time source
+and checks the rest without waiting (``FastLoop.poll``), and gives the executor ``spin_once(0)`` turns only
+when something is ready, and once every ``full_service_period_s``.
 Hot messages travel as raw CDR through the fixed layouts of ``wire.py`` (no rosidl message objects on the
 lockstep path). SIGINT/SIGTERM go through rclpy's own handlers, which shut the context down; the loop
 sees that within one wait (``wait_s``) and returns.
@@ -199,15 +201,54 @@ class MagsatNode(Node):
 class FastLoop:
     """Serve a node's hot subscriptions from a persistent wait set; the rest through an executor."""
 
-    def __init__(self, node: MagsatNode, service_period_s: float = 0.05) -> None:
+    def __init__(self, node: MagsatNode, service_period_s: float = 0.05, full_service_period_s: float = 1.0) -> None:
         self.node = node
         self.service_period_s = service_period_s
+        self.full_service_period_s = full_service_period_s
         self.executor = SingleThreadedExecutor(context=node.context)
         self.executor.add_node(node)
 
     def service(self, turns: int = 3) -> None:
         for _ in range(turns):
             self.executor.spin_once(timeout_sec=0.0)
+
+    def poll(self) -> bool:
+        """The cheap part of a service turn: hand the newest /clock sample to the node's time source (what the
+        executor would do with it) and check, without waiting, whether any other non-hot subscription, service,
+        client or timer has work. An executor turn costs ~0.5 ms of Python (it rebuilds its wait set from every
+        entity of the node), and /clock is ready at every step, so without this the executor would run at every
+        service turn; with it, it runs when there is work and every ``full_service_period_s`` (QoS events)."""
+        node = self.node
+        hot = {id(x) for x in node.hot_subs}
+        others = []
+        for sub in node.subscriptions:
+            if id(sub) in hot:
+                continue
+            if sub.topic_name == "/clock":
+                last = None
+                while True:
+                    got = sub.handle.take_message(sub.msg_type, sub.raw)
+                    if got is None:
+                        break
+                    last = got[0]
+                if last is not None:
+                    sub.callback(last)
+            else:
+                others.append(sub)
+        srv, cli, tmr = list(node.services), list(node.clients), list(node.timers)
+        if not (others or srv or cli or tmr):
+            return False
+        ws = _rclpy.WaitSet(len(others), 0, len(tmr), len(cli), len(srv), 0, node.context.handle)
+        for sub in others:
+            ws.add_subscription(sub.handle)
+        for t in tmr:
+            ws.add_timer(t.handle)
+        for c in cli:
+            ws.add_client(c.handle)
+        for v in srv:
+            ws.add_service(v.handle)
+        ws.wait(0)
+        return any(ws.get_ready_entities(kind) for kind in ("subscription", "timer", "client", "service"))
 
     def run(self) -> None:
         node = self.node
@@ -216,6 +257,7 @@ class FastLoop:
         leads = [s for s in node.hot_subs if s not in follow]
         ws = _rclpy.WaitSet(len(leads) + len(follow), 0, 0, 0, 0, 0, ctx.handle) if leads else None
         next_service = 0.0
+        next_full = 0.0
         wait_s = 0.0
 
         def take(s: Any) -> None:
@@ -252,9 +294,13 @@ class FastLoop:
                 now = time.monotonic()
                 if now >= next_service:
                     # services, parameters and /clock: every service_period_s (not on each idle wake-up: an
-                    # idle node then costs ~1% of a core instead of ~5%)
+                    # idle node then costs ~1% of a core instead of ~5%); the executor only when poll() finds work
                     next_service = now + self.service_period_s
-                    self.service(2 if ready else 6)
+                    if now >= next_full:
+                        next_full = now + self.full_service_period_s
+                        self.service(2)
+                    elif self.poll():
+                        self.service(4)
                 wait_s = node.tick(time.monotonic())
         except ExternalShutdownException:
             pass
@@ -349,9 +395,14 @@ class SensorNode(MagsatNode):
         self._joints: dict[int, tuple[Any, ...]] = {}
 
     def _warm_up(self) -> None:
-        """Compile/load the sensor kernel before joining the lockstep (a first call can take seconds)."""
+        """Compile/load the sensor kernel before joining the lockstep (a first call can take seconds); keeps the
+        step's core functions on the node (imported once here, not at every step)."""
         from ..core.dynamics import E_R, E_V, NX
         from ..core.sensors import measure_row
+        from .conversions import state_from_truth_values
+
+        self._measure_row, self._state_from_truth = measure_row, state_from_truth_values
+        self._e_r, self._e_v = E_R, E_V
 
         x = np.zeros(NX)
         x[3] = 1.0
@@ -400,20 +451,17 @@ class SensorNode(MagsatNode):
             return
         if self.restart.active:                  # node_restart fault / first step after a restart
             self.restart.before_step(k)
-        from ..core.dynamics import E_R, E_V
-        from ..core.sensors import measure_row
-        from .conversions import state_from_truth_values
-
-        x, r, v = state_from_truth_values(self._odom[k], self._joints.get(k), self.jw)
-        self._env_row[E_R:E_R + 3] = r          # the simulator's path: orbit frame from a packed env row
-        self._env_row[E_V:E_V + 3] = v
+        x, r, v = self._state_from_truth(self._odom[k], self._joints.get(k), self.jw)
+        er, ev = self._e_r, self._e_v
+        self._env_row[er:er + 3] = r            # the simulator's path: orbit frame from a packed env row
+        self._env_row[ev:ev + 3] = v
         c, j = divmod(k, self.chunk_steps)
         row = self.noise.chunk(c)[j]
         if c > 0:
             self.noise.drop_before(c)
         if self._faults is not None and self._faults.next_step <= k:
             self._faults.apply(k, None, None, self.sp.reshape(1, -1), None)
-        measure_row(x, self._env_row, row, self.sp, k, self.hold)
+        self._measure_row(x, self._env_row, row, self.sp, k, self.hold)
         self.last_k = k
         self.sim_time_s = k * self.dt
         self.await_readers_once()
