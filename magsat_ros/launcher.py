@@ -7,6 +7,8 @@
   the recorder first (``--record BAG``, via ``nodes.recorder.start_recorder``), then ir_scanner, gyro, fsw,
   then the plant (which waits until the others are discovered), then the ground console on ``--script``
   (the plant then starts paused and the script drives it with run-until, so scripted runs stay deterministic);
+- a lockstep graph's processes (the recorder included) run under SCHED_BATCH where the OS has it
+  (``lockstep_sched_batch``, ``batch_policy``): throughput, not wake-up latency, is what a lockstep run needs;
 - progress on stderr about once a second: sim time, real-time factor, steps, messages (from the nodes'
   ``MAGSAT_STAT`` lines);
 - the end: the plant finishing its ``days`` ends the run; Ctrl-C / SIGTERM stop it early. Every child then
