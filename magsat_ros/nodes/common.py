@@ -161,9 +161,10 @@ class MagsatNode(Node):
         """A subscription taken by the FastLoop (lockstep path); ``raw``: the callback gets the CDR bytes.
 
         ``wakes=False`` for a topic whose partner node publishes it just before another hot topic of this
-        node (the plant: joints after odom, the ir_scanner: tach after ir, the fsw: joints after coil): the loop
-        then sleeps on the later one only and takes this one on every turn, which saves a wake-up per step; it
-        waits on it too while ``partial()`` says a step is half-received (a reordered or lost message)."""
+        node (the ir_scanner's odom, published before joints; the fsw's ir, before tach; the plant's coil
+        command, before the joints command): the loop then sleeps on the later one only and takes this one on
+        every turn, which saves a wake-up per step; it waits on it too while ``partial()`` says a step is
+        half-received (a reordered or lost message)."""
         sub = self.create_subscription(msg_type, topic, callback, qos, callback_group=self.hot, raw=raw)
         self.hot_subs.append(sub)
         if not wakes:
