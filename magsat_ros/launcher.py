@@ -8,7 +8,7 @@
   then the plant (which waits until the others are discovered), then the ground console on ``--script``
   (the plant then starts paused and the script drives it with run-until, so scripted runs stay deterministic);
 - a lockstep graph's processes (the recorder included) run under SCHED_BATCH where the OS has it
-  (``lockstep_sched_batch``, ``batch_policy``): throughput, not wake-up latency, is what a lockstep run needs;
+  (``lockstep_sched_batch``, ``spawn_policy``): throughput, not wake-up latency, is what a lockstep run needs;
 - progress on stderr about once a second: sim time, real-time factor, steps, messages (from the nodes'
   ``MAGSAT_STAT`` lines);
 - the end: the plant finishing its ``days`` ends the run; Ctrl-C / SIGTERM stop it early. Every child then
@@ -28,6 +28,7 @@
 """
 from __future__ import annotations
 
+import contextlib
 import json
 import os
 import signal
@@ -37,7 +38,7 @@ import threading
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Callable, TextIO
+from typing import Any, Callable, Iterator, TextIO
 
 from .core.errors import MagsatError
 from .core.params import default_config_path, load_params
@@ -117,27 +118,35 @@ def node_command(node: str, config: str, params: dict[str, Any]) -> list[str]:
     return cmd
 
 
-def batch_policy() -> Callable[[], None] | None:
-    """A ``preexec_fn`` that puts the child under SCHED_BATCH (``lockstep_sched_batch``); None where the OS has no
-    such policy. SCHED_BATCH keeps the normal fair share but never preempts a running task on wake-up: in a
-    lockstep cycle each publish wakes 2-5 readers, and with wake-up preemption on 2 cores the publisher is
-    switched out after each one (perf: ~20 us per reader per publish, mostly in the context switch); under
-    SCHED_BATCH it finishes its burst and the readers run when it waits. Switching between the normal
-    policies needs no privilege."""
-    if not hasattr(os, "SCHED_BATCH"):
-        return None
+@contextlib.contextmanager
+def spawn_policy(batch: bool) -> Iterator[None]:
+    """Processes started inside run under SCHED_BATCH (``lockstep_sched_batch``) where the OS has it.
 
-    def apply() -> None:
-        os.sched_setscheduler(0, os.SCHED_BATCH, os.sched_param(0))
-    return apply
+    SCHED_BATCH keeps the normal fair share but never preempts a running task on wake-up: in a lockstep cycle
+    each publish wakes 2-5 readers, and with wake-up preemption on 2 cores the publisher is switched out after
+    each one (perf: ~20 us per reader per publish, mostly the context switch); under SCHED_BATCH it finishes its
+    burst and the readers run when it waits. Linux keeps the policy per thread and a child inherits it through
+    fork and exec, so the calling thread switches for the duration (no privilege needed between the normal
+    policies) and is restored after: no ``preexec_fn``, which is unsafe next to the launcher's reader threads.
+    """
+    if not batch or not hasattr(os, "SCHED_BATCH"):
+        yield
+        return
+    old_policy, old_param = os.sched_getscheduler(0), os.sched_getparam(0)
+    os.sched_setscheduler(0, os.SCHED_BATCH, os.sched_param(0))
+    try:
+        yield
+    finally:
+        os.sched_setscheduler(0, old_policy, old_param)
 
 
 class _Child:
     def __init__(self, name: str, cmd: list[str], env: dict[str, str], on_stat: Callable[[dict[str, Any]], None],
-                 echo: TextIO, preexec: Callable[[], None] | None = None) -> None:
+                 echo: TextIO, batch: bool = False) -> None:
         self.name = name
-        self.proc = subprocess.Popen(cmd, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
-                                     bufsize=1, preexec_fn=preexec)
+        with spawn_policy(batch):
+            self.proc = subprocess.Popen(cmd, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                                         bufsize=1)
         self.stderr_tail: list[str] = []
         self._threads = [threading.Thread(target=self._read_out, args=(on_stat, echo), daemon=True),
                          threading.Thread(target=self._read_err, args=(echo,), daemon=True)]
@@ -197,8 +206,8 @@ def launch(opt: LaunchOptions) -> LaunchResult:
     if not 0 <= domain <= 232:
         raise MagsatError(f"--domain: {domain} is out of range [0, 232]")
     env = graph_env(domain)
-    batch = bool(params["lockstep_sched_batch"]) if opt.sched_batch is None else bool(opt.sched_batch)
-    preexec = batch_policy() if opt.lockstep and batch else None
+    batch = bool(opt.lockstep) and (bool(params["lockstep_sched_batch"]) if opt.sched_batch is None
+                                     else bool(opt.sched_batch))
     dt = float(params["control_period_s"])
     n_steps = int(round(float(opt.days) * 86400.0 / dt))
 
@@ -248,7 +257,8 @@ def launch(opt: LaunchOptions) -> LaunchResult:
         if opt.record:
             from .nodes import recorder as rec_mod
 
-            recorder = rec_mod.start_recorder(opt.record, env=env, extra_args=["--params", config], preexec=preexec)
+            with spawn_policy(batch):
+                recorder = rec_mod.start_recorder(opt.record, env=env, extra_args=["--params", config])
         common = dict(opt.ros_params)
         if opt.faults:
             common["faults_file"] = str(Path(opt.faults).resolve())
@@ -264,11 +274,11 @@ def launch(opt: LaunchOptions) -> LaunchResult:
                     p["lockstep_timeout_s"] = max(float(params["lockstep_timeout_s"]),
                                                   float(params["restart_lockstep_timeout_s"]))
             node_params[name] = p
-            children[name] = _Child(name, node_command(name, config, p), env, on_stat, out, preexec)
+            children[name] = _Child(name, node_command(name, config, p), env, on_stat, out, batch)
         if opt.script:
             gcmd = [sys.executable, "-m", "magsat_ros.nodes.ground", "--script", opt.script,
                     "--lockstep" if opt.lockstep else "--free-running", "--ros-args", "--params-file", config]
-            children["ground"] = _Child("ground", gcmd, env, on_stat, out, preexec)
+            children["ground"] = _Child("ground", gcmd, env, on_stat, out, batch)
         out.write(f"magsat launch: ROS_DOMAIN_ID={domain} ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST "
                   f"({'lockstep' if opt.lockstep else f'{opt.rate:g} x real time'}, {opt.days:g} d = "
                   f"{n_steps} steps); console: ROS_DOMAIN_ID={domain} magsat-ground\n")
@@ -338,7 +348,7 @@ def launch(opt: LaunchOptions) -> LaunchResult:
                     if name == "fsw" and gs:
                         # a YAML single-quoted string: every -p value is parsed as YAML
                         p["restore_state"] = "'" + json.dumps(gs, sort_keys=True).replace("'", "''") + "'"
-                    children[name] = _Child(name, node_command(name, config, p), env, on_stat, out, preexec)
+                    children[name] = _Child(name, node_command(name, config, p), env, on_stat, out, batch)
                     at = rec["dying_at_step"] if rec["dying_at_step"] is not None else f"~{rec['plant_step']}"
                     out.write(f"magsat launch: node '{name}' died ({rec['exit']}) at step {at}; restarting it "
                               f"(restart {idx} of at most {int(params['restart_max_per_node'])})\n")

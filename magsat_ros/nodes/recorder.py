@@ -48,7 +48,7 @@ import threading
 import time
 from dataclasses import asdict, dataclass
 from pathlib import Path
-from typing import Any, Callable, Mapping, Sequence
+from typing import Any, Mapping, Sequence
 
 import rclpy
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
@@ -576,8 +576,7 @@ def expect_specs_from_interface() -> list[str]:
 
 def start_recorder(bag: str | os.PathLike[str], *, extra_args: Sequence[str] = (),
                    env: Mapping[str, str] | None = None, ready_timeout_s: float = 20.0,
-                   expect: Sequence[str] | None = None,
-                   preexec: Callable[[], None] | None = None) -> subprocess.Popen[str]:
+                   expect: Sequence[str] | None = None) -> subprocess.Popen[str]:
     """Start a recorder process on ``bag`` and return once it has made its first discovery pass.
 
     For ``magsat launch --record BAG``: call it *before* starting the graph's nodes, with the same ``env``
@@ -587,7 +586,6 @@ def start_recorder(bag: str | os.PathLike[str], *, extra_args: Sequence[str] = (
     first steps within milliseconds of its publishers appearing, faster than discovery, so without them the
     first messages of late-discovered topics are missed (counted as ``missed_before_subscribe``). Expected
     topics that never get a publisher leave no trace in the bag.
-    ``preexec``: run in the child before it starts (the launcher's scheduling policy, ``launcher.batch_policy``).
     Raises BagExistsError if ``bag`` exists and MagsatError if the recorder does not come up in time.
     """
     if Path(bag).exists():
@@ -596,7 +594,7 @@ def start_recorder(bag: str | os.PathLike[str], *, extra_args: Sequence[str] = (
     for spec in (expect_specs_from_interface() if expect is None else expect):
         cmd += ["--expect", spec]
     proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
-                            env=dict(env) if env is not None else None, preexec_fn=preexec)
+                            env=dict(env) if env is not None else None)
     ready = {"ok": False}
 
     def wait_line() -> None:
