@@ -133,7 +133,11 @@ def spawn_policy(batch: bool) -> Iterator[None]:
         yield
         return
     old_policy, old_param = os.sched_getscheduler(0), os.sched_getparam(0)
-    os.sched_setscheduler(0, os.SCHED_BATCH, os.sched_param(0))
+    try:
+        os.sched_setscheduler(0, os.SCHED_BATCH, os.sched_param(0))
+    except OSError:              # a sandbox that forbids it: the default policy, slower but correct
+        yield
+        return
     try:
         yield
     finally:

@@ -21,6 +21,11 @@ def _child_policy() -> int:
 
 def test_children_started_inside_run_under_sched_batch_and_the_caller_is_restored() -> None:
     before = os.sched_getscheduler(0)
+    try:
+        os.sched_setscheduler(0, os.SCHED_BATCH, os.sched_param(0))
+        os.sched_setscheduler(0, before, os.sched_param(0))
+    except OSError:
+        pytest.skip("this sandbox forbids switching to SCHED_BATCH (the launcher then keeps the default)")
     with spawn_policy(True):
         inside = _child_policy()
     assert inside == os.SCHED_BATCH
