@@ -11,7 +11,6 @@ in context.
 from __future__ import annotations
 
 import os
-import statistics
 import tempfile
 from pathlib import Path
 from typing import Any
@@ -66,8 +65,8 @@ def bench_ros(args: Any) -> tuple[dict[str, Any], str]:
     tel = measure_lockstep(days, record=True, domain=domain, ros_params={"telemetry_every_n_steps": 1})
     other = measure_lockstep(days, record=True, domain=domain, sched_batch=not batch)
     cps = [r["cycles_per_s"] for r in rec_runs]
-    med = statistics.median(cps)
-    best = sorted(rec_runs, key=lambda r: r["cycles_per_s"])[len(rec_runs) // 2]
+    mid = sorted(rec_runs, key=lambda r: r["cycles_per_s"])[len(rec_runs) // 2]   # the median run
+    med = mid["cycles_per_s"]
     report = {"metric": "lockstep control cycles per wall second, full graph (4 node processes + recorder), "
                         f"median of {repeats} run(s)",
               "cycles_per_s": med, "cycles_per_s_runs": cps, "target_cycles_per_s": 1000.0,
@@ -75,18 +74,18 @@ def bench_ros(args: Any) -> tuple[dict[str, Any], str]:
               "cycles_per_s_without_recorder": no_rec["cycles_per_s"],
               "cycles_per_s_with_recorder_telemetry_every_step": tel["cycles_per_s"],
               f"cycles_per_s_with_recorder_sched_batch_{str(not batch).lower()}": other["cycles_per_s"],
-              "cpu_ms_per_cycle": best["cpu_ms_per_cycle"], "cpu_ms_per_cycle_total": best["cpu_ms_per_cycle_total"],
-              "wakeups_per_cycle": best["wakeups_per_cycle"], "recorder_lost": [r["recorder_lost"] for r in rec_runs],
+              "cpu_ms_per_cycle": mid["cpu_ms_per_cycle"], "cpu_ms_per_cycle_total": mid["cpu_ms_per_cycle_total"],
+              "wakeups_per_cycle": mid["wakeups_per_cycle"], "recorder_lost": [r["recorder_lost"] for r in rec_runs],
               "days": days, "runs": rec_runs + [no_rec, tel, other],
               "cpu_count": os.cpu_count(), "load_avg_1min": os.getloadavg()[0]}
     text = (f"lockstep graph: {med:,.0f} cycles/s with the recorder (median of "
             + ", ".join(f"{c:,.0f}" for c in cps) + f"; {no_rec['cycles_per_s']:,.0f} without it; "
             f"{tel['cycles_per_s']:,.0f} with the plant's environment telemetry every step instead of every "
             f"{n_tel}th; {other['cycles_per_s']:,.0f} with lockstep_sched_batch {str(not batch).lower()}), "
-            f"{best['steps']} steps of {days} d; target 1,000; load average {os.getloadavg()[0]:.1f} on "
+            f"{mid['steps']} steps of {days} d; target 1,000; load average {os.getloadavg()[0]:.1f} on "
             f"{os.cpu_count()} cores; CPU per cycle with the recorder "
-            + ", ".join(f"{k} {v:.3f} ms" for k, v in best["cpu_ms_per_cycle"].items())
-            + f" (sum {best['cpu_ms_per_cycle_total']:.2f} ms of {os.cpu_count()} cores); recorder lost "
+            + ", ".join(f"{k} {v:.3f} ms" for k, v in mid["cpu_ms_per_cycle"].items())
+            + f" (sum {mid['cpu_ms_per_cycle_total']:.2f} ms of {os.cpu_count()} cores); recorder lost "
             + ", ".join(str(r["recorder_lost"]) for r in rec_runs)
-            + f"; lockstep re-sends {best['lockstep_retries']} / {no_rec['lockstep_retries']}")
+            + f"; lockstep re-sends {mid['lockstep_retries']} / {no_rec['lockstep_retries']}")
     return report, text

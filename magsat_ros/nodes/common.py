@@ -256,7 +256,7 @@ class FastLoop:
         ctx = node.context
         follow = list(node.hot_followers)
         leads = [s for s in node.hot_subs if s not in follow]
-        ws = _rclpy.WaitSet(len(leads) + len(follow), 0, 0, 0, 0, 0, ctx.handle) if leads else None
+        ws = _rclpy.WaitSet(len(node.hot_subs), 0, 0, 0, 0, 0, ctx.handle) if leads else None
         next_service = 0.0
         next_full = 0.0
         wait_s = 0.0

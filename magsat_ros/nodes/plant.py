@@ -135,7 +135,7 @@ class PlantNode(MagsatNode):
         self.wall_run0: float | None = None
         self.next_step_wall = 0.0
         self.done = False
-        self.t_done: float | None = None          # wall time the final state went out
+        self.t_done = 0.0                         # wall time the final state went out (once done)
         self.t_final_answer: float | None = None  # wall time the final state's commands arrived (lockstep)
         self.exit_code = 0
         self._status_next = 0.0
@@ -204,10 +204,12 @@ class PlantNode(MagsatNode):
         return self.budget is not None and self.budget <= 0
 
     def _try_advance(self) -> None:
-        if self.done:                      # the run is over: commands answering the final state change nothing
-            return
         k = self.k
         if k in self.cmd_j and k in self.cmd_c:
+            if self.done:                  # the final state answered: nothing changes, the run may end (finished)
+                if self.t_final_answer is None:
+                    self.t_final_answer = time.monotonic()
+                return
             act = cv.act_from_values(self.cmd_j.pop(k), self.cmd_c.pop(k))
             self.cmd_j.clear()
             self.cmd_c.clear()
@@ -403,16 +405,13 @@ class PlantNode(MagsatNode):
         final state (its commands are here, or ``lockstep_timeout_s`` passed), and, when recording, every
         process stays up ``end_linger_s`` longer, so that the recorder takes the last messages while their
         writers still exist (a sample whose writer process has exited before the recorder took it is gone)."""
-        if not self.done or self.t_done is None:
-            return self.done
+        if not self.done:
+            return False
         now = time.monotonic()
         if self.lockstep and self.t_final_answer is None:
-            if self.k in self.cmd_j and self.k in self.cmd_c:
-                self.t_final_answer = now
-            elif now - self.t_done < self.timeout_s:
+            if now - self.t_done < self.timeout_s:
                 return False
-            else:
-                self.t_final_answer = now
+            self.t_final_answer = now          # not answered in time: end anyway
         linger = float(self.params["end_linger_s"]) if bool(self.param("wait_for_recorder")) else 0.0
         return now - (self.t_final_answer or self.t_done) >= linger
 
@@ -501,9 +500,7 @@ class PlantNode(MagsatNode):
             return 0.05
         if self.done:
             if self.lockstep and self.t_final_answer is None and now >= self.t_retry:
-                self.t_retry = now + self.retry_s
-                self._publish_truth()          # re-send the final state until it is answered (finished())
-                self.n_retry += 1
+                self._resend_truth(now)        # the final state, until it is answered (finished())
             return 0.01
         if self._paused():
             return 0.02
@@ -514,10 +511,8 @@ class PlantNode(MagsatNode):
                 if now - self.t_wait0 > limit:
                     self._timeout()
                 if now >= self.t_retry:
-                    self.t_retry = now + self.retry_s
                     self._watch_sensors()
-                    self._publish_truth()      # re-send the awaited step (best-effort telemetry)
-                    self.n_retry += 1
+                    self._resend_truth(now)    # the awaited step (best-effort telemetry)
             return 0.02
         # free running
         period = self.dt / self.rtf
@@ -529,6 +524,11 @@ class PlantNode(MagsatNode):
             if not self.done and not self._paused():
                 self._publish_step()
         return max(0.0, min(0.02, self.next_step_wall - time.monotonic()))
+
+    def _resend_truth(self, now: float) -> None:
+        self.t_retry = now + self.retry_s
+        self._publish_truth()
+        self.n_retry += 1
 
     def _timeout(self) -> None:
         k = self.k
