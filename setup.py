@@ -7,13 +7,13 @@ PACKAGE = "magsat_ros"
 
 # Node executables: `ros2 run magsat_ros <name>` (colcon puts them in lib/magsat_ros) and `magsat-<name>` (pip).
 NODES = {
-    "plant": "magsat_ros.nodes.plant:main",
-    "ir_scanner": "magsat_ros.nodes.ir_scanner:main",
-    "gyro": "magsat_ros.nodes.gyro:main",
-    "fsw": "magsat_ros.nodes.fsw:main",
-    "ground": "magsat_ros.nodes.ground:main",
-    "recorder": "magsat_ros.nodes.recorder:main",
-    "replay": "magsat_ros.nodes.replay:main",
+    "plant": "magsat_ros.ros.nodes.plant:main",
+    "ir_scanner": "magsat_ros.ros.nodes.ir_scanner:main",
+    "gyro": "magsat_ros.ros.nodes.gyro:main",
+    "fsw": "magsat_ros.ros.nodes.fsw:main",
+    "ground": "magsat_ros.ros.nodes.ground:main",
+    "recorder": "magsat_ros.ros.nodes.recorder:main",
+    "replay": "magsat_ros.ros.nodes.replay:main",
 }
 
 console_scripts = ["magsat = magsat_ros.cli.main:main"]

@@ -124,12 +124,12 @@
     seed: 0                                 # master random seed
     dynamics_substeps: 1                    # RK4 substeps per control period
     recorder_settle_s: 0.5                  # *assumed*: with --record, the plant waits this long after every match of the
-                                            # recorder is seen from both sides (nodes/plant.py _recorder_ready), a margin
+                                            # recorder is seen from both sides (ros/nodes/plant.py _recorder_ready), a margin
     start_match_timeout_s: 5.0              # *assumed*: a node waits at most this long before its first lockstep message
                                             # for its publishers to match every reader in the graph
     lockstep_timeout_s: 5.0                 # a node silent this long in lockstep is named and the run stops
     end_linger_s: 0.3                       # *assumed*: with --record, the plant stays up this long after the final state's
-                                            # commands (nodes/plant.py finished()), so the recorder takes the last messages
+                                            # commands (ros/nodes/plant.py finished()), so the recorder takes the last messages
                                             # before their writers exit; at full load it lags by a few ms
     lockstep_sched_batch: true              # measured (magsat bench ros): the launcher runs a lockstep graph's processes under
                                             # Linux SCHED_BATCH (no wake-up preemption: a publisher finishes its burst of

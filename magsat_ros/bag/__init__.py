@@ -2,7 +2,7 @@
 
 ROS-free except ``bench`` (which starts ROS processes): the reader, ``load_bag``, info, digest, export and
 repair need only ``mcap``, ``rosbags``, ``numpy`` and ``PyYAML``. The recorder and replay nodes live in
-``magsat_ros.nodes.recorder`` / ``magsat_ros.nodes.replay``. See docs/BAGS.md.
+``magsat_ros.ros.nodes.recorder`` / ``magsat_ros.ros.nodes.replay``. See docs/BAGS.md.
 """
 from __future__ import annotations
 

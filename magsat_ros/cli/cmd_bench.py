@@ -11,10 +11,10 @@ from ..core.errors import MagsatError
 from .main import emit
 
 TARGETS = {
-    "core": ("magsat_ros.sim.bench", "bench_core", "closed-loop headless control steps per wall second"),
-    "ros": ("magsat_ros.nodes.bench", "bench_ros", "lockstep control cycles per wall second, full graph"),
-    "bag": ("magsat_ros.bag.bench", "bench_bag", "recorder sustained messages per second, zero loss"),
-    "diagnose": ("magsat_ros.diagnosis.bench", "bench_diagnose", "seconds to diagnose a 5-day bag"),
+    "core": ("magsat_ros.bench.core", "bench_core", "closed-loop headless control steps per wall second"),
+    "ros": ("magsat_ros.bench.ros", "bench_ros", "lockstep control cycles per wall second, full graph"),
+    "bag": ("magsat_ros.bench.bag", "bench_bag", "recorder sustained messages per second, zero loss"),
+    "diagnose": ("magsat_ros.bench.diagnose", "bench_diagnose", "seconds to diagnose a 5-day bag"),
 }
 
 

@@ -38,8 +38,8 @@ def _check_out_dir(out: str) -> Path:
 def run_paper(out: str | None, quick: bool = False, params_path: str | None = None,
               figures: bool = True, progress: Any = _progress) -> tuple[dict[str, Any], str]:
     """Build the table and the figures. Returns (report, text)."""
-    from ..analysis import figures as F
-    from ..analysis import seed_table as T
+    from ..paper import figures as F
+    from ..paper import seed_table as T
 
     t0 = time.perf_counter()
     params = load_params(params_path)

@@ -9,7 +9,7 @@ __all__ = ["register", "run"]
 
 
 def run(args: argparse.Namespace) -> int:
-    from ..robustness.soak import SoakOptions, format_soak, soak
+    from ..ros.supervisor.soak import SoakOptions, format_soak, soak
 
     rep = soak(SoakOptions(days=args.days, domain=args.domain, bag=args.bag, config=args.config,
                            sample_period_s=args.sample_s))

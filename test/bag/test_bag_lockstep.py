@@ -16,9 +16,9 @@ import pytest
 from magsat_ros.bag.digest import bag_digest
 from magsat_ros.bag.reader import BagReader
 
-pytest.importorskip("magsat_ros.launcher")
-from magsat_ros.launcher import LaunchOptions, launch  # noqa: E402
-from magsat_ros.nodes.interface import TOPIC_TABLE  # noqa: E402
+pytest.importorskip("magsat_ros.ros.supervisor.supervisor")
+from magsat_ros.ros.supervisor.supervisor import LaunchOptions, launch  # noqa: E402
+from magsat_ros.ros.runtime.interface import TOPIC_TABLE  # noqa: E402
 
 DAYS = 0.001            # 86 control steps of 1 s
 DOMAIN = 53
@@ -150,7 +150,7 @@ def test_two_lockstep_runs_give_the_same_digest(runs) -> None:
 def _substitute(bag: Path, *params: str) -> dict:
     env = dict(os.environ, ROS_DOMAIN_ID=str(DOMAIN + 1), ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST")
     args = [a for p in params for a in ("--param", p)]
-    out = subprocess.run([sys.executable, "-m", "magsat_ros.nodes.replay", str(bag), "--substitute", "fsw", "--json",
+    out = subprocess.run([sys.executable, "-m", "magsat_ros.ros.nodes.replay", str(bag), "--substitute", "fsw", "--json",
                           *args], env=env, capture_output=True, text=True, timeout=180)
     assert out.returncode in (0, 1), out.stderr[-800:]
     report = json.loads(out.stdout[out.stdout.index("{"):])

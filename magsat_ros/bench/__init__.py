@@ -1,0 +1,1 @@
+"""Benchmarks behind `magsat bench`: core (headless), ros (lockstep graph), bag (recorder), diagnose."""

@@ -1,0 +1,145 @@
+"""`magsat bench core`: closed-loop headless control steps per wall second (one day at a 1 s control period).
+
+Measured, each after a warm-up run so numba's compile time (reported separately) is excluded:
+- single scenario: one member, one day (``--quick``: 0.1 day);
+- batch: 256 members (distinct seeds and Ixz), one day (``--quick``: 0.02 day), in member-steps per second;
+- Basilisk (when ``Basilisk`` from the ``bsk`` wheel imports): a comparable plant, spacecraft hub + gravity
+  gradient effector, RK4 at 1 s, same duration, no flight software; the ratio ours / Basilisk is printed.
+Wall time includes building the environment table; the figures without it are reported beside.
+"""
+from __future__ import annotations
+
+import math
+import os
+import time
+from typing import Any
+
+import numpy as np
+
+from ..core.params import load_params
+from ..sim.batch import simulate
+
+__all__ = ["bench_core", "basilisk_steps_per_s"]
+
+TARGET_SINGLE = 49_000.0
+TARGET_BATCH = 1_000_000.0
+BATCH = 256
+
+
+def basilisk_steps_per_s(params: Any, seconds: float) -> dict[str, Any] | None:
+    """Basilisk spacecraft hub + gravity gradient, RK4 (its default) at 1 s; None if Basilisk is absent."""
+    from ..sim import basilisk
+
+    if not basilisk.available():
+        return None
+    from ..core.environment import build_environment
+    from ..core.gravity_gradient import inertia_from_params
+
+    env = build_environment(params, np.array([0.0]))
+    dt_s = float(params["control_period_s"])
+    n = float(np.linalg.norm(np.cross(env.r_N_m[0], env.v_N_m_s[0])) / np.dot(env.r_N_m[0], env.r_N_m[0]))
+    scene = basilisk.gravity_gradient_scene(
+        params["earth_mu_km3_s2"] * 1e9, params["earth_radius_km"] * 1e3, params["mass_kg"],
+        inertia_from_params(params), env.r_N_m[0], env.v_N_m_s[0], (0.0, 0.0, 0.0), (0.0, -n, 0.0), dt_s)
+    scene.initialize(seconds)
+    t0 = time.perf_counter()
+    scene.sim.ExecuteSimulation()
+    wall = time.perf_counter() - t0
+    return {"steps": int(round(seconds / dt_s)), "wall_s": wall, "steps_per_s": seconds / dt_s / wall,
+            "plant": "Basilisk spacecraft hub + GravityGradientEffector, RK4, 1 s, no flight software"}
+
+
+def _run(params: Any, days: float, seeds: list[int], overrides: dict[str, Any] | None) -> dict[str, Any]:
+    t0 = time.perf_counter()
+    c0 = time.process_time()
+    res = simulate(params, days, seeds=seeds, member_overrides=overrides, record_every=60)
+    wall = time.perf_counter() - t0
+    cpu = time.process_time() - c0
+    tm = res.meta["timing"]
+    member_steps = res.n_steps * res.batch
+    return {"members": res.batch, "steps": res.n_steps, "wall_s": wall, "environment_s": tm["environment_s"],
+            "kernel_s": tm["kernel_s"], "member_steps_per_s": member_steps / wall,
+            "member_steps_per_s_excluding_environment": member_steps / max(wall - tm["environment_s"], 1e-9),
+            "member_steps_per_s_kernel_only": member_steps / max(tm["kernel_s"], 1e-9),
+            "process_cpu_s": cpu, "member_steps_per_cpu_s": member_steps / max(cpu, 1e-9)}
+
+
+def bench_core(args: Any) -> tuple[dict[str, Any], str]:
+    """The `magsat bench core` report (dict) and its text."""
+    quick = bool(getattr(args, "quick", False))
+    params = load_params()
+    if params["control_period_s"] != 1.0:
+        params = params.replace(control_period_s=1.0)
+    days_single = 0.1 if quick else 1.0
+    days_batch = 0.02 if quick else 1.0
+    seeds = list(range(BATCH))
+    overrides = {"inertia_Ixz_kg_m2": np.linspace(-2.0, 2.0, BATCH)}
+
+    t0 = time.perf_counter()
+    simulate(params, 64 / 86400.0, seeds=[0, 1], member_overrides={"inertia_Ixz_kg_m2": [0.0, 1.0]},
+             record_every=60)
+    first = time.perf_counter() - t0
+    t0 = time.perf_counter()
+    simulate(params, 64 / 86400.0, seeds=[0, 1], member_overrides={"inertia_Ixz_kg_m2": [0.0, 1.0]},
+             record_every=60)
+    warm = time.perf_counter() - t0
+    compile_s = max(first - warm, 0.0)
+
+    single = _run(params, days_single, [0], None)
+    batch = _run(params, days_batch, seeds, overrides)
+    bsk = basilisk_steps_per_s(params, days_single * 86400.0)
+    report: dict[str, Any] = {
+        "control_period_s": 1.0, "days_single": days_single, "days_batch": days_batch, "quick": quick,
+        "numba_compile_s": compile_s, "threads": int(os.environ.get("NUMBA_NUM_THREADS", 0)) or _threads(),
+        "cpu_count": os.cpu_count(), "load_average_1min": _load(),
+        "single": single, "batch": batch,
+        "single_steps_per_s": single["member_steps_per_s"],
+        "batch_member_steps_per_s": batch["member_steps_per_s"],
+        "target_single_steps_per_s": TARGET_SINGLE, "target_batch_member_steps_per_s": TARGET_BATCH,
+        "single_meets_target": single["member_steps_per_s"] > TARGET_SINGLE,
+        "batch_meets_target": batch["member_steps_per_s"] > TARGET_BATCH,
+        "basilisk": bsk,
+        "ratio_single_vs_basilisk": (single["member_steps_per_s"] / bsk["steps_per_s"]) if bsk else None,
+        "compiler": "numba (LLVM JIT, on-disk cache): the per-member recurrence is sequential in time, so it "
+                    "needs compiled loops, not numpy vectorization; numba compiles the readable Python source, "
+                    "ships as wheels and runs members in parallel with prange",
+    }
+    lines = [
+        f"magsat bench core ({'quick' if quick else 'full'}): closed loop, 1 s control period",
+        f"  numba compile (excluded): {compile_s:.1f} s; threads {report['threads']} on {report['cpu_count']} CPUs, "
+        f"load average {report['load_average_1min']:.1f} (other processes share these CPUs)",
+        f"  single : {single['member_steps_per_s']:>12,.0f} steps/s        ({single['steps']} steps in "
+        f"{single['wall_s']:.2f} s; without environment build {single['member_steps_per_s_excluding_environment']:,.0f})"
+        f"  target > {TARGET_SINGLE:,.0f}: {'yes' if report['single_meets_target'] else 'NO'}",
+        f"  batch  : {batch['member_steps_per_s']:>12,.0f} member-steps/s ({batch['members']} x {batch['steps']} in "
+        f"{batch['wall_s']:.2f} s; kernel only {batch['member_steps_per_s_kernel_only']:,.0f})"
+        f"  target > {TARGET_BATCH:,.0f}: {'yes' if report['batch_meets_target'] else 'NO'}",
+    ]
+    n_cpu = os.cpu_count() or 1
+    report["batch_member_steps_per_s_projected_idle_machine"] = batch["member_steps_per_cpu_s"] * min(
+        n_cpu, report["threads"])
+    lines.append(f"  per CPU-second (this process): single {single['member_steps_per_cpu_s']:,.0f}, batch "
+                 f"{batch['member_steps_per_cpu_s']:,.0f} member-steps; on {min(n_cpu, report['threads'])} idle CPUs "
+                 f"the batch would run ~{report['batch_member_steps_per_s_projected_idle_machine']:,.0f}/s")
+    if bsk:
+        lines.append(f"  Basilisk hub + gravity gradient, RK4 1 s: {bsk['steps_per_s']:,.0f} steps/s; "
+                     f"ratio single / Basilisk = {report['ratio_single_vs_basilisk']:.2f}")
+    else:
+        lines.append("  Basilisk (bsk) not importable: no side-by-side figure")
+    return report, "\n".join(lines)
+
+
+def _load() -> float:
+    try:
+        return float(os.getloadavg()[0])
+    except OSError:  # pragma: no cover
+        return float("nan")
+
+
+def _threads() -> int:
+    try:
+        import numba
+
+        return int(numba.get_num_threads())
+    except Exception:  # pragma: no cover
+        return 1

@@ -1,0 +1,475 @@
+"""Machinery shared by every magsat node: parameters from the config file, the fast loop, process entry.
+
+Parameters: each node is started with ``--ros-args --params-file config/magsat.yaml`` (the very file the core
+reads). The node declares every key found there automatically, and ``params_from_node`` turns them back
+into a validated core ``Params`` (keys absent from the file take the default file's value). ``use_sim_time`` is
+forced on in every node.
+
+Fast loop (why not ``rclpy.spin``): one lockstep control cycle is three sequential hops
+(plant -> sensors -> fsw -> plant); with rclpy's executors each hop costs ~0.5 ms of Python task machinery,
+which caps the graph near 600 cycles/s on this machine, and rclpy's experimental EventsExecutor moved no
+messages between processes here and ignored SIGTERM. ``FastLoop`` therefore waits on the lockstep
+subscriptions with a persistent rcl wait set and takes messages straight from their handles; those
+subscriptions sit in ``HotPathGroup``, a callback group the executor may never run, so nothing is taken twice.
+Everything else (services, parameter services, the ``/clock`` time source, slow subscriptions) stays with a
+``SingleThreadedExecutor``: every ``service_period_s`` the loop hands the newest ``/clock`` to the time source
+and checks the rest without waiting (``FastLoop.poll``), and gives the executor ``spin_once(0)`` turns only
+when something is ready, and once every ``full_service_period_s``.
+Hot messages travel as raw CDR through the fixed layouts of ``wire.py`` (no rosidl message objects on the
+lockstep path). SIGINT/SIGTERM go through rclpy's own handlers, which shut the context down; the loop
+sees that within one wait (``wait_s``) and returns.
+
+Progress lines: every node prints ``MAGSAT_STAT {json}`` on stdout about once a wall second (node name, sim
+time, messages published and received); the launcher aggregates them for its progress display.
+"""
+from __future__ import annotations
+
+import argparse
+import gc
+import json
+import sys
+import time
+from typing import Any, Callable, Sequence
+
+import numpy as np
+import rclpy
+from rclpy.callback_groups import CallbackGroup
+from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
+from rclpy.node import Node
+from rclpy.parameter import Parameter
+from rclpy.utilities import remove_ros_args
+
+from ...core.errors import MagsatError, ParameterError
+from ...core.params import Params, load_params
+from .wire import step_of_parts
+
+__all__ = ["HotPathGroup", "MagsatNode", "FastLoop", "params_from_node", "run_node", "STAT_PREFIX",
+           "step_from_stamp", "NodeFailure", "SensorNode"]
+
+STAT_PREFIX = "MAGSAT_STAT "
+
+
+class NodeFailure(MagsatError):
+    """A node cannot go on (e.g. a lockstep partner fell silent); the message names who and why."""
+
+
+class HotPathGroup(CallbackGroup):
+    """Callback group for subscriptions served by ``FastLoop`` only (the executor never runs them)."""
+
+    def can_execute(self, entity: Any) -> bool:
+        return False
+
+    def beginning_execution(self, entity: Any) -> bool:
+        return False
+
+    def ending_execution(self, entity: Any) -> None:
+        return None
+
+
+def params_from_node(node: Node) -> Params:
+    """The core Params from the node's ROS parameters (declared from --params-file); validated."""
+    base = load_params()
+    overrides: dict[str, Any] = {}
+    for key in base:
+        if node.has_parameter(key):
+            value = node.get_parameter(key).value
+            if isinstance(value, (list, tuple)) or type(value).__name__ == "array":
+                value = [float(v) for v in value]
+            overrides[key] = value
+    return load_params(overrides=overrides)
+
+
+def step_from_stamp(sec: int, nanosec: int, dt_s: float) -> int:
+    """Control step index k of a header stamp t = k * dt (the stamp carries the step's sim time)."""
+    return int(round((sec + nanosec * 1e-9) / dt_s))
+
+
+class MagsatNode(Node):
+    """A Node with the config declared, sim time on, message counters and a FastLoop."""
+
+    def __init__(self, name: str, extra: dict[str, Any] | None = None) -> None:
+        super().__init__(name, automatically_declare_parameters_from_overrides=True,
+                         parameter_overrides=[Parameter("use_sim_time", value=True)])
+        for key, default in (extra or {}).items():
+            if not self.has_parameter(key):
+                self.declare_parameter(key, default)
+        self.params = params_from_node(self)
+        self._period_s = float(self.params["control_period_s"])
+        self._readers_checked = False
+        self.hot = HotPathGroup()
+        self.hot_subs: list[Any] = []
+        self.hot_followers: list[Any] = []   # hot subscriptions that do not wake the loop (hot_subscription)
+        self.n_pub = 0
+        self.n_sub = 0
+        self.n_bad = 0              # hot-path messages that did not parse (ignored)
+        self.n_wake = 0             # FastLoop wake-ups with a hot message ready
+        self.sim_time_s = 0.0
+        self.cpu_at_first: float | None = None        # process CPU time when the lockstep work began
+        self._stat_next = time.monotonic() + 1.0
+
+    def param(self, key: str) -> Any:
+        return self.get_parameter(key).value
+
+    def read_step(self, layout: Any, data: bytes) -> tuple[int, tuple[Any, ...]] | None:
+        """(control step of its stamp, field values) of a hot message through its fixed layout (wire.py), or
+        None (counted in ``n_bad``) for a message that does not parse; layouts start with the header stamp."""
+        vals = layout.read(data)
+        if vals is None:
+            self.n_bad += 1
+            return None
+        return step_of_parts(vals[0], vals[1], self._period_s), vals
+
+    def readers_to_match(self, pub: Any) -> int:
+        """Subscriptions in the graph on ``pub``'s topic whose QoS can match ``pub`` (an incompatible one, e.g. a
+        reliable reader of a best-effort topic, never matches and is not waited for)."""
+        from rclpy.qos import QoSCompatibility, qos_check_compatible
+
+        n = 0
+        for info in self.get_subscriptions_info_by_topic(pub.topic_name):
+            try:
+                ok = qos_check_compatible(pub.qos_profile, info.qos_profile)[0] != QoSCompatibility.ERROR
+            except Exception:  # noqa: BLE001 - an endpoint QoS rclpy cannot compare: count it
+                ok = True
+            n += ok
+        return n
+
+    def await_readers_once(self) -> None:
+        """``await_readers`` before this node's first lockstep message, a no-op afterwards."""
+        if not self._readers_checked:
+            self._readers_checked = True
+            self.await_readers()
+
+    def await_readers(self) -> list[str]:
+        """Before a node's first lockstep message: wait, at most ``start_match_timeout_s``, until each of its
+        /magsat publishers has matched every subscription the graph shows on that topic (the writer's side of
+        the match: a reader the writer has not matched yet gets nothing, e.g. a recorder's first samples).
+        Returns the topics still unmatched at the timeout (also logged)."""
+        pubs = [pb for pb in self.publishers if pb.topic_name.startswith("/magsat/")]
+        deadline = time.monotonic() + float(self.params["start_match_timeout_s"])
+        while True:
+            missing = [pb.topic_name for pb in pubs if pb.get_subscription_count() < self.readers_to_match(pb)]
+            if not missing or time.monotonic() > deadline:
+                break
+            time.sleep(0.01)
+        if missing:
+            self.get_logger().warning(f"readers not matched within start_match_timeout_s on {', '.join(missing)}")
+        return missing
+
+    def hot_subscription(self, msg_type: Any, topic: str, callback: Callable[[Any], None], qos: Any,
+                         raw: bool = False, wakes: bool = True) -> Any:
+        """A subscription taken by the FastLoop (lockstep path); ``raw``: the callback gets the CDR bytes.
+
+        ``wakes=False`` for a topic whose partner node publishes it just before another hot topic of this
+        node (the ir_scanner's odom, published before joints; the fsw's ir, before tach; the plant's coil
+        command, before the joints command): the loop then sleeps on the later one only and takes this one on
+        every turn, which saves a wake-up per step; it waits on it too while ``partial()`` says a step is
+        half-received (a reordered or lost message)."""
+        sub = self.create_subscription(msg_type, topic, callback, qos, callback_group=self.hot, raw=raw)
+        self.hot_subs.append(sub)
+        if not wakes:
+            self.hot_followers.append(sub)
+        return sub
+
+    def partial(self) -> bool:
+        """True while this node holds some but not all hot messages of a step it has yet to answer."""
+        return False
+
+    def print_stat(self, now: float, force: bool = False, **extra: Any) -> None:
+        if force or now >= self._stat_next:
+            self._stat_next = now + 1.0
+            rec = {"node": self.get_name(), "t_s": self.sim_time_s, "pub": self.n_pub, "sub": self.n_sub,
+                   "bad": self.n_bad, "wake": self.n_wake,
+                   "cpu_s": time.process_time(), "cpu_s_at_first_step": self.cpu_at_first}
+            rec.update(self.stat_fields())
+            rec.update(extra)
+            sys.stdout.write(STAT_PREFIX + json.dumps(rec) + "\n")
+            sys.stdout.flush()
+
+    def stat_fields(self) -> dict[str, Any]:
+        """Node-specific fields of the MAGSAT_STAT line."""
+        return {}
+
+    def tick(self, now: float) -> float:
+        """Called every loop turn; returns the longest the loop may wait for hot messages (s)."""
+        self.print_stat(now)
+        return 0.02
+
+    def finished(self) -> bool:
+        return False
+
+
+class FastLoop:
+    """Serve a node's hot subscriptions from a persistent wait set; the rest through an executor."""
+
+    def __init__(self, node: MagsatNode, service_period_s: float = 0.05, full_service_period_s: float = 1.0) -> None:
+        self.node = node
+        self.service_period_s = service_period_s
+        self.full_service_period_s = full_service_period_s
+        self.executor = SingleThreadedExecutor(context=node.context)
+        self.executor.add_node(node)
+
+    def service(self, turns: int = 3) -> None:
+        for _ in range(turns):
+            self.executor.spin_once(timeout_sec=0.0)
+
+    def poll(self) -> bool:
+        """The cheap part of a service turn: hand the newest /clock sample to the node's time source (what the
+        executor would do with it) and check, without waiting, whether any other non-hot subscription, service,
+        client or timer has work. An executor turn costs ~0.5 ms of Python (it rebuilds its wait set from every
+        entity of the node), and /clock is ready at every step, so without this the executor would run at every
+        service turn; with it, it runs when there is work and every ``full_service_period_s`` (QoS events)."""
+        node = self.node
+        hot = {id(x) for x in node.hot_subs}
+        others = []
+        for sub in node.subscriptions:
+            if id(sub) in hot:
+                continue
+            if sub.topic_name == "/clock":
+                last = None
+                while True:
+                    got = sub.handle.take_message(sub.msg_type, sub.raw)
+                    if got is None:
+                        break
+                    last = got[0]
+                if last is not None:
+                    sub.callback(last)
+            else:
+                others.append(sub)
+        srv, cli, tmr = list(node.services), list(node.clients), list(node.timers)
+        if not (others or srv or cli or tmr):
+            return False
+        ws = _rclpy.WaitSet(len(others), 0, len(tmr), len(cli), len(srv), 0, node.context.handle)
+        for sub in others:
+            ws.add_subscription(sub.handle)
+        for t in tmr:
+            ws.add_timer(t.handle)
+        for c in cli:
+            ws.add_client(c.handle)
+        for v in srv:
+            ws.add_service(v.handle)
+        ws.wait(0)
+        return any(ws.get_ready_entities(kind) for kind in ("subscription", "timer", "client", "service"))
+
+    def run(self) -> None:
+        node = self.node
+        ctx = node.context
+        follow = list(node.hot_followers)
+        leads = [s for s in node.hot_subs if s not in follow]
+        ws = _rclpy.WaitSet(len(node.hot_subs), 0, 0, 0, 0, 0, ctx.handle) if leads else None
+        next_service = 0.0
+        next_full = 0.0
+        wait_s = 0.0
+
+        def take(s: Any) -> None:
+            while True:
+                got = s.handle.take_message(s.msg_type, s.raw)
+                if got is None:
+                    return
+                node.n_sub += 1
+                if node.cpu_at_first is None:
+                    node.cpu_at_first = time.process_time()
+                s.callback(got[0])
+
+        try:
+            while ctx.ok() and not node.finished():
+                ready: Any = ()
+                if ws is not None:
+                    ws.clear_entities()
+                    for s in leads:
+                        ws.add_subscription(s.handle)
+                    if follow and node.partial():
+                        for s in follow:
+                            ws.add_subscription(s.handle)
+                    ws.wait(int(max(0.0, wait_s) * 1e9))
+                    ready = ws.get_ready_entities("subscription")
+                    if ready:
+                        node.n_wake += 1
+                    for s in follow:             # published before a lead topic: usually here already
+                        take(s)
+                    for s in leads:
+                        if s.handle.pointer in ready:
+                            take(s)
+                elif wait_s > 0.0:
+                    self.executor.spin_once(timeout_sec=min(wait_s, 0.02))
+                now = time.monotonic()
+                if now >= next_service:
+                    # services, parameters and /clock: every service_period_s (not on each idle wake-up: an
+                    # idle node then costs ~1% of a core instead of ~5%); the executor only when poll() finds work
+                    next_service = now + self.service_period_s
+                    if now >= next_full:
+                        next_full = now + self.full_service_period_s
+                        self.service(2)
+                    elif self.poll():
+                        self.service(4)
+                wait_s = node.tick(time.monotonic())
+        except ExternalShutdownException:
+            pass
+        except _rclpy.RCLError:
+            if ctx.ok():
+                raise
+
+
+def run_node(factory: Callable[[], MagsatNode], description: str, args: Sequence[str] | None = None) -> int:
+    """Process entry for a node: ``--help`` without ROS; otherwise init, FastLoop, clean shutdown.
+
+    Exit status: 0 on a normal end or SIGINT/SIGTERM, 2 on a configuration error, 3 on a NodeFailure
+    (its message, naming the silent partner, goes to stderr as one line).
+    """
+    argv = list(sys.argv if args is None else args)
+    ap = argparse.ArgumentParser(prog=argv[0].rsplit("/", 1)[-1], description=description,
+                                 epilog="ROS arguments follow --ros-args, e.g. --ros-args --params-file "
+                                        "config/magsat.yaml -p lockstep:=true")
+    ap.parse_args(remove_ros_args(argv)[1:])
+    rclpy.init(args=argv)
+    node = None
+    code = 0
+    try:
+        node = factory()
+        # everything built so far (modules, tables, the node) lives for the whole run: move it out of the
+        # cyclic collector's generations, so that the collections the hot path's small allocations trigger
+        # scan only what the run creates
+        gc.freeze()
+        FastLoop(node).run()
+        code = int(getattr(node, "exit_code", 0))
+    except NodeFailure as exc:
+        sys.stderr.write(f"{argv[0].rsplit('/', 1)[-1]}: {exc}\n")
+        code = 3
+    except (ParameterError, MagsatError) as exc:
+        sys.stderr.write(f"{argv[0].rsplit('/', 1)[-1]}: {exc}\n")
+        code = 2
+    except (KeyboardInterrupt, ExternalShutdownException):
+        code = 0
+    finally:
+        if node is not None:
+            try:
+                node.print_stat(time.monotonic(), force=True, final=True)
+                node.destroy_node()
+            except Exception:  # noqa: BLE001 - shutting down; the context may already be gone
+                pass
+        rclpy.try_shutdown()
+    return code
+
+
+class SensorNode(MagsatNode):
+    """Base of the sensor nodes: rebuild the true state of step k from the truth topics, run the core's
+    ``sensors.measure`` with this node's own noise stream (``NoiseStream(seed)``, the same stream the
+    headless simulator draws), publish this sensor's part. A repeated step is answered from the cache, so a
+    re-sent truth never advances the sample-and-hold or the noise stream twice.
+    """
+
+    needs_joints = True
+
+    def __init__(self, name: str) -> None:
+        super().__init__(name, {"faults_file": ""})
+        from ...core.sensors import NoiseStream, sensor_vector
+        from ...sim.plant import CHUNK_STEPS
+
+        self.dt = float(self.params["control_period_s"])
+        self.jw = float(self.params["wheel_inertia_kg_m2"])
+        self.sp = sensor_vector(self.params)
+        # sensor faults of the scenario file (docs/FAULTS.md), applied to this node's sensor vector exactly as
+        # the headless simulator does (the plant's vectors are the plant's)
+        self._faults = None
+        ff = str(self.param("faults_file"))
+        if ff:
+            from ...core.faults import VectorFaults, load_faults
+
+            self._faults = VectorFaults(load_faults(ff), None, self.sp.reshape(1, -1), None, self.dt)
+        from ..supervisor.restart import NodeRestart
+
+        self.restart = NodeRestart(self, ff, self.dt)     # node_restart fault; resume after launch --restart
+        self.noise = NoiseStream(int(self.params["seed"]))
+        self.chunk_steps = CHUNK_STEPS
+        from ...core.dynamics import NE
+
+        self.hold = np.zeros(4)
+        self._env_row = np.zeros(NE)
+        self.last_k = -1
+        self._warm_up()
+        from .wire import hot_layouts
+
+        from ...core.sensors import S_GSIG
+
+        self.wire = hot_layouts(float(self.sp[S_GSIG]))
+        self._odom: dict[int, tuple[Any, ...]] = {}
+        self._joints: dict[int, tuple[Any, ...]] = {}
+
+    def _warm_up(self) -> None:
+        """Compile/load the sensor kernel before joining the lockstep (a first call can take seconds); keeps the
+        step's core functions on the node (imported once here, not at every step)."""
+        from ...core.dynamics import E_R, E_V, NX
+        from ...core.sensors import measure_row
+        from .conversions import state_from_truth_values
+
+        self._measure_row, self._state_from_truth = measure_row, state_from_truth_values
+        self._e_r, self._e_v = E_R, E_V
+
+        x = np.zeros(NX)
+        x[3] = 1.0
+        row = self._env_row.copy()
+        row[E_R], row[E_V + 1] = 7.0e6, 7.5e3
+        measure_row(x, row, np.zeros(3), self.sp, 0, np.zeros(4))
+
+    def subscribe_truth(self) -> None:
+        from nav_msgs.msg import Odometry
+        from sensor_msgs.msg import JointState
+
+        from .qos import TELEMETRY
+
+        # with joints, odom (published just before them) does not wake the loop (hot_subscription)
+        self.hot_subscription(Odometry, "/magsat/truth/odom", self._on_odom, TELEMETRY, raw=True,
+                              wakes=not self.needs_joints)
+        if self.needs_joints:
+            self.hot_subscription(JointState, "/magsat/truth/joints", self._on_joints, TELEMETRY, raw=True)
+        self.restart.wait_for_readers()              # a restarted node: its readers match before it answers
+
+    def _on_odom(self, data: bytes) -> None:
+        got = self.read_step(self.wire["truth"], data)
+        if got is not None:
+            self._odom = {got[0]: got[1]}
+            self._try(got[0])
+
+    def _on_joints(self, data: bytes) -> None:
+        got = self.read_step(self.wire["joints"], data)
+        if got is not None:
+            self._joints = {got[0]: got[1]}
+            self._try(got[0])
+
+    def partial(self) -> bool:
+        if not self.needs_joints:
+            return False
+        ko, kj = next(iter(self._odom), -1), next(iter(self._joints), -1)
+        return ko != kj and max(ko, kj) > self.last_k
+
+    def _try(self, k: int) -> None:
+        if k not in self._odom or (self.needs_joints and k not in self._joints):
+            return
+        if k == self.last_k:
+            self.republish()
+            return
+        if k < self.last_k:
+            return
+        if self.restart.active:                  # node_restart fault / first step after a restart
+            self.restart.before_step(k)
+        x, r, v = self._state_from_truth(self._odom[k], self._joints.get(k), self.jw)
+        er, ev = self._e_r, self._e_v
+        self._env_row[er:er + 3] = r            # the simulator's path: orbit frame from a packed env row
+        self._env_row[ev:ev + 3] = v
+        c, j = divmod(k, self.chunk_steps)
+        row = self.noise.chunk(c)[j]
+        if c > 0:
+            self.noise.drop_before(c)
+        if self._faults is not None and self._faults.next_step <= k:
+            self._faults.apply(k, None, None, self.sp.reshape(1, -1), None)
+        self._measure_row(x, self._env_row, row, self.sp, k, self.hold)
+        self.last_k = k
+        self.sim_time_s = k * self.dt
+        self.await_readers_once()
+        self.publish_measurement(k)
+
+    def publish_measurement(self, k: int) -> None:
+        raise NotImplementedError
+
+    def republish(self) -> None:
+        raise NotImplementedError

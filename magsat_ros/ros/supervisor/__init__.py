@@ -1,0 +1,1 @@
+"""The launch supervisor (spawn, watch, restart policy, progress, summary) and the soak run."""

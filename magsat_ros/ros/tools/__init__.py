@@ -1,0 +1,1 @@
+"""Tools that run nodes against recorded data (FSW substitution)."""

@@ -1,0 +1,290 @@
+"""The lockstep graph as real processes: soak counts and memory, a node killed mid-run, two graphs side by side.
+
+ROS domains 85-99 (each test its own; two for the side-by-side test), localhost discovery; every process is
+started through `magsat launch` / `magsat soak`, whose teardown stops every node; the test kills what is left.
+Independent truths: the message count the plant's publish schedule predicts from the step count (one
+message per step plus the step-0 state), the node we killed ourselves, the domain each graph was given.
+"""
+from __future__ import annotations
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+from magsat_ros.bag.info import bag_info
+from magsat_ros.core.params import load_params
+from magsat_ros.ros.supervisor.soak import child_processes, predicted_counts
+
+PY = sys.executable
+BASE = 85 + 5 * (os.getpid() % 3)          # 85-89, 90-94 or 95-99
+DT = float(load_params()["control_period_s"])
+
+
+def _env(domain: int) -> dict[str, str]:
+    env = dict(os.environ)
+    env.update(ROS_DOMAIN_ID=str(domain), ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST", PYTHONUNBUFFERED="1")
+    return env
+
+
+def _start(domain: int, *args: str) -> subprocess.Popen[str]:
+    return subprocess.Popen([PY, "-m", "magsat_ros.cli.main", *args, "--domain", str(domain), "--json"],
+                            env=_env(domain), stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+
+
+def _finish(p: subprocess.Popen[str], timeout: float) -> tuple[int, dict, str]:
+    try:
+        out, err = p.communicate(timeout=timeout)
+    except subprocess.TimeoutExpired:
+        p.send_signal(signal.SIGINT)
+        try:
+            out, err = p.communicate(timeout=30)
+        except subprocess.TimeoutExpired:
+            p.kill()
+            out, err = p.communicate()
+        pytest.fail(f"did not finish within {timeout} s: {err[-2000:]}")
+    try:
+        rep = json.loads(out)
+    except json.JSONDecodeError:
+        rep = {}
+    return p.returncode, rep, err
+
+
+# Memory bound of the short soak: no process may grow by more than 8 MiB between the first and the last window
+# of a 0.1-day run (8,640 steps: several wall seconds even at ~1,000 steps/s, so the launcher's once-per-wall-second
+# progress, which dates the samples, reaches both the first and the last window).
+# A leak of one 80-byte message per step would add ~0.35 MB between the halves here, so this short run cannot
+# see small leaks (the 5-day `magsat soak` figure in docs/ROBUSTNESS.md does); it catches a per-step leak of a
+# buffer-sized object (> ~2 kB a step) and unbounded queues in the recorder (a bag's worth of messages).
+RSS_GROWTH_BOUND_KB = 8 * 1024
+
+
+def test_soak_count_equals_the_step_prediction_and_memory_is_flat(tmp_path: Path) -> None:
+    days = 0.1
+    n = int(round(days * 86400 / DT))
+    for attempt in range(3):        # the recorder's subscription-matching race can miss the first steps
+        code, rep, err = _finish(_start(BASE, "soak", "--days", str(days), "--sample-s", "0.25"), 300)
+        assert rep, err[-3000:]
+        assert rep["steps"] == n
+        if rep["all_predicted_match"]:
+            break
+        print("soak attempt", attempt, {k: v for k, v in rep["topics"].items() if v["match"] is False})
+    assert code == 0 and rep["all_predicted_match"], rep["topics"]
+    pred = predicted_counts(n, int(load_params()["telemetry_every_n_steps"]))
+    for name, want in pred.items():
+        assert rep["topics"][name]["recorded"] == want
+    assert rep["bag_complete"] and rep["recorder_lost"] == 0
+    assert {"plant", "fsw", "gyro", "ir_scanner", "recorder", "launcher"} <= set(rep["memory"])
+    for name, m in rep["memory"].items():
+        assert m["growth_kB"] is not None and m["growth_kB"] <= RSS_GROWTH_BOUND_KB, (name, m)
+        assert m["peak_rss_kB"] > 10_000                 # a real Python process was sampled
+
+
+def _wait_stepping(bag: Path, proc: subprocess.Popen[str], timeout: float) -> None:
+    """Until the recorder has flushed a chunk of the run (the plant is stepping)."""
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        assert proc.poll() is None, "launch ended before the kill"
+        files = list(bag.glob("*.mcap"))
+        if files and files[0].stat().st_size > 60_000:
+            return
+        time.sleep(0.2)
+    pytest.fail("graph did not start stepping")
+
+
+@pytest.mark.parametrize("victim", ["gyro", "fsw"])
+def test_a_node_killed_mid_run_is_named_and_the_bag_is_finalized(tmp_path: Path, victim: str) -> None:
+    bag = tmp_path / "bag"
+    dom = BASE + 1 + (victim == "fsw")
+    p = _start(dom, "launch", "--days", "0.2", "--record", str(bag))
+    try:
+        _wait_stepping(bag, p, 120)
+        kids = {name: pid for pid, name in child_processes(p.pid).items()}
+        assert victim in kids, kids
+        os.kill(kids[victim], signal.SIGKILL)
+        t_kill = time.monotonic()
+        code, rep, err = _finish(p, 120)
+        t_end = time.monotonic()
+    finally:
+        if p.poll() is None:
+            p.kill()
+            p.wait()
+    assert code == 1, err[-3000:]
+    assert rep["failed_node"] == victim and f"'{victim}'" in rep["message"] and "SIGKILL" in rep["message"]
+    # noticed within the launcher's stop timeout (10 s) plus the recorder's finalization, not at the run's end
+    assert t_end - t_kill < 60.0
+    assert rep["steps"] < int(round(0.2 * 86400 / DT))
+    info = bag_info(bag)                                  # opens with no repair
+    assert not info["truncated"] and all(f["complete"] for f in info["files"])
+    rec = info["recorder"]
+    assert rec["received"] == rec["written"] == info["message_count"]
+    assert sum(t["count"] for t in info["topics"]) == info["message_count"]
+    odom = next(t for t in info["topics"] if t["name"] == "/magsat/truth/odom")
+    # distinct states (the plant re-sends the awaited truth every lockstep_retry_s while the dead node is being
+    # noticed; those repeats carry the same bytes and are counted apart)
+    from magsat_ros.bag.digest import bag_digest
+
+    d = bag_digest(bag, exclude=())["topics"]["/magsat/truth/odom"]
+    assert odom["count"] == d["count"] + d["repeats"]
+    assert 0 < d["count"] <= rep["steps"] + 1
+
+
+def test_two_graphs_side_by_side_do_not_cross_talk(tmp_path: Path) -> None:
+    script = tmp_path / "a.script"
+    script.write_text("at 60 boom 6.0\n")
+    da, db = 0.004, 0.006
+    for attempt in range(2):
+        bags = {"a": tmp_path / f"a{attempt}", "b": tmp_path / f"b{attempt}"}
+        pa = _start(BASE + 3, "launch", "--days", str(da), "--record", str(bags["a"]), "--script", str(script))
+        pb = _start(BASE + 4, "launch", "--days", str(db), "--record", str(bags["b"]))
+        (ca, ra, ea), (cb, rb, eb) = _finish(pa, 300), _finish(pb, 300)
+        assert ca == 0, ea[-3000:]
+        assert cb == 0, eb[-3000:]
+        info = {k: bag_info(v) for k, v in bags.items()}
+        cnt = {k: {t["name"]: t for t in i["topics"]} for k, i in info.items()}
+        if all(cnt[k]["/magsat/truth/odom"]["count"] == n + 1 and cnt[k]["/magsat/truth/odom"]["lost"] == 0
+               for k, n in (("a", round(da * 86400 / DT)), ("b", round(db * 86400 / DT)))):
+            break
+    na, nb = round(da * 86400 / DT), round(db * 86400 / DT)
+    assert ra["steps"] == na and rb["steps"] == nb
+    for k, n in (("a", na), ("b", nb)):
+        c = cnt[k]
+        odom = c["/magsat/truth/odom"]
+        # exactly its own steps, none of the other's: what the bag holds plus what the recorder reports it
+        # missed before its subscription matched (a late match under load; its counters say so)
+        assert odom["lost"] == 0 and odom["count"] + odom["missed_before_subscribe"] == n + 1
+        assert odom["count"] >= n + 1 - 10
+        assert c["/clock"]["count"] <= n + 1
+        assert info[k]["end_ns"] == n * int(round(DT * 1e9))
+    # the ground command of graph a is in a's bag only
+    assert cnt["a"]["/magsat/ground/boom_length"]["count"] == 1
+    assert cnt["b"].get("/magsat/ground/boom_length", {"count": 0})["count"] == 0
+
+
+def test_recorder_sigkilled_during_a_launch_loses_at_most_one_flush_and_repair_recovers_the_rest(
+        tmp_path: Path) -> None:
+    """SIGKILL the recorder of a real `magsat launch --record` run; `magsat bag repair` gives a complete bag.
+
+    Truth: the plant's own step count. What the recorder had not yet closed into a chunk (at most
+    ``bag_flush_period_s`` of data) is lost; the plant keeps stepping until the launcher, polling every 50 ms,
+    stops it. Tolerance: lost odometry messages <= the measured step rate x (bag_flush_period_s + 1 s for the
+    launcher to notice and the plant to stop), and what is recovered is one gap-free run of steps.
+    """
+    import numpy as np
+
+    from magsat_ros.bag.load import load_bag
+
+    bag = tmp_path / "bag"
+    p = _start(BASE + 3, "launch", "--days", "0.2", "--record", str(bag))
+    try:
+        _wait_stepping(bag, p, 120)
+        time.sleep(1.5)
+        kids = {name: pid for pid, name in child_processes(p.pid).items()}
+        assert "recorder" in kids, kids
+        os.kill(kids["recorder"], signal.SIGKILL)
+        code, rep, err = _finish(p, 120)
+    finally:
+        if p.poll() is None:
+            p.kill()
+            p.wait()
+    assert code == 1 and rep["failed_node"] == "recorder" and "SIGKILL" in rep["message"], err[-2000:]
+    before = bag_info(bag)
+    assert before["truncated"]                         # killed: no summary, no footer
+    rp = subprocess.run([PY, "-m", "magsat_ros.cli.main", "bag", "repair", str(bag), "--json"],
+                        capture_output=True, text=True, timeout=120)
+    assert rp.returncode == 0, rp.stderr[-2000:]
+    after = bag_info(bag)
+    assert not after["truncated"] and all(f["complete"] for f in after["files"])
+    assert after["message_count"] >= before["message_count"]
+    odom = load_bag(bag, ["/magsat/truth/odom"])["/magsat/truth/odom"]
+    k = np.round((odom["header.stamp.sec"] + odom["header.stamp.nanosec"] * 1e-9) / DT).astype(int)
+    assert k.size > 0 and np.all(np.diff(k) == 1)     # one gap-free run of steps
+    rate = rep["steps"] / max(rep["run_wall_s"], 1e-9)
+    lost = rep["steps"] + 1 - (k[-1] + 1)
+    flush = float(load_params()["bag_flush_period_s"])
+    assert 0 <= lost <= rate * (flush + 1.0), (lost, rate)
+
+
+HERE = Path(__file__).resolve().parent
+# Topics whose content is the trajectory and what reaches the actuators (state, sensors, commands).
+TRAJECTORY_TOPICS = ("/magsat/truth/odom", "/magsat/truth/joints", "/magsat/truth/euler_BO",
+                     "/magsat/truth/external_torque", "/magsat/sensors/ir", "/magsat/sensors/gyro",
+                     "/magsat/sensors/wheel_tach", "/magsat/cmd/joints", "/magsat/cmd/coil_dipole")
+
+
+def _fsw_verdicts(bag: Path) -> list[dict[str, str]]:
+    from diagnostic_msgs.msg import DiagnosticArray
+    from rclpy.serialization import deserialize_message
+
+    from magsat_ros.bag.reader import BagReader
+
+    out = []
+    for m in BagReader(bag).messages(["/magsat/fsw/status"]):
+        for st in deserialize_message(m.data, DiagnosticArray).status:
+            out.append({kv.key: kv.value for kv in st.values})
+    return out
+
+
+def test_bad_messages_on_the_command_topics_are_rejected_and_change_nothing(tmp_path: Path) -> None:
+    """A foreign node publishes NaN, +-inf, out-of-range floats and unknown mode strings onto the ground topics.
+
+    Truth: a run of the same graph without the foreign node. The fsw must reject every message with a reason
+    (its status after each command: accepted false, a non-empty reason), and the two bags' trajectory and
+    actuator-command topics must be byte-identical (per-topic SHA-256 of the CDR payloads, lockstep re-sends
+    collapsed), i.e. the plant's state is unchanged and nothing beyond the unchanged command was sent.
+    """
+    from magsat_ros.bag.digest import bag_digest
+
+    # 0.02 d = 1,728 lockstep steps: several seconds of graph time even on a fast machine, so the foreign node's
+    # ~1 s of commands (sent once the graph steps) all reach the fsw before the run ends.
+    days = 0.02
+    n = int(round(days * 86400 / DT))
+    want = predicted_counts(n, int(load_params()["telemetry_every_n_steps"]))
+    digests = {}
+    for label in ("clean", "bad"):
+        for attempt in range(3):       # redo a run whose recording missed the first steps (matching race)
+            bag = tmp_path / f"{label}{attempt}"
+            dom = BASE + (0 if label == "clean" else 2)
+            pub = None
+            if label == "bad":
+                pub = subprocess.Popen([PY, str(HERE / "bad_publisher.py"), str(tmp_path / "sent.json")],
+                                       env=_env(dom), stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+            p = _start(dom, "launch", "--days", str(days), "--record", str(bag))
+            code, rep, err = _finish(p, 300)
+            if pub is not None:
+                try:
+                    pout, perr = pub.communicate(timeout=60)
+                except subprocess.TimeoutExpired:
+                    pub.kill()
+                    pout, perr = pub.communicate()
+                assert pub.returncode == 0, perr[-2000:]
+            assert code == 0, err[-3000:]
+            d = bag_digest(bag, exclude=())["topics"]
+            if all(t in d and d[t]["count"] - d[t]["repeats"] == want[t] for t in TRAJECTORY_TOPICS):
+                break
+        else:
+            pytest.fail(f"{label}: recording incomplete in 3 attempts")
+        digests[label] = {t: d[t]["sha256"] for t in TRAJECTORY_TOPICS}
+        if label == "bad":
+            bad_bag = bag
+    assert digests["bad"] == digests["clean"]
+    sent = json.loads((tmp_path / "sent.json").read_text())
+    verdicts = [v for v in _fsw_verdicts(bad_bag) if v.get("last_command.name")]
+    # every bad message produced one status (published at once after each command), each a rejection
+    assert max(int(v["command_count"]) for v in verdicts) == len(sent)
+    by_count = {int(v["command_count"]): v for v in verdicts}
+    assert sorted(by_count) == list(range(1, len(sent) + 1))     # one status after each command
+    # (messages on different topics may reach the fsw in another order than sent: compare as multisets)
+    topics = sorted(t for t, _v in sent)
+    names = []
+    for v in by_count.values():
+        name = v["last_command.name"]             # the core's command name (boom_length_m, mode, ...)
+        names.append("fsw_mode" if name == "mode" else next(t for t in set(topics) if name.startswith(t)))
+        assert v["last_verdict.accepted"].lower() in ("false", "0"), v
+        assert v["last_verdict.reason"].strip(), v
+    assert sorted(names) == topics
