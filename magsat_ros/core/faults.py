@@ -26,7 +26,7 @@ active fault, so overlapping faults of different kinds compose and every effect 
 - ``command_loss``: ground commands due in the window never reach the spacecraft; ``command_delay``
   (delay_s): they arrive delay_s later (``filter_commands``).
 - ``node_restart`` (node: fsw | ir_scanner | gyro): ROS graph only. The named node SIGKILLs itself at the first
-  step >= at, before answering it (``ros/supervisor/restart.py``); ``magsat launch --restart`` respawns it and the run
+  step >= at, before answering it (``ros/runtime/restart.py``); ``magsat launch --restart`` respawns it and the run
   goes on, without ``--restart`` the launcher names it and stops. Headless (``simulate``, ``sim.Plant``): no
   effect on the state, only its start (and end) event; ``sim.restart.reference_run`` is the headless
   loop with the graph's fsw restart semantics. ``plant`` and ``ground`` are refused with their reason.

@@ -9,16 +9,17 @@ from __future__ import annotations
 import math
 import os
 import sys
-from collections.abc import Iterator, Mapping
+from collections.abc import Iterator, Mapping, Sequence
 from datetime import datetime, timezone
 from pathlib import Path
 from typing import Any
 
 import yaml
 
-from .errors import ParameterError
+from .errors import MagsatError, ParameterError
 
-__all__ = ["Params", "load_params", "config_dir", "default_config_path", "validate_value", "load_limits"]
+__all__ = ["Params", "load_params", "config_dir", "default_config_path", "validate_value", "load_limits",
+           "parse_overrides"]
 
 _ROS_KEYS = ("/**", "ros__parameters")
 
@@ -220,3 +221,14 @@ def _read_ros_params(path: Path) -> dict[str, Any]:
     if not isinstance(node, dict):
         raise ParameterError(f"{path}: 'ros__parameters' must be a mapping")
     return dict(node)
+
+
+def parse_overrides(items: Sequence[str]) -> dict[str, Any]:
+    """['key=value', ...] -> {key: YAML-parsed value} (for --param)."""
+    out: dict[str, Any] = {}
+    for item in items:
+        key, sep, value = item.partition("=")
+        if not sep or not key:
+            raise MagsatError(f"--param {item!r}: expected KEY=VALUE")
+        out[key.strip()] = yaml.safe_load(value)
+    return out

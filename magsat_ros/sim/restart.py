@@ -23,7 +23,7 @@ import numpy as np
 
 __all__ = ["reference_run", "fsw_restart_steps", "ground_state_of"]
 
-# FlightLogic.status() key of each ground command's current value (as ros/supervisor/restart.py STATUS_KEY)
+# FlightLogic.status() key of each ground command's current value (as ros/runtime/restart.py STATUS_KEY)
 _STATUS_KEY = {"boom_length_m": "boom_length_cmd_m", "fsw_mode": "mode"}
 _COMMANDS = ("boom_length_m", "pitch_bias_deg", "rollyaw_error_bound_deg", "dump_band_rpm", "coils_enabled",
              "fsw_mode")

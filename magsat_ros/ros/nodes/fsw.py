@@ -64,7 +64,7 @@ class FswNode(MagsatNode):
                 self._uplink = sched
         self._delayed: list[tuple[int, str, Any]] = []
         self.commands_lost = 0
-        from ..supervisor.restart import NodeRestart, restore_fsw_state
+        from ..runtime.restart import NodeRestart, restore_fsw_state
 
         self.restart = NodeRestart(self, ff, self.dt)     # node_restart fault; resume after launch --restart
         restore_fsw_state(self)                           # a restarted fsw: its last ground-settable state
@@ -194,7 +194,7 @@ class FswNode(MagsatNode):
         self.n_pub += 1
 
     def stat_fields(self) -> dict[str, Any]:
-        from ..supervisor.restart import fsw_ground_state
+        from ..runtime.restart import fsw_ground_state
 
         return {"step": self.last_k, "commands": self.command_count, "ground_state": fsw_ground_state(self)}
 

@@ -36,7 +36,6 @@ from __future__ import annotations
 import argparse
 import bisect
 import collections
-import importlib
 import json
 import os
 import re
@@ -58,46 +57,18 @@ from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPo
 from rclpy.serialization import deserialize_message
 from rclpy.signals import SignalHandlerOptions
 
-from ...bag.errors import BagError, BagExistsError, BagTypeError
+from ...bag.errors import BagError, BagExistsError
 from ...bag.writer import BagWriter, TopicInfo
 from ...core.errors import MagsatError
-from ...core.params import Params, load_params
+from ..runtime.interface import message_class
+from ..runtime.qos import qos_to_dict
+from ...core.params import Params, load_params, parse_overrides
 
-__all__ = ["Recorder", "TopicCounters", "main", "build_parser", "qos_to_dict", "message_class", "parse_overrides", "parse_expect",
+__all__ = ["Recorder", "TopicCounters", "main", "build_parser", "parse_expect",
            "start_recorder", "stop_recorder", "expect_specs",
            "expect_specs_from_bag", "expect_specs_from_interface"]
 
 STATS_KEY = "magsat_recorder"
-
-
-def message_class(type_name: str) -> Any:
-    """Python class of ``pkg/msg/Name`` (raises BagTypeError if the interface package is not importable)."""
-    try:
-        pkg, kind, name = type_name.split("/")
-        return getattr(importlib.import_module(f"{pkg}.{kind}"), name)
-    except (ValueError, ImportError, AttributeError):
-        raise BagTypeError(f"message type {type_name!r} is not importable (install its interface package)") from None
-
-
-def _duration_dict(d: Any) -> dict[str, int]:
-    ns = int(getattr(d, "nanoseconds", 0))
-    sec, nsec = divmod(ns, 1_000_000_000)
-    return {"sec": sec, "nsec": nsec}
-
-
-def qos_to_dict(q: QoSProfile) -> dict[str, Any]:
-    """rosbag2 (metadata v9) form of one offered QoS profile."""
-    return {
-        "history": q.history.name.lower(),
-        "depth": int(q.depth),
-        "reliability": q.reliability.name.lower(),
-        "durability": q.durability.name.lower(),
-        "deadline": _duration_dict(q.deadline),
-        "lifespan": _duration_dict(q.lifespan),
-        "liveliness": q.liveliness.name.lower(),
-        "liveliness_lease_duration": _duration_dict(q.liveliness_lease_duration),
-        "avoid_ros_namespace_conventions": bool(q.avoid_ros_namespace_conventions),
-    }
 
 
 _CLOCK_LE = struct.Struct("<iI")
@@ -443,19 +414,6 @@ def parse_expect(spec: str) -> tuple[str, str, set[str]]:
                           "transient_local")
     message_class(parts[1])
     return parts[0], parts[1], flags
-
-
-def parse_overrides(items: Sequence[str]) -> dict[str, Any]:
-    """['key=value', ...] -> {key: YAML-parsed value} (for --param)."""
-    import yaml
-
-    out: dict[str, Any] = {}
-    for item in items:
-        key, sep, value = item.partition("=")
-        if not sep or not key:
-            raise MagsatError(f"--param {item!r}: expected KEY=VALUE")
-        out[key.strip()] = yaml.safe_load(value)
-    return out
 
 
 def build_parser() -> argparse.ArgumentParser:

@@ -27,35 +27,17 @@ from dataclasses import dataclass, field
 from typing import Any, Iterable, Iterator, Sequence
 
 import rclpy
-import yaml
 from rclpy.node import Node
-from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.signals import SignalHandlerOptions
 
 from ...bag.errors import BagError
-from ...bag.reader import BagMessage, BagReader, TopicMeta
+from ...bag.reader import BagMessage, BagReader
 from ...core.errors import MagsatError
-from ...core.params import Params, load_params
-from .recorder import message_class, parse_overrides
+from ...core.params import Params, load_params, parse_overrides
+from ..runtime.interface import message_class
+from ..runtime.qos import qos_from_offered
 
-__all__ = ["ReplayOptions", "Replayer", "main", "build_parser", "qos_from_offered", "parse_remaps"]
-
-
-def qos_from_offered(meta: TopicMeta, min_depth: int = 100) -> QoSProfile:
-    """Publisher QoS reproducing the recorded publishers' reliability and durability."""
-    try:
-        profiles = yaml.safe_load(meta.offered_qos_profiles) if meta.offered_qos_profiles else []
-    except yaml.YAMLError:
-        profiles = []
-    profiles = profiles if isinstance(profiles, list) else []
-    rel = [str(p.get("reliability", "")) for p in profiles if isinstance(p, dict)]
-    dur = [str(p.get("durability", "")) for p in profiles if isinstance(p, dict)]
-    depth = max([int(p.get("depth", 0) or 0) for p in profiles if isinstance(p, dict)] + [min_depth])
-    best_effort = any(r in ("best_effort", "2") for r in rel)
-    transient = bool(dur) and all(d in ("transient_local", "1") for d in dur)
-    return QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=depth,
-                      reliability=ReliabilityPolicy.BEST_EFFORT if best_effort else ReliabilityPolicy.RELIABLE,
-                      durability=DurabilityPolicy.TRANSIENT_LOCAL if transient else DurabilityPolicy.VOLATILE)
+__all__ = ["ReplayOptions", "Replayer", "main", "build_parser", "parse_remaps"]
 
 
 def parse_remaps(items: Iterable[str]) -> dict[str, str]:

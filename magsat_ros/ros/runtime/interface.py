@@ -9,9 +9,10 @@ from __future__ import annotations
 import importlib
 from typing import Any
 
+from ...bag.errors import BagTypeError
 from .qos import CLOCK, COMMAND, TELEMETRY, describe
 
-__all__ = ["TOPIC_TABLE", "render_markdown", "message_type"]
+__all__ = ["TOPIC_TABLE", "render_markdown", "message_type", "message_class"]
 
 _T, _C, _K = describe(TELEMETRY), describe(COMMAND), describe(CLOCK)
 
@@ -113,6 +114,14 @@ def message_type(name: str) -> Any:
     """'pkg/msg/Type' -> the Python class."""
     pkg, kind, typ = name.split("/")
     return getattr(importlib.import_module(f"{pkg}.{kind}"), typ)
+
+
+def message_class(type_name: str) -> Any:
+    """Python class of ``pkg/msg/Name`` (raises BagTypeError if the interface package is not importable)."""
+    try:
+        return message_type(type_name)
+    except (ValueError, ImportError, AttributeError):
+        raise BagTypeError(f"message type {type_name!r} is not importable (install its interface package)") from None
 
 
 def render_markdown() -> str:

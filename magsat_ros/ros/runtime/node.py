@@ -42,12 +42,12 @@ from rclpy.utilities import remove_ros_args
 
 from ...core.errors import MagsatError, ParameterError
 from ...core.params import Params, load_params
+from .restart import STAT_PREFIX
 from .wire import step_of_parts
 
 __all__ = ["HotPathGroup", "MagsatNode", "FastLoop", "params_from_node", "run_node", "STAT_PREFIX",
            "step_from_stamp", "NodeFailure", "SensorNode"]
 
-STAT_PREFIX = "MAGSAT_STAT "
 
 
 class NodeFailure(MagsatError):
@@ -376,7 +376,7 @@ class SensorNode(MagsatNode):
             from ...core.faults import VectorFaults, load_faults
 
             self._faults = VectorFaults(load_faults(ff), None, self.sp.reshape(1, -1), None, self.dt)
-        from ..supervisor.restart import NodeRestart
+        from .restart import NodeRestart
 
         self.restart = NodeRestart(self, ff, self.dt)     # node_restart fault; resume after launch --restart
         self.noise = NoiseStream(int(self.params["seed"]))

@@ -10,9 +10,14 @@
 """
 from __future__ import annotations
 
+from typing import Any
+
+import yaml
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy, qos_profile_sensor_data
 
-__all__ = ["TELEMETRY", "COMMAND", "CLOCK", "describe"]
+from ...bag.reader import TopicMeta
+
+__all__ = ["TELEMETRY", "COMMAND", "CLOCK", "describe", "qos_to_dict", "qos_from_offered"]
 
 TELEMETRY = qos_profile_sensor_data
 COMMAND = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10, reliability=ReliabilityPolicy.RELIABLE,
@@ -26,3 +31,41 @@ def describe(profile: QoSProfile) -> str:
     rel = "reliable" if profile.reliability == ReliabilityPolicy.RELIABLE else "best_effort"
     dur = "transient_local" if profile.durability == DurabilityPolicy.TRANSIENT_LOCAL else "volatile"
     return f"{rel} keep_last({profile.depth}) {dur}"
+
+
+def _duration_dict(d: Any) -> dict[str, int]:
+    ns = int(getattr(d, "nanoseconds", 0))
+    sec, nsec = divmod(ns, 1_000_000_000)
+    return {"sec": sec, "nsec": nsec}
+
+
+def qos_to_dict(q: QoSProfile) -> dict[str, Any]:
+    """rosbag2 (metadata v9) form of one offered QoS profile."""
+    return {
+        "history": q.history.name.lower(),
+        "depth": int(q.depth),
+        "reliability": q.reliability.name.lower(),
+        "durability": q.durability.name.lower(),
+        "deadline": _duration_dict(q.deadline),
+        "lifespan": _duration_dict(q.lifespan),
+        "liveliness": q.liveliness.name.lower(),
+        "liveliness_lease_duration": _duration_dict(q.liveliness_lease_duration),
+        "avoid_ros_namespace_conventions": bool(q.avoid_ros_namespace_conventions),
+    }
+
+
+def qos_from_offered(meta: TopicMeta, min_depth: int = 100) -> QoSProfile:
+    """Publisher QoS reproducing the recorded publishers' reliability and durability."""
+    try:
+        profiles = yaml.safe_load(meta.offered_qos_profiles) if meta.offered_qos_profiles else []
+    except yaml.YAMLError:
+        profiles = []
+    profiles = profiles if isinstance(profiles, list) else []
+    rel = [str(p.get("reliability", "")) for p in profiles if isinstance(p, dict)]
+    dur = [str(p.get("durability", "")) for p in profiles if isinstance(p, dict)]
+    depth = max([int(p.get("depth", 0) or 0) for p in profiles if isinstance(p, dict)] + [min_depth])
+    best_effort = any(r in ("best_effort", "2") for r in rel)
+    transient = bool(dur) and all(d in ("transient_local", "1") for d in dur)
+    return QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=depth,
+                      reliability=ReliabilityPolicy.BEST_EFFORT if best_effort else ReliabilityPolicy.RELIABLE,
+                      durability=DurabilityPolicy.TRANSIENT_LOCAL if transient else DurabilityPolicy.VOLATILE)

@@ -157,8 +157,8 @@ def substitute_fsw(bag: str, params: Params, overrides: dict[str, Any], params_f
     from rclpy.node import Node
     from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
 
-    from ..nodes.recorder import message_class
-    from ..nodes.replay import qos_from_offered
+    from ..runtime.interface import message_class
+    from ..runtime.qos import qos_from_offered
 
     reader = BagReader(bag)
     timeout_s = float(params["bag_replay_match_timeout_s"])
@@ -390,10 +390,11 @@ def format_report(r: dict[str, Any]) -> str:
 
 def run_substitution(args: Any, params: Params) -> int:
     """CLI entry used by replay.py for ``--substitute fsw``."""
-    from ..nodes.recorder import parse_overrides
-
+    
     if not Path(args.bag).exists():
         BagReader(args.bag)   # raises the one-line NotABagError
+    from ...core.params import parse_overrides
+
     overrides = parse_overrides(args.param)
     try:
         report = substitute_fsw(args.bag, params, overrides, params_file=args.params)

@@ -38,7 +38,7 @@ import sys
 import time
 from typing import Any
 
-__all__ = ["NodeRestart", "fsw_ground_state", "restore_fsw_state", "graph_readers", "RESTART_PARAMS",
+__all__ = ["STAT_PREFIX", "NodeRestart", "fsw_ground_state", "restore_fsw_state", "graph_readers", "RESTART_PARAMS",
            "EVENT_PHASE"]
 
 # ROS parameters of the restart machinery (declared by NodeRestart if the command line did not set them)
@@ -48,11 +48,12 @@ EVENT_PHASE = "restarted"
 GRAPH_NODES = ("plant", "fsw", "ir_scanner", "gyro")
 # status key of each ground command's current value in FlightLogic.status() (the rest are named as the command)
 STATUS_KEY = {"boom_length_m": "boom_length_cmd_m", "fsw_mode": "mode"}
+STAT_PREFIX = "MAGSAT_STAT "     # a node's statistics line on stdout, read by ``magsat launch``
 
 
 def graph_readers() -> dict[str, set[str]]:
     """{topic: graph nodes subscribing to it} from the interface table (the ground console is optional)."""
-    from ..runtime.interface import TOPIC_TABLE
+    from .interface import TOPIC_TABLE
 
     out: dict[str, set[str]] = {}
     for row in TOPIC_TABLE:
@@ -87,7 +88,7 @@ class NodeRestart:
         if self.restarted:
             from diagnostic_msgs.msg import DiagnosticArray
 
-            from ..runtime.qos import COMMAND
+            from .qos import COMMAND
 
             self._events = node.create_publisher(DiagnosticArray, "/magsat/events", COMMAND)
 
@@ -108,7 +109,6 @@ class NodeRestart:
             self._die(k)
 
     def _die(self, k: int) -> None:
-        from ..runtime.node import STAT_PREFIX
 
         sys.stdout.write(STAT_PREFIX + json.dumps({"node": self.name, "dying_at_step": k}) + "\n")
         sys.stdout.flush()
@@ -117,8 +117,7 @@ class NodeRestart:
     def _announce(self, k: int) -> None:
         from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 
-        from ..runtime import conversions as cv
-        from ..runtime.node import STAT_PREFIX
+        from . import conversions as cv
 
         msg = DiagnosticArray()
         cv.stamp(k, self.dt, msg.header.stamp)
@@ -171,7 +170,7 @@ class NodeRestart:
 def fsw_ground_state(fsw: Any) -> dict[str, Any]:
     """The fsw's ground-settable state as its /magsat/fsw/status publishes it (operator units: deg, rpm, m,
     mode string, bool), plus ``command_count``, ``last_command_step``, ``commands_lost``."""
-    from ..runtime.conversions import GROUND_COMMANDS
+    from .conversions import GROUND_COMMANDS
 
     st = fsw.logic.status(0)
     out: dict[str, Any] = {name: st[STATUS_KEY.get(name, name)] for name in GROUND_COMMANDS}
@@ -189,7 +188,7 @@ def restore_fsw_state(fsw: Any) -> dict[str, Any]:
     if not text:
         return {}
     state = json.loads(text)
-    from ..runtime.conversions import GROUND_COMMANDS
+    from .conversions import GROUND_COMMANDS
 
     for name in GROUND_COMMANDS:
         if name in state:
