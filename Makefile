@@ -4,7 +4,7 @@ VENV ?= .venv
 PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed
 
-.PHONY: venv demo test bench clean
+.PHONY: venv demo test check bench clean
 
 $(STAMP): requirements.txt requirements-bsk.txt setup.py
 	$(PYTHON) -m venv $(VENV)
@@ -20,7 +20,12 @@ venv: $(STAMP)
 demo: $(STAMP)
 	$(VENV)/bin/magsat demo --out demo_out
 
-test: $(STAMP)
+# import cycles (0), longest function (<= 120 lines), longest module (<= 600 lines); one module is let through
+# while it is being split (its figures are still printed)
+check:
+	$(PYTHON) tools/check_structure.py --allow magsat_ros/diagnosis/pipeline.py
+
+test: $(STAMP) check
 	$(PY) -m pytest -q -p no:cacheprovider test
 
 bench: $(STAMP)

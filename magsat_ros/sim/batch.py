@@ -20,6 +20,7 @@ from __future__ import annotations
 
 import math
 import time
+from dataclasses import dataclass
 from typing import Any, Callable, Iterable, Mapping, Sequence
 
 import numpy as np
@@ -141,6 +142,48 @@ def simulate(params: Any, days: float, seeds: Sequence[int] = (0,), member_overr
     to the first member's in every environment key (epoch, orbit, atmosphere, magnetic and Sun models). None
     (default) builds it from the first member's params.
     """
+    n, seeds_n, plist, special = _check_members(params, days, seeds, member_overrides, record_every, batch)
+    p0 = plist[0]
+    dt = float(p0["control_period_s"])
+    substeps = int(p0["dynamics_substeps"])
+    n_steps = int(round(float(days) * 86400.0 / dt))
+    n_rec = n_steps // record_every + 1
+    run = _setup(plist, special, seeds_n, n_rec, initial_x, environment)
+    x, fl = run.x, run.fl
+
+    fsched = faults if isinstance(faults, FaultSchedule) else (parse_faults(list(faults)) if faults else None)
+    vf = None
+    lost: list[dict[str, Any]] = []
+    if fsched:
+        commands, lost = filter_commands(commands, fsched, dt)
+        vf = VectorFaults(fsched, run.pv, run.sp, run.mats, dt)
+    # truth-only thermal bend of the trim boom (sim/thermal_boom.py; off unless boom_thermal_bend_cp_shift_m != 0)
+    bend = ThermalBoomBend(p0, run.pv, dt, n_steps) if ThermalBoomBend.enabled(p0) else None
+    sched = sorted(((max(0, int(math.ceil(t / dt - 1e-9))), name, value) for t, name, value in commands),
+                   key=lambda c: c[0])
+    verdicts: list[dict[str, Any]] = list(lost)
+    timing = _step_all(run, vf, bend, sched, verdicts, n_steps, record_every, n_rec, dt, substeps, progress)
+    pv, rec_x, rec_meas, rec_act, rec_flags = run.pv, run.rec_x, run.rec_meas, run.rec_act, run.rec_flags
+    acc, rec_env = run.acc, run.rec_env
+
+    t_rec = np.arange(n_rec) * record_every * dt
+    keep = t_rec <= n_steps * dt + 1e-9
+    # the last recorded sample needs its measurement/actuator entries only if a step was taken from it
+    res = derive_records(
+        params=p0, seeds=seeds_n, t_s=t_rec[keep], x=rec_x[:, keep], meas=rec_meas[:, keep],
+        act=rec_act[:, keep], flags=rec_flags[:, keep], env_rows=rec_env[keep], acc=acc, pv=pv,
+        verdicts=verdicts, final_x=x.copy(), fsw_state=fl.state.copy(), dt=dt, n_steps=n_steps,
+        record_every=record_every)
+    res.meta["timing"] = timing
+    res.meta["fault_events"] = [] if vf is None else list(vf.log)
+    if lost:
+        res.command_verdicts.sort(key=lambda v: v["t_s"])
+    return res
+
+
+def _check_members(params: Any, days: float, seeds: Sequence[int], member_overrides: Mapping[str, Any] | None,
+                   record_every: int, batch: int | None) -> tuple[int, list[int], list[Any], dict[str, Any]]:
+    """simulate's argument checks: (members, one seed per member, per-member Params, special overrides)."""
     if not (isinstance(days, (int, float)) and 0.0 < float(days) <= 400.0):
         raise ParameterError(f"days: {days!r} is out of range (0, 400]")
     if not (isinstance(record_every, (int, np.integer)) and record_every >= 1):
@@ -155,11 +198,37 @@ def simulate(params: Any, days: float, seeds: Sequence[int] = (0,), member_overr
     for key in ("control_period_s", "dynamics_substeps", "epoch_utc"):
         if any(p[key] != p0[key] for p in plist):
             raise ParameterError(f"member_overrides: {key} must be the same for every member")
+    return n, seeds_n, plist, special
+
+
+@dataclass
+class _Run:
+    """The arrays one simulate() call steps: member vectors, state, flight logic, noise, records."""
+
+    pv: np.ndarray
+    mats: np.ndarray
+    sp: np.ndarray
+    geom: Any
+    env: EnvironmentChunks
+    x: np.ndarray
+    fl: FlightLogic
+    hold: np.ndarray
+    noise_streams: list[NoiseStream]
+    rec_x: np.ndarray
+    rec_meas: np.ndarray
+    rec_act: np.ndarray
+    rec_flags: np.ndarray
+    acc: np.ndarray
+    rec_env: np.ndarray
+
+
+def _setup(plist: list[Any], special: dict[str, Any], seeds_n: list[int], n_rec: int,
+           initial_x: np.ndarray | None, environment: EnvironmentChunks | None) -> _Run:
+    """Member vectors, environment, initial state, flight logic, noise streams and empty records."""
+    p0 = plist[0]
+    n = len(plist)
     dt = float(p0["control_period_s"])
     substeps = int(p0["dynamics_substeps"])
-    n_steps = int(round(float(days) * 86400.0 / dt))
-    n_rec = n_steps // record_every + 1
-
     srp = special.get("srp_scale")
     pv = np.stack([physics_vector(p, None if srp is None else float(srp[i])) for i, p in enumerate(plist)])
     mats = np.stack([mats_from_pv(v) for v in pv])
@@ -194,18 +263,18 @@ def simulate(params: Any, days: float, seeds: Sequence[int] = (0,), member_overr
     acc[:, A_RPM_MIN] = np.inf
     acc[:, A_RPM_MAX] = -np.inf
     rec_env = np.zeros((n_rec, NE))
+    return _Run(pv, mats, sp, geom, env, x, fl, hold, noise_streams, rec_x, rec_meas, rec_act, rec_flags, acc,
+                rec_env)
 
-    fsched = faults if isinstance(faults, FaultSchedule) else (parse_faults(list(faults)) if faults else None)
-    vf = None
-    lost: list[dict[str, Any]] = []
-    if fsched:
-        commands, lost = filter_commands(commands, fsched, dt)
-        vf = VectorFaults(fsched, pv, sp, mats, dt)
-    # truth-only thermal bend of the trim boom (sim/thermal_boom.py; off unless boom_thermal_bend_cp_shift_m != 0)
-    bend = ThermalBoomBend(p0, pv, dt, n_steps) if ThermalBoomBend.enabled(p0) else None
-    sched = sorted(((max(0, int(math.ceil(t / dt - 1e-9))), name, value) for t, name, value in commands),
-                   key=lambda c: c[0])
-    verdicts: list[dict[str, Any]] = list(lost)
+
+def _step_all(run: _Run, vf: VectorFaults | None, bend: ThermalBoomBend | None, sched: list[tuple[int, str, Any]],
+              verdicts: list[dict[str, Any]], n_steps: int, record_every: int, n_rec: int, dt: float,
+              substeps: int, progress: Callable[[float], None] | None) -> dict[str, float]:
+    """Every control step, chunk by chunk: faults, boom bend and ground commands at their steps, the kernel in
+    between; fills the records and ``verdicts``; returns the timing."""
+    env, x, pv, mats, geom, sp, hold, fl = run.env, run.x, run.pv, run.mats, run.geom, run.sp, run.hold, run.fl
+    noise_streams, rec_env = run.noise_streams, run.rec_env
+    rec_x, rec_meas, rec_act, rec_flags, acc = run.rec_x, run.rec_meas, run.rec_act, run.rec_flags, run.acc
     ci = 0
     n_chunks = (n_steps + CHUNK_STEPS - 1) // CHUNK_STEPS
     r2 = 2 * substeps
@@ -258,16 +327,4 @@ def simulate(params: Any, days: float, seeds: Sequence[int] = (0,), member_overr
                 progress((k_base + jb_end) / n_steps)
 
     timing["loop_total_s"] = time.perf_counter() - t_start
-    t_rec = np.arange(n_rec) * record_every * dt
-    keep = t_rec <= n_steps * dt + 1e-9
-    # the last recorded sample needs its measurement/actuator entries only if a step was taken from it
-    res = derive_records(
-        params=p0, seeds=seeds_n, t_s=t_rec[keep], x=rec_x[:, keep], meas=rec_meas[:, keep],
-        act=rec_act[:, keep], flags=rec_flags[:, keep], env_rows=rec_env[keep], acc=acc, pv=pv,
-        verdicts=verdicts, final_x=x.copy(), fsw_state=fl.state.copy(), dt=dt, n_steps=n_steps,
-        record_every=record_every)
-    res.meta["timing"] = timing
-    res.meta["fault_events"] = [] if vf is None else list(vf.log)
-    if lost:
-        res.command_verdicts.sort(key=lambda v: v["t_s"])
-    return res
+    return timing
