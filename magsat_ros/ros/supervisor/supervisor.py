@@ -1,6 +1,7 @@
-"""The graph launcher behind ``magsat launch``: every node its own OS process, on its own ROS domain.
+"""The graph supervisor behind ``magsat launch``: every node its own OS process, on its own ROS domain.
 
-``launch(LaunchOptions) -> LaunchResult``:
+``launch(LaunchOptions) -> LaunchResult`` runs a ``Supervisor`` (spawn, watch, restart policy, progress,
+summary; the restart policy is ``restart.RestartPolicy``):
 - environment of every child: ``ROS_DOMAIN_ID`` (given, else $ROS_DOMAIN_ID, else 100 + pid % 100) and
   ``ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST`` (two graphs on one machine never see each other);
 - children: ``python -m magsat_ros.ros.nodes.<node> --ros-args --params-file CONFIG -p use_sim_time:=true ...``,
@@ -24,7 +25,7 @@
   node, then the run stops as without ``--restart``. The plant and the recorder are not restarted (a dead
   plant or recorder ends the run: the plant owns the state and the clock; the recorder's bag is finalized
   or, after SIGKILL, repairable with ``magsat bag repair``). ``LaunchResult.restarts`` lists each restart
-  (node, exit, step it died at / resumed at, wall times); ros/supervisor/restart.py is the node side.
+  (node, exit, step it died at / resumed at, wall times); ros/runtime/restart.py is the node side.
 """
 from __future__ import annotations
 
@@ -42,13 +43,13 @@ from typing import Any, Callable, Iterator, TextIO
 
 from ...core.errors import MagsatError
 from ...core.params import default_config_path, load_params
-from ..runtime.node import STAT_PREFIX
+from ..runtime.restart import STAT_PREFIX
+from .restart import RESTARTABLE, RestartPolicy
 
-__all__ = ["LaunchOptions", "LaunchResult", "launch", "NODE_ORDER", "node_command", "graph_env",
-           "default_domain"]
+__all__ = ["LaunchOptions", "LaunchResult", "launch", "Supervisor", "RESTARTABLE", "NODE_ORDER", "node_command",
+           "graph_env", "default_domain"]
 
 NODE_ORDER = ("ir_scanner", "gyro", "fsw", "plant")
-RESTARTABLE = ("ir_scanner", "gyro", "fsw")     # --restart: the nodes the launcher brings back
 
 
 def default_domain() -> int:
@@ -193,76 +194,63 @@ def _describe_exit(code: int) -> str:
 
 def launch(opt: LaunchOptions) -> LaunchResult:
     """Run the graph (see module docstring); returns when it has stopped; never leaves a child running."""
-    out = opt.stream or sys.stderr
-    config = str(Path(opt.config).resolve()) if opt.config else str(default_config_path())
-    params = load_params(config)                 # a bad config fails here, in one line, before any process
-    if opt.faults:
-        from ...core.faults import load_faults
+    return Supervisor(opt).run()
 
-        load_faults(opt.faults)                      # a bad fault scenario too
-    if not 0.0 < float(opt.days) <= 400.0:
-        raise MagsatError(f"--days: {opt.days!r} is out of range (0, 400]")
-    if not opt.lockstep and not 0.0 < float(opt.rate) <= 1.0e6:
-        raise MagsatError(f"--rate: {opt.rate!r} is out of range (0, 1e6] (real-time factor)")
-    if opt.script and not Path(opt.script).is_file():
-        raise MagsatError(f"--script: {opt.script} is not a file")
-    domain = default_domain() if opt.domain is None else int(opt.domain)
-    if not 0 <= domain <= 232:
-        raise MagsatError(f"--domain: {domain} is out of range [0, 232]")
-    env = graph_env(domain)
-    batch = bool(opt.lockstep) and (bool(params["lockstep_sched_batch"]) if opt.sched_batch is None
-                                     else bool(opt.sched_batch))
-    dt = float(params["control_period_s"])
-    n_steps = int(round(float(opt.days) * 86400.0 / dt))
 
-    stats: dict[str, dict[str, Any]] = {}
-    lock = threading.Lock()
-    t0 = time.monotonic()
-    restarts: list[dict[str, Any]] = []
-    dying: dict[str, int] = {}                  # node -> step its node_restart fault killed it at
-    pub_before: dict[str, int] = {}              # messages published by the earlier lives of restarted nodes
-    ground_state: dict[str, Any] = {}            # the fsw's last ground-settable state (for --restart)
+class Supervisor:
+    """One run of the graph: spawn the processes, watch them, apply the restart policy, show progress, and
+    sum up. ``Supervisor(opt)`` checks the options (a bad config, fault scenario, span, rate, script or domain
+    raises ``MagsatError`` before any process starts); ``run()`` returns the ``LaunchResult``."""
 
-    def on_stat(rec: dict[str, Any]) -> None:
-        name = str(rec.get("node"))
-        with lock:
-            if "dying_at_step" in rec:
-                # normally read before the death is seen (below); a late line fills the record it belongs to
-                late = [r for r in restarts if r["node"] == name and r["resumed_at_step"] is None]
-                if late and late[-1]["dying_at_step"] is None:
-                    late[-1]["dying_at_step"] = int(rec["dying_at_step"])
-                else:
-                    dying[name] = int(rec["dying_at_step"])
-                return
-            if "resumed_at_step" in rec:
-                for r in reversed(restarts):
-                    if r["node"] == name and r.get("resumed_at_step") is None:
-                        r["resumed_at_step"] = int(rec["resumed_at_step"])
-                        r["resumed_wall_s"] = round(time.monotonic() - t0, 3)
-                        r["downtime_s"] = round(r["resumed_wall_s"] - r["died_wall_s"], 3)
-                        break
-                return
-            if isinstance(rec.get("ground_state"), dict):
-                ground_state.update(rec["ground_state"])
-            stats[name] = rec
+    def __init__(self, opt: LaunchOptions) -> None:
+        self.opt = opt
+        self.out = opt.stream or sys.stderr
+        self.config = str(Path(opt.config).resolve()) if opt.config else str(default_config_path())
+        self.params = load_params(self.config)        # a bad config fails here, in one line, before any process
+        if opt.faults:
+            from ...core.faults import load_faults
 
-    stop = {"signal": 0}
+            load_faults(opt.faults)                  # a bad fault scenario too
+        if not 0.0 < float(opt.days) <= 400.0:
+            raise MagsatError(f"--days: {opt.days!r} is out of range (0, 400]")
+        if not opt.lockstep and not 0.0 < float(opt.rate) <= 1.0e6:
+            raise MagsatError(f"--rate: {opt.rate!r} is out of range (0, 1e6] (real-time factor)")
+        if opt.script and not Path(opt.script).is_file():
+            raise MagsatError(f"--script: {opt.script} is not a file")
+        self.domain = default_domain() if opt.domain is None else int(opt.domain)
+        if not 0 <= self.domain <= 232:
+            raise MagsatError(f"--domain: {self.domain} is out of range [0, 232]")
+        self.env = graph_env(self.domain)
+        self.batch = bool(opt.lockstep) and (bool(self.params["lockstep_sched_batch"]) if opt.sched_batch is None
+                                             else bool(opt.sched_batch))
+        dt = float(self.params["control_period_s"])
+        self.n_steps = int(round(float(opt.days) * 86400.0 / dt))
+        self.policy = RestartPolicy(self.params, enabled=bool(opt.restart), record=bool(opt.record))
+        self.stats: dict[str, dict[str, Any]] = {}
+        self.lock = threading.Lock()
+        self.t0 = time.monotonic()
+        self.children: dict[str, _Child] = {}
+        self.node_params: dict[str, dict[str, Any]] = {}
+        self.recorder: subprocess.Popen[str] | None = None
+        self.run_start: dict[str, Any] = {}
+        self._signal = 0
 
-    def on_signal(signum: int, _frame: Any) -> None:
-        stop["signal"] = signum
+    # ---------------------------------------------------------------- statistics from the nodes
+    def on_stat(self, rec: dict[str, Any]) -> None:
+        """One statistics record of a node (its counters, or a restart's dying/resumed step)."""
+        with self.lock:
+            if not self.policy.on_record(rec, time.monotonic() - self.t0):
+                self.stats[str(rec.get("node"))] = rec
 
-    old = {s: signal.signal(s, on_signal) for s in (signal.SIGINT, signal.SIGTERM)}
-    children: dict[str, _Child] = {}
-    node_params: dict[str, dict[str, Any]] = {}
-    recorder = None
-    rec_stats = None
-    result = LaunchResult(code=0, message="")
-    try:
+    # ---------------------------------------------------------------- spawn
+    def spawn(self) -> None:
+        """The recorder first (with --record), then ir_scanner, gyro, fsw, the plant, and the ground console."""
+        opt, params = self.opt, self.params
         if opt.record:
             from ..nodes import recorder as rec_mod
 
-            with spawn_policy(batch):
-                recorder = rec_mod.start_recorder(opt.record, env=env, extra_args=["--params", config])
+            with spawn_policy(self.batch):
+                self.recorder = rec_mod.start_recorder(opt.record, env=self.env, extra_args=["--params", self.config])
         common = dict(opt.ros_params)
         if opt.faults:
             common["faults_file"] = str(Path(opt.faults).resolve())
@@ -277,143 +265,170 @@ def launch(opt: LaunchOptions) -> LaunchResult:
                     # a respawned node needs interpreter, kernels, discovery and its match wait before it answers
                     p["lockstep_timeout_s"] = max(float(params["lockstep_timeout_s"]),
                                                   float(params["restart_lockstep_timeout_s"]))
-            node_params[name] = p
-            children[name] = _Child(name, node_command(name, config, p), env, on_stat, out, batch)
+            self.node_params[name] = p
+            self.start(name, node_command(name, self.config, p))
         if opt.script:
             gcmd = [sys.executable, "-m", "magsat_ros.ros.nodes.ground", "--script", opt.script,
-                    "--lockstep" if opt.lockstep else "--free-running", "--ros-args", "--params-file", config]
-            children["ground"] = _Child("ground", gcmd, env, on_stat, out, batch)
-        out.write(f"magsat launch: ROS_DOMAIN_ID={domain} ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST "
-                  f"({'lockstep' if opt.lockstep else f'{opt.rate:g} x real time'}, {opt.days:g} d = "
-                  f"{n_steps} steps); console: ROS_DOMAIN_ID={domain} magsat-ground\n")
-        out.flush()
+                    "--lockstep" if opt.lockstep else "--free-running", "--ros-args", "--params-file", self.config]
+            self.start("ground", gcmd)
+        self.out.write(f"magsat launch: ROS_DOMAIN_ID={self.domain} ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST "
+                       f"({'lockstep' if opt.lockstep else f'{opt.rate:g} x real time'}, {opt.days:g} d = "
+                       f"{self.n_steps} steps); console: ROS_DOMAIN_ID={self.domain} magsat-ground\n")
+        self.out.flush()
+
+    def start(self, name: str, cmd: list[str]) -> None:
+        self.children[name] = _Child(name, cmd, self.env, self.on_stat, self.out, self.batch)
+
+    # ---------------------------------------------------------------- watch
+    def run(self) -> LaunchResult:
+        def on_signal(signum: int, _frame: Any) -> None:
+            self._signal = signum
+
+        old = {s: signal.signal(s, on_signal) for s in (signal.SIGINT, signal.SIGTERM)}
+        result = LaunchResult(code=0, message="")
+        rec_stats = None
+        try:
+            self.spawn()
+            result = self.watch()
+            self.note_restarts(result)
+        finally:
+            _stop_all(self.children, self.opt.stop_timeout_s)
+            if self.recorder is not None:
+                from ..nodes import recorder as rec_mod
+
+                try:
+                    rec_stats = rec_mod.stop_recorder(self.recorder)
+                except MagsatError as exc:
+                    result.message += f"; {exc}"
+                    result.code = result.code or 1
+            for s, h in old.items():
+                signal.signal(s, h)
+        return self.summary(result, rec_stats)
+
+    def watch(self) -> LaunchResult:
+        """Poll the processes until the run ends (plant done, a death, a signal); restart per the policy."""
         next_progress = time.monotonic() + 1.0
-        tty = hasattr(out, "isatty") and out.isatty()
-        run_start: dict[str, float] = {}
+        tty = hasattr(self.out, "isatty") and self.out.isatty()
         while True:
             time.sleep(0.05)
             now = time.monotonic()
-            with lock:
-                ps = dict(stats.get("plant", {}))
-            if ps.get("step", 0) > 0 and "t" not in run_start:
-                run_start["t"] = now
-                run_start["step"] = ps.get("step", 0)
-            if stop["signal"]:
-                result = LaunchResult(code=130 if stop["signal"] == signal.SIGINT else 143,
-                                      message=f"stopped by {signal.Signals(stop['signal']).name}")
+            with self.lock:
+                ps = dict(self.stats.get("plant", {}))
+            if ps.get("step", 0) > 0 and "t" not in self.run_start:
+                self.run_start["t"] = now
+                self.run_start["step"] = ps.get("step", 0)
+            ended = self.check(now, ps)
+            if ended is not None:
                 break
-            plant_code = children["plant"].proc.poll()
-            if plant_code is not None:
-                if plant_code == 0 and "ground" in children:
-                    # a timed script resumes the plant as its last act: let the console exit and tell its verdict
-                    try:
-                        if children["ground"].proc.wait(timeout=5.0) == 3:
-                            run_start["ground_note"] = True
-                    except subprocess.TimeoutExpired:
-                        pass
-                if plant_code == 0:
-                    result = LaunchResult(code=0, message=f"done: {n_steps} steps" + (
-                        "; ground script: some commands were refused or unacknowledged"
-                        if "ground_note" in run_start else ""))
-                else:
-                    tail = [ln for ln in children["plant"].stderr_tail if ln.strip()]
-                    why = tail[-1] if tail else _describe_exit(plant_code)
-                    failed = "plant"
-                    if "silent node(s): " in why or "missing node(s) " in why:
-                        failed = why.rsplit(": ", 1)[-1].rsplit(" ", 1)[-1] if "missing" in why else \
-                            why.rsplit("silent node(s): ", 1)[-1]
-                    result = LaunchResult(code=1, message=f"plant stopped ({_describe_exit(plant_code)}): {why}",
-                                          failed_node=failed)
-                break
-            dead = [(n, c.proc.poll()) for n, c in children.items() if n != "plant" and c.proc.poll() is not None]
-            # the console's script done (3: done, some commands refused or unacknowledged) is no node death
-            for n, c in dead:
-                if n == "ground" and c == 3 and "ground_note" not in run_start:
-                    run_start["ground_note"] = 1.0
-            dead = [(n, c) for n, c in dead if not (n == "ground" and c in (0, 3))]
-            if dead and opt.restart and all(
-                    n in RESTARTABLE and sum(r["node"] == n for r in restarts) < int(params["restart_max_per_node"])
-                    for n, _c in dead):
-                for name, code in dead:
-                    children[name].join(2.0)          # its last stat lines (dying_at_step) are read
-                    with lock:
-                        last = dict(stats.pop(name, {}))
-                        pub_before[name] = pub_before.get(name, 0) + int(last.get("pub", 0))
-                        idx = sum(r["node"] == name for r in restarts) + 1
-                        rec = {"node": name, "exit": _describe_exit(code), "restart_index": idx,
-                               "died_wall_s": round(now - t0, 3), "plant_step": int(ps.get("step", 0)),
-                               "dying_at_step": dying.pop(name, None), "resumed_at_step": None,
-                               "resumed_wall_s": None, "downtime_s": None}
-                        restarts.append(rec)
-                        gs = dict(ground_state)
-                    p = dict(node_params[name], restarted=True, restart_index=idx)
-                    if opt.record:
-                        p["restart_readers"] = "recorder"
-                    if name == "fsw" and gs:
-                        # a YAML single-quoted string: every -p value is parsed as YAML
-                        p["restore_state"] = "'" + json.dumps(gs, sort_keys=True).replace("'", "''") + "'"
-                    children[name] = _Child(name, node_command(name, config, p), env, on_stat, out, batch)
-                    at = rec["dying_at_step"] if rec["dying_at_step"] is not None else f"~{rec['plant_step']}"
-                    out.write(f"magsat launch: node '{name}' died ({rec['exit']}) at step {at}; restarting it "
-                              f"(restart {idx} of at most {int(params['restart_max_per_node'])})\n")
-                    out.flush()
-                continue
-            if dead:
-                name, code = dead[0]
-                tail = [ln for ln in children[name].stderr_tail if ln.strip()]
-                detail = f": {tail[-1]}" if tail and code > 0 else ""
-                result = LaunchResult(code=1, message=f"node '{name}' died ({_describe_exit(code)}){detail}",
-                                      failed_node=name)
-                break
-            if recorder is not None and recorder.poll() is not None:
-                result = LaunchResult(code=1, message=f"node 'recorder' died ({_describe_exit(recorder.returncode)})",
-                                      failed_node="recorder")
-                break
-            if opt.progress and now >= next_progress:
+            if self.opt.progress and now >= next_progress:
                 next_progress = now + (1.0 if tty else 5.0)
-                with lock:
-                    msgs = sum(int(s.get("pub", 0)) for s in stats.values())
-                t_s = float(ps.get("t_s", 0.0))
-                wall = now - run_start.get("t", now)
-                rtf = t_s / wall if wall > 0 else 0.0
-                line = (f"t = {t_s:,.0f} s ({t_s / 86400:.3f} d, {100.0 * ps.get('step', 0) / max(n_steps, 1):.1f} %)"
-                        f"  real-time factor {rtf:,.0f}x  steps {ps.get('step', 0):,}  messages {msgs:,}"
-                        f"{'  PAUSED' if ps.get('paused') else ''}")
-                out.write(("\r" + line + "   ") if tty else (line + "\n"))
-                out.flush()
-        if tty and opt.progress:
-            out.write("\n")
-        result.run_wall_s = time.monotonic() - run_start["t"] if "t" in run_start else 0.0
-        if restarts:
-            with lock:
-                done = [f"{r['node']} at step {r['resumed_at_step'] if r['resumed_at_step'] is not None else '?'}"
-                        f" ({r['exit']}; back after {r['downtime_s'] if r['downtime_s'] is not None else '?'} s)"
-                        for r in restarts]
-            result.message += f"; {len(restarts)} restart(s): " + ", ".join(done)
-    finally:
-        _stop_all(children, opt.stop_timeout_s)
-        if recorder is not None:
-            from ..nodes import recorder as rec_mod
+                self.progress(now, ps, tty)
+        if tty and self.opt.progress:
+            self.out.write("\n")
+        ended.run_wall_s = time.monotonic() - self.run_start["t"] if "t" in self.run_start else 0.0
+        return ended
 
+    def check(self, now: float, ps: dict[str, Any]) -> LaunchResult | None:
+        """One look at the run: its result if it has ended, else None (dead restartable nodes respawned)."""
+        if self._signal:
+            return LaunchResult(code=130 if self._signal == signal.SIGINT else 143,
+                                message=f"stopped by {signal.Signals(self._signal).name}")
+        plant_code = self.children["plant"].proc.poll()
+        if plant_code is not None:
+            return self.plant_ended(plant_code)
+        children = self.children
+        dead = [(n, c.proc.poll()) for n, c in children.items() if n != "plant" and c.proc.poll() is not None]
+        # the console's script done (3: done, some commands were refused or unacknowledged) is no node death
+        for n, c in dead:
+            if n == "ground" and c == 3 and "ground_note" not in self.run_start:
+                self.run_start["ground_note"] = 1.0
+        dead = [(n, c) for n, c in dead if not (n == "ground" and c in (0, 3))]
+        if dead and self.policy.may_restart([n for n, _c in dead]):
+            for name, code in dead:
+                self.restart(name, code, now, ps)
+            return None
+        if dead:
+            name, code = dead[0]
+            tail = [ln for ln in children[name].stderr_tail if ln.strip()]
+            detail = f": {tail[-1]}" if tail and code > 0 else ""
+            return LaunchResult(code=1, message=f"node '{name}' died ({_describe_exit(code)}){detail}",
+                                failed_node=name)
+        if self.recorder is not None and self.recorder.poll() is not None:
+            return LaunchResult(code=1, message=f"node 'recorder' died ({_describe_exit(self.recorder.returncode)})",
+                                failed_node="recorder")
+        return None
+
+    def plant_ended(self, plant_code: int) -> LaunchResult:
+        """The plant's exit ends the run: done (0), else a failure naming the node it names."""
+        if plant_code == 0 and "ground" in self.children:
+            # a timed script resumes the plant as its last act: let the console exit and tell its verdict
             try:
-                rec_stats = rec_mod.stop_recorder(recorder)
-            except MagsatError as exc:
-                result.message += f"; {exc}"
-                result.code = result.code or 1
-        for s, h in old.items():
-            signal.signal(s, h)
-    with lock:
-        result.stats = {k: dict(v) for k, v in stats.items()}
-        result.restarts = [dict(r) for r in restarts]
-    ps = result.stats.get("plant", {})
-    result.steps = int(ps.get("step", 0))
-    result.sim_time_s = float(ps.get("t_s", 0.0))
-    result.wall_s = time.monotonic() - t0
-    result.messages = sum(int(s.get("pub", 0)) for s in result.stats.values()) + sum(pub_before.values())
-    result.recorder = rec_stats
-    out.write(f"magsat launch: {result.message}\n")
-    out.flush()
-    return result
+                if self.children["ground"].proc.wait(timeout=5.0) == 3:
+                    self.run_start["ground_note"] = True
+            except subprocess.TimeoutExpired:
+                pass
+        if plant_code == 0:
+            return LaunchResult(code=0, message=f"done: {self.n_steps} steps" + (
+                "; ground script: some commands were refused or unacknowledged"
+                if "ground_note" in self.run_start else ""))
+        tail = [ln for ln in self.children["plant"].stderr_tail if ln.strip()]
+        why = tail[-1] if tail else _describe_exit(plant_code)
+        failed = "plant"
+        if "silent node(s): " in why or "missing node(s) " in why:
+            failed = why.rsplit(": ", 1)[-1].rsplit(" ", 1)[-1] if "missing" in why else \
+                why.rsplit("silent node(s): ", 1)[-1]
+        return LaunchResult(code=1, message=f"plant stopped ({_describe_exit(plant_code)}): {why}",
+                            failed_node=failed)
+
+    def restart(self, name: str, code: int, now: float, ps: dict[str, Any]) -> None:
+        """Respawn a dead restartable node with its parameters plus the restart ones (the policy's)."""
+        self.children[name].join(2.0)          # its last stat lines (dying_at_step) are read
+        with self.lock:
+            last = dict(self.stats.pop(name, {}))
+            rec = self.policy.record_death(name, _describe_exit(code), round(now - self.t0, 3),
+                                           int(ps.get("step", 0)), int(last.get("pub", 0)))
+            p = self.policy.respawn_params(name, self.node_params[name], rec["restart_index"])
+        self.start(name, node_command(name, self.config, p))
+        at = rec["dying_at_step"] if rec["dying_at_step"] is not None else f"~{rec['plant_step']}"
+        self.out.write(f"magsat launch: node '{name}' died ({rec['exit']}) at step {at}; restarting it "
+                       f"(restart {rec['restart_index']} of at most {self.policy.max_per_node})\n")
+        self.out.flush()
+
+    # ---------------------------------------------------------------- progress and summary
+    def progress(self, now: float, ps: dict[str, Any], tty: bool) -> None:
+        """One progress line: sim time, real-time factor, steps, messages."""
+        with self.lock:
+            msgs = sum(int(s.get("pub", 0)) for s in self.stats.values())
+        t_s = float(ps.get("t_s", 0.0))
+        wall = now - self.run_start.get("t", now)
+        rtf = t_s / wall if wall > 0 else 0.0
+        line = (f"t = {t_s:,.0f} s ({t_s / 86400:.3f} d, {100.0 * ps.get('step', 0) / max(self.n_steps, 1):.1f} %)"
+                f"  real-time factor {rtf:,.0f}x  steps {ps.get('step', 0):,}  messages {msgs:,}"
+                f"{'  PAUSED' if ps.get('paused') else ''}")
+        self.out.write(("\r" + line + "   ") if tty else (line + "\n"))
+        self.out.flush()
+
+    def note_restarts(self, result: LaunchResult) -> None:
+        if self.policy.restarts:
+            with self.lock:
+                done = self.policy.describe()
+            result.message += f"; {len(self.policy.restarts)} restart(s): " + ", ".join(done)
+
+    def summary(self, result: LaunchResult, rec_stats: dict[str, Any] | None) -> LaunchResult:
+        """Fill the result from the last statistics of every node; print the closing line."""
+        with self.lock:
+            result.stats = {k: dict(v) for k, v in self.stats.items()}
+            result.restarts = [dict(r) for r in self.policy.restarts]
+        ps = result.stats.get("plant", {})
+        result.steps = int(ps.get("step", 0))
+        result.sim_time_s = float(ps.get("t_s", 0.0))
+        result.wall_s = time.monotonic() - self.t0
+        result.messages = (sum(int(s.get("pub", 0)) for s in result.stats.values())
+                           + sum(self.policy.pub_before.values()))
+        result.recorder = rec_stats
+        self.out.write(f"magsat launch: {result.message}\n")
+        self.out.flush()
+        return result
 
 
 def _stop_all(children: dict[str, _Child], timeout_s: float) -> None:
