@@ -181,7 +181,7 @@ class FswNode(MagsatNode):
         self.get_logger().info(f"ground command {name} = {value!r}: {'accepted' if accepted else 'REJECTED'} "
                                f"({reason})")
         self.publish_status()
-        self.print_stat(time.monotonic(), force=True)    # the launcher keeps the last ground state (--restart)
+        self.report_stats(time.monotonic(), force=True)   # the supervisor keeps the last ground state (--restart)
 
     def publish_status(self) -> None:
         k = max(self.last_k, 0)
@@ -199,7 +199,7 @@ class FswNode(MagsatNode):
         return {"step": self.last_k, "commands": self.command_count, "ground_state": fsw_ground_state(self)}
 
     def tick(self, now: float) -> float:
-        self.print_stat(now)
+        self.report_stats(now)
         if now >= self._status_next:
             self._status_next = now + 1.0
             self.publish_status()

@@ -428,8 +428,8 @@ class PlantNode(MagsatNode):
         ``recorder_settle_s`` more."""
         if not bool(self.param("wait_for_recorder")) or self._rec_counts_ok:
             return True
-        from ..runtime.interface import TOPIC_TABLE
-        from .recorder import STATUS_QOS, STATUS_TOPIC
+        from ..runtime.interface import NOT_RECORDED, STATUS_TOPIC, TOPIC_TABLE
+        from .recorder import STATUS_QOS
 
         if self._rec_sub is None:
             from diagnostic_msgs.msg import DiagnosticArray
@@ -443,7 +443,7 @@ class PlantNode(MagsatNode):
         if ok:
             for row in TOPIC_TABLE:
                 t = row["topic"]
-                if row.get("kind") != "topic" or t == STATUS_TOPIC:
+                if row.get("kind") != "topic" or t in NOT_RECORDED:
                     continue
                 if not any(i.node_name == "recorder" for i in self.get_subscriptions_info_by_topic(t)):
                     ok = False
@@ -488,10 +488,10 @@ class PlantNode(MagsatNode):
         elif now - self.t_start > self.graph_wait_s:
             missing = self._missing_partners() or list(PARTNERS)
             raise NodeFailure(f"graph not complete after graph_wait_s = {self.graph_wait_s:g} s: "
-                              f"missing node(s) {', '.join(missing)}")
+                              f"missing node(s) {', '.join(missing)}", failed_node=missing[-1])
 
     def tick(self, now: float) -> float:
-        self.print_stat(now)
+        self.report_stats(now)
         if now >= self._status_next:
             self._status_next = now + 1.0
             self._publish_status()
@@ -536,7 +536,8 @@ class PlantNode(MagsatNode):
         silent = [n for n in ("ir_scanner", "gyro") if self.last_seen[n] < k]
         who = missing or silent or ["fsw"]
         raise NodeFailure(f"lockstep timeout: no actuator command for step {k} (t = {k * self.dt:.3f} s) within "
-                          f"lockstep_timeout_s = {self.timeout_s:g} s; silent node(s): {', '.join(who)}")
+                          f"lockstep_timeout_s = {self.timeout_s:g} s; silent node(s): {', '.join(who)}",
+                          failed_node=", ".join(who))
 
 
 def main(args: list[str] | None = None) -> int:

@@ -37,17 +37,14 @@ import argparse
 import bisect
 import collections
 import json
-import os
 import re
 import signal
 import struct
-import subprocess
 import sys
-import threading
 import time
 from dataclasses import asdict, dataclass
 from pathlib import Path
-from typing import Any, Mapping, Sequence
+from typing import Any, Sequence
 
 import rclpy
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
@@ -60,8 +57,10 @@ from rclpy.signals import SignalHandlerOptions
 from ...bag.errors import BagError, BagExistsError
 from ...bag.writer import BagWriter, TopicInfo
 from ...core.errors import MagsatError
-from ..runtime.interface import message_class
+from ..runtime.interface import NOT_RECORDED, STATUS_TOPIC, message_class
 from ..runtime.qos import qos_to_dict
+from .recorder_process import (expect_specs, expect_specs_from_bag, expect_specs_from_interface,  # noqa: F401
+                               start_recorder, stop_recorder)
 from ...core.params import Params, load_params, parse_overrides
 
 __all__ = ["Recorder", "TopicCounters", "main", "build_parser", "parse_expect",
@@ -72,7 +71,6 @@ STATS_KEY = "magsat_recorder"
 
 
 _CLOCK_LE = struct.Struct("<iI")
-STATUS_TOPIC = "/magsat/recorder/status"
 # latched (reliable, transient local, last sample): a plant that subscribes later still gets the current counts
 STATUS_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1, reliability=ReliabilityPolicy.RELIABLE,
                         durability=DurabilityPolicy.TRANSIENT_LOCAL)
@@ -136,7 +134,7 @@ class Recorder(Node):
     def _wanted(self, name: str) -> bool:
         if any(part.startswith("_") for part in name.split("/") if part):
             return False
-        if name == STATUS_TOPIC:        # its own readiness report is about the recording, not graph traffic
+        if name in NOT_RECORDED:        # its own readiness report, the nodes' statistics: not graph traffic
             return False
         if self.include is not None and not self.include.search(name):
             return False
@@ -485,112 +483,6 @@ def run(argv: Sequence[str] | None = None) -> int:
 
 
 # ---------------------------------------------------------------------- launcher integration hook
-def expect_specs(table: Mapping[str, tuple[str, QoSProfile]]) -> list[str]:
-    """``{topic: (pkg/msg/Type, offered QoSProfile)}`` -> ``--expect`` specs (for :func:`start_recorder`)."""
-    out = []
-    for name, (type_name, qos) in table.items():
-        words = ["best_effort" if qos.reliability == ReliabilityPolicy.BEST_EFFORT else "reliable"]
-        if qos.durability == DurabilityPolicy.TRANSIENT_LOCAL:
-            words.append("transient_local")
-        out.append(":".join([name, type_name, *words]))
-    return out
-
-
-def expect_specs_from_bag(bag: str | os.PathLike[str], exclude: Sequence[str] = ("/rosout", "/parameter_events")
-                          ) -> list[str]:
-    """``--expect`` specs for every topic of an earlier bag (name, type, reliability, durability as offered)."""
-    from ...bag.reader import BagReader
-
-    out = []
-    for name, t in sorted(BagReader(bag).topics.items()):
-        if name in exclude:
-            continue
-        qos = t.offered_qos_profiles
-        words = ["best_effort" if "best_effort" in qos else "reliable"]
-        if "transient_local" in qos and "volatile" not in qos:
-            words.append("transient_local")
-        out.append(":".join([name, t.type, *words]))
-    return out
-
-
-def expect_specs_from_interface() -> list[str]:
-    """``--expect`` specs of every topic in the graph's interface table (``nodes.interface.TOPIC_TABLE``).
-
-    For the launcher: ``start_recorder(bag, env=env, expect=expect_specs_from_interface())``.
-    """
-    from ..runtime.interface import TOPIC_TABLE
-
-    out = []
-    for row in TOPIC_TABLE:
-        if row.get("kind") != "topic" or row["topic"] == STATUS_TOPIC:
-            continue
-        words = row["qos"].split()
-        spec = [row["topic"], row["type"], "best_effort" if "best_effort" in words else "reliable"]
-        if "transient_local" in words:
-            spec.append("transient_local")
-        out.append(":".join(spec))
-    return out
-
-
-def start_recorder(bag: str | os.PathLike[str], *, extra_args: Sequence[str] = (),
-                   env: Mapping[str, str] | None = None, ready_timeout_s: float = 20.0,
-                   expect: Sequence[str] | None = None) -> subprocess.Popen[str]:
-    """Start a recorder process on ``bag`` and return once it has made its first discovery pass.
-
-    For ``magsat launch --record BAG``: call it *before* starting the graph's nodes, with the same ``env``
-    (ROS_DOMAIN_ID etc.) as the nodes; stop it with :func:`stop_recorder` after the nodes have finished.
-    ``expect``: ``--expect`` specs (see :func:`expect_specs`) of the graph's topics; None (default) = every topic
-    of the magsat interface table (:func:`expect_specs_from_interface`), ``()`` = none. A lockstep graph runs its
-    first steps within milliseconds of its publishers appearing, faster than discovery, so without them the
-    first messages of late-discovered topics are missed (counted as ``missed_before_subscribe``). Expected
-    topics that never get a publisher leave no trace in the bag.
-    Raises BagExistsError if ``bag`` exists and MagsatError if the recorder does not come up in time.
-    """
-    if Path(bag).exists():
-        raise BagExistsError(f"{bag} exists already, not overwriting")
-    cmd = [sys.executable, "-m", "magsat_ros.ros.nodes.recorder", str(bag), "--stats-json", *extra_args]
-    for spec in (expect_specs_from_interface() if expect is None else expect):
-        cmd += ["--expect", spec]
-    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
-                            env=dict(env) if env is not None else None)
-    ready = {"ok": False}
-
-    def wait_line() -> None:
-        while proc.stdout is not None:   # the middleware may print warnings on stdout first
-            line = proc.stdout.readline()
-            if not line or "recorder ready" in line:
-                ready["ok"] = bool(line)
-                return
-
-    t = threading.Thread(target=wait_line, daemon=True)
-    t.start()
-    t.join(ready_timeout_s)
-    if not ready["ok"]:
-        proc.kill()
-        _out, err = proc.communicate()
-        last = (err or "").strip().splitlines()[-1:] or ["no output"]
-        raise MagsatError(f"recorder for {bag} did not start within {ready_timeout_s} s: {last[0]}")
-    return proc
-
-
-def stop_recorder(proc: subprocess.Popen[str], timeout_s: float = 30.0) -> dict[str, Any]:
-    """SIGINT the recorder, wait for it to finalize the bag; return its final counters (see Recorder.stats)."""
-    if proc.poll() is None:
-        proc.send_signal(signal.SIGINT)
-    try:
-        out, _err = proc.communicate(timeout=timeout_s)
-    except subprocess.TimeoutExpired:
-        proc.kill()
-        out, _err = proc.communicate()
-        raise MagsatError(f"recorder did not finalize its bag within {timeout_s} s (killed; "
-                          "`magsat bag repair` recovers it)") from None
-    lines = [ln for ln in (out or "").splitlines() if ln.startswith("{")]
-    try:
-        return dict(json.loads(lines[-1]))
-    except (IndexError, json.JSONDecodeError):
-        raise MagsatError(f"recorder exited with status {proc.returncode} without its counters") from None
-
-
 def main(argv: Sequence[str] | None = None) -> int:
     try:
         return run(argv if argv is not None else sys.argv[1:])

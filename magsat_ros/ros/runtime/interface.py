@@ -10,9 +10,14 @@ import importlib
 from typing import Any
 
 from ...bag.errors import BagTypeError
-from .qos import CLOCK, COMMAND, TELEMETRY, describe
+from .qos import CLOCK, COMMAND, STATS, TELEMETRY, describe
 
-__all__ = ["TOPIC_TABLE", "render_markdown", "message_type", "message_class"]
+__all__ = ["TOPIC_TABLE", "render_markdown", "message_type", "message_class", "STATS_TOPIC", "STATUS_TOPIC",
+           "NOT_RECORDED"]
+
+STATS_TOPIC = "/magsat/stats"                   # statistics and failure records of the nodes (the supervisor)
+STATUS_TOPIC = "/magsat/recorder/status"        # the recorder's readiness report
+NOT_RECORDED = (STATUS_TOPIC, STATS_TOPIC)      # about the run, not graph traffic: never in a bag
 
 _T, _C, _K = describe(TELEMETRY), describe(COMMAND), describe(CLOCK)
 
@@ -50,10 +55,18 @@ TOPIC_TABLE: list[dict[str, str]] = [
     _row("topic", "/magsat/plant/status", "diagnostic_msgs/msg/DiagnosticArray", "-", "-",
          "1 per wall s + on pause/resume", _T, "plant", "ground", "keys: mode (lockstep|free_running), paused, "
          "step, t_s, done, real_time_factor, real_time_factor_target, wheel_speed_rpm"),
-    _row("topic", "/magsat/recorder/status", "diagnostic_msgs/msg/DiagnosticArray", "-", "count",
+    _row("topic", STATUS_TOPIC, "diagnostic_msgs/msg/DiagnosticArray", "-", "count",
          "on change of a count + 1 per wall s (while recording)", "reliable keep_last(1) transient_local", "recorder", "plant",
          "one status 'recorder': key = each recorded topic, value = publishers its subscription has matched "
          "(reader side); with --record the plant starts stepping once these cover every publisher; not recorded"),
+    _row("topic", STATS_TOPIC, "diagnostic_msgs/msg/DiagnosticArray", "-", "count, s",
+         "at most 1 per wall s per node + at a ground command (fsw), a node_restart, a failure and the end",
+         describe(STATS), "plant, ir_scanner, gyro, fsw", "magsat launch", "one status per record: name = the "
+         "node, hardware_id magsat, level OK (ERROR for a failure); each key a field, its value JSON: t_s, pub, "
+         "sub, bad, wake, cpu_s, cpu_s_at_first_step, final; the plant's step, paused, done, run_wall_s, "
+         "lockstep_retries; the fsw's step, commands, ground_state; a node_restart's dying_at_step or "
+         "resumed_at_step and restart_index; a failure's failure (the one-line reason) and failed_node; not "
+         "recorded"),
     _row("topic", "/magsat/events", "diagnostic_msgs/msg/DiagnosticArray", "-", "s", "at step 0 + on each fault "
          "start/end/scheduling", _C, "plant (a restarted node: its restart)", "-", "one status per event: name fault/NAME (fault/schedule at step 0: "
          "the loaded scenario in message), level WARN (start, scheduled) or OK (end, loaded), message = the "

@@ -16,42 +16,55 @@ Everything else (services, parameter services, the ``/clock`` time source, slow 
 and checks the rest without waiting (``FastLoop.poll``), and gives the executor ``spin_once(0)`` turns only
 when something is ready, and once every ``full_service_period_s``.
 Hot messages travel as raw CDR through the fixed layouts of ``wire.py`` (no rosidl message objects on the
-lockstep path). SIGINT/SIGTERM go through rclpy's own handlers, which shut the context down; the loop
-sees that within one wait (``wait_s``) and returns.
+lockstep path). SIGINT/SIGTERM set ``MagsatNode.stop_requested`` (rclpy's own handlers are off, so that the
+context is still up for the last statistics record); the loop sees it within one wait (``wait_s``) and
+returns.
 
-Progress lines: every node prints ``MAGSAT_STAT {json}`` on stdout about once a wall second (node name, sim
-time, messages published and received); the launcher aggregates them for its progress display.
+Statistics: every node publishes its counters (sim time, messages published and received, CPU time, and its
+own fields) as a ``diagnostic_msgs/DiagnosticArray`` on /magsat/stats at most once a wall second, once more at
+its end, and a failure record (the one-line reason, the node it names) when it fails; ``magsat launch``
+subscribes (the interface table's row tells the keys). Its stdout carries ROS logging only.
 """
 from __future__ import annotations
 
 import argparse
 import gc
 import json
+import signal
 import sys
 import time
 from typing import Any, Callable, Sequence
 
 import numpy as np
 import rclpy
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from rclpy.callback_groups import CallbackGroup
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
 from rclpy.node import Node
+from rclpy.duration import Duration
 from rclpy.parameter import Parameter
+from rclpy.signals import SignalHandlerOptions
 from rclpy.utilities import remove_ros_args
 
 from ...core.errors import MagsatError, ParameterError
 from ...core.params import Params, load_params
-from .restart import STAT_PREFIX
+from .interface import STATS_TOPIC
+from .qos import STATS
 from .wire import step_of_parts
 
-__all__ = ["HotPathGroup", "MagsatNode", "FastLoop", "params_from_node", "run_node", "STAT_PREFIX",
+__all__ = ["HotPathGroup", "MagsatNode", "FastLoop", "params_from_node", "run_node",
            "step_from_stamp", "NodeFailure", "SensorNode"]
 
 
 
 class NodeFailure(MagsatError):
-    """A node cannot go on (e.g. a lockstep partner fell silent); the message names who and why."""
+    """A node cannot go on (e.g. a lockstep partner fell silent); the message names who and why, and
+    ``failed_node`` the node to blame (the failure record on /magsat/stats carries it)."""
+
+    def __init__(self, message: str, failed_node: str | None = None) -> None:
+        super().__init__(message)
+        self.failed_node = failed_node
 
 
 class HotPathGroup(CallbackGroup):
@@ -88,6 +101,8 @@ def step_from_stamp(sec: int, nanosec: int, dt_s: float) -> int:
 class MagsatNode(Node):
     """A Node with the config declared, sim time on, message counters and a FastLoop."""
 
+    stop_requested = False          # set by SIGINT/SIGTERM (run_node): the fast loop returns
+
     def __init__(self, name: str, extra: dict[str, Any] | None = None) -> None:
         super().__init__(name, automatically_declare_parameters_from_overrides=True,
                          parameter_overrides=[Parameter("use_sim_time", value=True)])
@@ -107,6 +122,7 @@ class MagsatNode(Node):
         self.sim_time_s = 0.0
         self.cpu_at_first: float | None = None        # process CPU time when the lockstep work began
         self._stat_next = time.monotonic() + 1.0
+        self._stats_pub = self.create_publisher(DiagnosticArray, STATS_TOPIC, STATS)
 
     def param(self, key: str) -> Any:
         return self.get_parameter(key).value
@@ -175,24 +191,38 @@ class MagsatNode(Node):
         """True while this node holds some but not all hot messages of a step it has yet to answer."""
         return False
 
-    def print_stat(self, now: float, force: bool = False, **extra: Any) -> None:
+    def report_stats(self, now: float, force: bool = False, **extra: Any) -> None:
+        """This node's statistics record on /magsat/stats, at most once a wall second unless ``force``."""
         if force or now >= self._stat_next:
             self._stat_next = now + 1.0
-            rec = {"node": self.get_name(), "t_s": self.sim_time_s, "pub": self.n_pub, "sub": self.n_sub,
-                   "bad": self.n_bad, "wake": self.n_wake,
-                   "cpu_s": time.process_time(), "cpu_s_at_first_step": self.cpu_at_first}
+            rec = {"t_s": self.sim_time_s, "pub": self.n_pub, "sub": self.n_sub, "bad": self.n_bad,
+                   "wake": self.n_wake, "cpu_s": time.process_time(), "cpu_s_at_first_step": self.cpu_at_first}
             rec.update(self.stat_fields())
             rec.update(extra)
-            sys.stdout.write(STAT_PREFIX + json.dumps(rec) + "\n")
-            sys.stdout.flush()
+            self.publish_record(rec)
+
+    def publish_record(self, fields: dict[str, Any], error: bool = False, wait_s: float = 0.0) -> None:
+        """One record on /magsat/stats: a status named after this node, each field a key with its JSON value;
+        ``wait_s`` > 0: wait (bounded) until every reader has acknowledged it (before a process ends)."""
+        msg = DiagnosticArray()
+        sec, nsec = divmod(int(round(self.sim_time_s * 1e9)), 1_000_000_000)
+        msg.header.stamp.sec, msg.header.stamp.nanosec = sec, nsec
+        st = DiagnosticStatus(name=self.get_name(), hardware_id="magsat",
+                              level=DiagnosticStatus.ERROR if error else DiagnosticStatus.OK,
+                              message="failure" if error else "statistics")
+        st.values = [KeyValue(key=k, value=json.dumps(v)) for k, v in fields.items()]
+        msg.status = [st]
+        self._stats_pub.publish(msg)
+        if wait_s > 0.0:
+            self._stats_pub.wait_for_all_acked(Duration(nanoseconds=int(wait_s * 1e9)))
 
     def stat_fields(self) -> dict[str, Any]:
-        """Node-specific fields of the MAGSAT_STAT line."""
+        """Node-specific fields of the statistics record."""
         return {}
 
     def tick(self, now: float) -> float:
         """Called every loop turn; returns the longest the loop may wait for hot messages (s)."""
-        self.print_stat(now)
+        self.report_stats(now)
         return 0.02
 
     def finished(self) -> bool:
@@ -272,7 +302,7 @@ class FastLoop:
                 s.callback(got[0])
 
         try:
-            while ctx.ok() and not node.finished():
+            while ctx.ok() and not node.finished() and not MagsatNode.stop_requested:
                 ready: Any = ()
                 if ws is not None:
                     ws.clear_entities()
@@ -321,7 +351,14 @@ def run_node(factory: Callable[[], MagsatNode], description: str, args: Sequence
                                  epilog="ROS arguments follow --ros-args, e.g. --ros-args --params-file "
                                         "config/magsat.yaml -p lockstep:=true")
     ap.parse_args(remove_ros_args(argv)[1:])
-    rclpy.init(args=argv)
+    rclpy.init(args=argv, signal_handler_options=SignalHandlerOptions.NO)
+
+    def on_signal(_signum: int, _frame: Any) -> None:
+        MagsatNode.stop_requested = True
+
+    for s in (signal.SIGINT, signal.SIGTERM):
+        signal.signal(s, on_signal)
+    prog = argv[0].rsplit("/", 1)[-1]
     node = None
     code = 0
     try:
@@ -333,22 +370,33 @@ def run_node(factory: Callable[[], MagsatNode], description: str, args: Sequence
         FastLoop(node).run()
         code = int(getattr(node, "exit_code", 0))
     except NodeFailure as exc:
-        sys.stderr.write(f"{argv[0].rsplit('/', 1)[-1]}: {exc}\n")
+        sys.stderr.write(f"{prog}: {exc}\n")
         code = 3
+        if node is not None:
+            _report(node.publish_record, {"failure": f"{prog}: {exc}", "failed_node": exc.failed_node},
+                    error=True)
     except (ParameterError, MagsatError) as exc:
-        sys.stderr.write(f"{argv[0].rsplit('/', 1)[-1]}: {exc}\n")
+        sys.stderr.write(f"{prog}: {exc}\n")
         code = 2
     except (KeyboardInterrupt, ExternalShutdownException):
         code = 0
     finally:
         if node is not None:
             try:
-                node.print_stat(time.monotonic(), force=True, final=True)
+                node.report_stats(time.monotonic(), force=True, final=True)
+                node._stats_pub.wait_for_all_acked(Duration(seconds=1))
                 node.destroy_node()
             except Exception:  # noqa: BLE001 - shutting down; the context may already be gone
                 pass
         rclpy.try_shutdown()
     return code
+
+
+def _report(publish: Callable[..., None], fields: dict[str, Any], error: bool) -> None:
+    try:
+        publish(fields, error=error, wait_s=1.0)
+    except Exception:  # noqa: BLE001 - a failing node's last word; the exit status still tells
+        pass
 
 
 class SensorNode(MagsatNode):

@@ -5,6 +5,7 @@
   truth of the step it waits on every ``lockstep_retry_s``, and sensors and fsw answer a repeated step from
   their cache (never stepping a model twice), so a dropped sample costs time, not determinism.
 - ``COMMAND``: reliable, keep last 10, volatile, for actuator commands (fsw -> plant) and ground commands.
+- ``STATS``: reliable, keep last 20, volatile, for the nodes' statistics and failure records (/magsat/stats).
 - ``CLOCK``: /clock as rclpy's time source subscribes to it (best effort, keep last 1 on the subscriber side);
   published best effort, keep last 1.
 """
@@ -17,12 +18,16 @@ from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPo
 
 from ...bag.reader import TopicMeta
 
-__all__ = ["TELEMETRY", "COMMAND", "CLOCK", "describe", "qos_to_dict", "qos_from_offered"]
+__all__ = ["TELEMETRY", "COMMAND", "CLOCK", "STATS", "describe", "qos_to_dict", "qos_from_offered"]
 
 TELEMETRY = qos_profile_sensor_data
 COMMAND = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10, reliability=ReliabilityPolicy.RELIABLE,
                      durability=DurabilityPolicy.VOLATILE)
 CLOCK = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1, reliability=ReliabilityPolicy.BEST_EFFORT,
+                   durability=DurabilityPolicy.VOLATILE)
+# the nodes' statistics and failure records for the launch supervisor: reliable, so that a record sent just
+# before a node ends (its last counts, a failure, a node_restart) is acknowledged before the process goes
+STATS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=20, reliability=ReliabilityPolicy.RELIABLE,
                    durability=DurabilityPolicy.VOLATILE)
 
 

@@ -5,8 +5,8 @@ Used by the sensor nodes (``common.SensorNode``) and the fsw through ``NodeResta
 
 - ``node_restart`` fault (scenario YAML, ``node: fsw|ir_scanner|gyro``): the named node SIGKILLs itself (no
   cleanup) when it is asked for the first step k >= the fault's start step, before it answers it: a
-  deterministic stand-in for a crash. It prints one ``MAGSAT_STAT`` line with ``dying_at_step`` first, so
-  the launcher can report the step.
+  deterministic stand-in for a crash. It first publishes one record with ``dying_at_step`` on /magsat/stats
+  (acknowledged before the kill), so the supervisor can report the step.
 - A restarted node (ROS parameter ``restarted:=true``, set by the launcher) skips the node_restart faults that
   start at or before the first step it handles (it died there already), and before it answers anything it
   waits until every reader of each of its ``/magsat/*`` publishers has matched them: the graph's own readers
@@ -22,23 +22,22 @@ Used by the sensor nodes (``common.SensorNode``) and the fsw through ``NodeResta
   with that step's sim time, as the plant's fault events): name ``node_restart/NODE``, level WARN, keys
   ``fault`` = node_restart, ``phase`` = restarted, ``node``, ``t_s``, ``step``, ``restart_index``, ``params``.
 - The fsw's ground-settable state (``fsw_ground_state``) is what its /magsat/fsw/status publishes: mode, coils,
-  pitch bias, roll-yaw bound, dump band, boom command, plus the command counters. The fsw prints it in its
-  MAGSAT_STAT lines (at once after every ground command, and once a wall second); the launcher passes the
-  last one to the restarted fsw as ``restore_state`` (JSON), which ``restore_fsw_state`` applies through the
-  flight logic's own command handler. Not restorable: the internal filter state (roll average ring, last
-  valid sensor values, dump latch, coil firing), which starts afresh as at power-up, and ground commands
-  still held by a ``command_delay``.
+  pitch bias, roll-yaw bound, dump band, boom command, plus the command counters. The fsw sends it in its
+  statistics records on /magsat/stats (at once after every ground command, and once a wall second); the
+  supervisor passes the last one to the restarted fsw as ``restore_state`` (JSON), which ``restore_fsw_state``
+  applies through the flight logic's own command handler. Not restorable: the internal filter state (roll
+  average ring, last valid sensor values, dump latch, coil firing), which starts afresh as at power-up, and
+  ground commands still held by a ``command_delay``.
 """
 from __future__ import annotations
 
 import json
 import os
 import signal
-import sys
 import time
 from typing import Any
 
-__all__ = ["STAT_PREFIX", "NodeRestart", "fsw_ground_state", "restore_fsw_state", "graph_readers", "RESTART_PARAMS",
+__all__ = ["NodeRestart", "fsw_ground_state", "restore_fsw_state", "graph_readers", "RESTART_PARAMS",
            "EVENT_PHASE"]
 
 # ROS parameters of the restart machinery (declared by NodeRestart if the command line did not set them)
@@ -48,7 +47,6 @@ EVENT_PHASE = "restarted"
 GRAPH_NODES = ("plant", "fsw", "ir_scanner", "gyro")
 # status key of each ground command's current value in FlightLogic.status() (the rest are named as the command)
 STATUS_KEY = {"boom_length_m": "boom_length_cmd_m", "fsw_mode": "mode"}
-STAT_PREFIX = "MAGSAT_STAT "     # a node's statistics line on stdout, read by ``magsat launch``
 
 
 def graph_readers() -> dict[str, set[str]]:
@@ -109,9 +107,7 @@ class NodeRestart:
             self._die(k)
 
     def _die(self, k: int) -> None:
-
-        sys.stdout.write(STAT_PREFIX + json.dumps({"node": self.name, "dying_at_step": k}) + "\n")
-        sys.stdout.flush()
+        self.node.publish_record({"dying_at_step": k}, wait_s=1.0)     # acknowledged before the kill
         os.kill(os.getpid(), signal.SIGKILL)
 
     def _announce(self, k: int) -> None:
@@ -131,9 +127,7 @@ class NodeRestart:
         assert self._events is not None
         self._events.publish(msg)
         self.node.n_pub += 1
-        sys.stdout.write(STAT_PREFIX + json.dumps({"node": self.name, "resumed_at_step": k,
-                                                   "restart_index": self.index}) + "\n")
-        sys.stdout.flush()
+        self.node.publish_record({"resumed_at_step": k, "restart_index": self.index})
 
     # ---------------------------------------------------------------- start-up of a restarted node
     def wait_for_readers(self) -> dict[str, Any]:
@@ -143,6 +137,8 @@ class NodeRestart:
         p = self.node.params
         extra = {r.strip() for r in str(self.node.get_parameter("restart_readers").value).split(",") if r.strip()}
         table = graph_readers()
+        from .interface import NOT_RECORDED
+
         pubs = [pb for pb in self.node.publishers if pb.topic_name.startswith("/magsat/")]
         t0 = time.monotonic()
         deadline = t0 + float(p["restart_match_timeout_s"])
@@ -151,7 +147,7 @@ class NodeRestart:
             missing = []
             for pb in pubs:
                 infos = self.node.get_subscriptions_info_by_topic(pb.topic_name)
-                want = table.get(pb.topic_name, set()) | extra
+                want = table.get(pb.topic_name, set()) | (set() if pb.topic_name in NOT_RECORDED else extra)
                 if not want <= {i.node_name for i in infos} or pb.get_subscription_count() < max(len(want),
                                                                                                 len(infos)):
                     missing.append(pb.topic_name)

@@ -70,7 +70,7 @@ def rss_kb(pid: int) -> int | None:
     return None
 
 
-_NODE_RE = re.compile(r"magsat_ros\.nodes\.(\w+)")
+_NODE_RE = re.compile(r"magsat_ros\.ros\.nodes\.(\w+)")
 
 
 def child_processes(ppid: int) -> dict[int, str]:

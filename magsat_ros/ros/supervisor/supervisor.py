@@ -11,7 +11,7 @@ summary; the restart policy is ``restart.RestartPolicy``):
 - a lockstep graph's processes (the recorder included) run under SCHED_BATCH where the OS has it
   (``lockstep_sched_batch``, ``spawn_policy``): throughput, not wake-up latency, is what a lockstep run needs;
 - progress on stderr about once a second: sim time, real-time factor, steps, messages (from the nodes'
-  ``MAGSAT_STAT`` lines);
+  statistics records on /magsat/stats, which a small rclpy node of this process subscribes to: ``stats.py``);
 - the end: the plant finishing its ``days`` ends the run; Ctrl-C / SIGTERM stop it early. Every child then
   gets SIGINT, then SIGKILL after ``stop_timeout_s``; the recorder is stopped last so its bag is finalized;
 - a node that dies (or a plant that stops on a lockstep timeout) ends the run with a non-zero status and a
@@ -19,7 +19,7 @@ summary; the restart policy is ``restart.RestartPolicy``):
 - ``restart=True`` (``magsat launch --restart``): a dead ir_scanner, gyro or fsw is started again with the
   same parameters plus ``restarted:=true``, ``restart_index``, ``restart_readers`` (``recorder`` with
   ``--record``: the restarted node waits until the recorder has matched its publishers) and, for the fsw,
-  ``restore_state`` (its last ground-settable state, from its MAGSAT_STAT lines: the values of its last
+  ``restore_state`` (its last ground-settable state, from its statistics records: the values of its last
   /magsat/fsw/status); the plant's lockstep timeout is raised to ``restart_lockstep_timeout_s`` so it waits
   for the respawn while it keeps re-sending the awaited truth. At most ``restart_max_per_node`` restarts per
   node, then the run stops as without ``--restart``. The plant and the recorder are not restarted (a dead
@@ -30,7 +30,6 @@ summary; the restart policy is ``restart.RestartPolicy``):
 from __future__ import annotations
 
 import contextlib
-import json
 import os
 import signal
 import subprocess
@@ -39,12 +38,12 @@ import threading
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Callable, Iterator, TextIO
+from typing import Any, Iterator, TextIO
 
 from ...core.errors import MagsatError
 from ...core.params import default_config_path, load_params
-from ..runtime.restart import STAT_PREFIX
 from .restart import RESTARTABLE, RestartPolicy
+from .stats import StatsListener
 
 __all__ = ["LaunchOptions", "LaunchResult", "launch", "Supervisor", "RESTARTABLE", "NODE_ORDER", "node_command",
            "graph_env", "default_domain"]
@@ -146,27 +145,21 @@ def spawn_policy(batch: bool) -> Iterator[None]:
 
 
 class _Child:
-    def __init__(self, name: str, cmd: list[str], env: dict[str, str], on_stat: Callable[[dict[str, Any]], None],
-                 echo: TextIO, batch: bool = False) -> None:
+    def __init__(self, name: str, cmd: list[str], env: dict[str, str], echo: TextIO, batch: bool = False) -> None:
         self.name = name
         with spawn_policy(batch):
             self.proc = subprocess.Popen(cmd, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
                                          bufsize=1)
         self.stderr_tail: list[str] = []
-        self._threads = [threading.Thread(target=self._read_out, args=(on_stat, echo), daemon=True),
+        self._threads = [threading.Thread(target=self._read_out, args=(echo,), daemon=True),
                          threading.Thread(target=self._read_err, args=(echo,), daemon=True)]
         for t in self._threads:
             t.start()
 
-    def _read_out(self, on_stat: Callable[[dict[str, Any]], None], echo: TextIO) -> None:
+    def _read_out(self, echo: TextIO) -> None:
         assert self.proc.stdout is not None
         for line in self.proc.stdout:
-            if line.startswith(STAT_PREFIX):
-                try:
-                    on_stat(json.loads(line[len(STAT_PREFIX):]))
-                except json.JSONDecodeError:
-                    pass
-            elif line.strip():
+            if line.strip():
                 echo.write(f"[{self.name}] {line}")
 
     def _read_err(self, echo: TextIO) -> None:
@@ -227,6 +220,7 @@ class Supervisor:
         self.n_steps = int(round(float(opt.days) * 86400.0 / dt))
         self.policy = RestartPolicy(self.params, enabled=bool(opt.restart), record=bool(opt.record))
         self.stats: dict[str, dict[str, Any]] = {}
+        self.failures: dict[str, dict[str, Any]] = {}      # node -> its failure record (failure, failed_node)
         self.lock = threading.Lock()
         self.t0 = time.monotonic()
         self.children: dict[str, _Child] = {}
@@ -234,12 +228,15 @@ class Supervisor:
         self.recorder: subprocess.Popen[str] | None = None
         self.run_start: dict[str, Any] = {}
         self._signal = 0
+        self.listener: StatsListener | None = None
 
     # ---------------------------------------------------------------- statistics from the nodes
     def on_stat(self, rec: dict[str, Any]) -> None:
         """One statistics record of a node (its counters, or a restart's dying/resumed step)."""
         with self.lock:
-            if not self.policy.on_record(rec, time.monotonic() - self.t0):
+            if "failure" in rec:
+                self.failures[str(rec.get("node"))] = rec
+            elif not self.policy.on_record(rec, time.monotonic() - self.t0):
                 self.stats[str(rec.get("node"))] = rec
 
     # ---------------------------------------------------------------- spawn
@@ -277,7 +274,13 @@ class Supervisor:
         self.out.flush()
 
     def start(self, name: str, cmd: list[str]) -> None:
-        self.children[name] = _Child(name, cmd, self.env, self.on_stat, self.out, self.batch)
+        self.children[name] = _Child(name, cmd, self.env, self.out, self.batch)
+
+    def take_records(self, settle_s: float = 0.0) -> None:
+        """Hand the statistics records received so far to ``on_stat``; ``settle_s``: go on until none has
+        arrived for that long (the last records of processes that have just ended)."""
+        if self.listener is not None:
+            self.listener.take(self.on_stat, settle_s)
 
     # ---------------------------------------------------------------- watch
     def run(self) -> LaunchResult:
@@ -288,11 +291,16 @@ class Supervisor:
         result = LaunchResult(code=0, message="")
         rec_stats = None
         try:
+            self.listener = StatsListener(self.domain)
             self.spawn()
             result = self.watch()
+            self.take_records(settle_s=0.3)
             self.note_restarts(result)
         finally:
             _stop_all(self.children, self.opt.stop_timeout_s)
+            if self.listener is not None:
+                self.take_records(settle_s=0.3)
+                self.listener.close()
             if self.recorder is not None:
                 from ..nodes import recorder as rec_mod
 
@@ -311,6 +319,7 @@ class Supervisor:
         tty = hasattr(self.out, "isatty") and self.out.isatty()
         while True:
             time.sleep(0.05)
+            self.take_records()
             now = time.monotonic()
             with self.lock:
                 ps = dict(self.stats.get("plant", {}))
@@ -335,9 +344,12 @@ class Supervisor:
                                 message=f"stopped by {signal.Signals(self._signal).name}")
         plant_code = self.children["plant"].proc.poll()
         if plant_code is not None:
+            self.take_records(settle_s=0.3)          # its last record (the final counts or its failure)
             return self.plant_ended(plant_code)
         children = self.children
         dead = [(n, c.proc.poll()) for n, c in children.items() if n != "plant" and c.proc.poll() is not None]
+        if dead:
+            self.take_records(settle_s=0.3)          # their last records (a restart's resumed/dying step)
         # the console's script done (3: done, some commands were refused or unacknowledged) is no node death
         for n, c in dead:
             if n == "ground" and c == 3 and "ground_note" not in self.run_start:
@@ -371,18 +383,20 @@ class Supervisor:
             return LaunchResult(code=0, message=f"done: {self.n_steps} steps" + (
                 "; ground script: some commands were refused or unacknowledged"
                 if "ground_note" in self.run_start else ""))
-        tail = [ln for ln in self.children["plant"].stderr_tail if ln.strip()]
-        why = tail[-1] if tail else _describe_exit(plant_code)
-        failed = "plant"
-        if "silent node(s): " in why or "missing node(s) " in why:
-            failed = why.rsplit(": ", 1)[-1].rsplit(" ", 1)[-1] if "missing" in why else \
-                why.rsplit("silent node(s): ", 1)[-1]
+        with self.lock:
+            failure = dict(self.failures.get("plant", {}))
+        if failure:
+            why, failed = str(failure.get("failure")), str(failure.get("failed_node") or "plant")
+        else:                     # no failure record (a crash): its last stderr line, for the reader only
+            tail = [ln for ln in self.children["plant"].stderr_tail if ln.strip()]
+            why, failed = (tail[-1] if tail else _describe_exit(plant_code)), "plant"
         return LaunchResult(code=1, message=f"plant stopped ({_describe_exit(plant_code)}): {why}",
                             failed_node=failed)
 
     def restart(self, name: str, code: int, now: float, ps: dict[str, Any]) -> None:
         """Respawn a dead restartable node with its parameters plus the restart ones (the policy's)."""
-        self.children[name].join(2.0)          # its last stat lines (dying_at_step) are read
+        self.children[name].join(2.0)
+        self.take_records(settle_s=0.2)        # its last record (dying_at_step: acknowledged before the kill)
         with self.lock:
             last = dict(self.stats.pop(name, {}))
             rec = self.policy.record_death(name, _describe_exit(code), round(now - self.t0, 3),
