@@ -12,10 +12,11 @@ from typing import Any
 from ...bag.errors import BagTypeError
 from .qos import CLOCK, COMMAND, STATS, TELEMETRY, describe
 
-__all__ = ["TOPIC_TABLE", "render_markdown", "message_type", "message_class", "STATS_TOPIC", "STATUS_TOPIC",
-           "NOT_RECORDED"]
+__all__ = ["TOPIC_TABLE", "render_markdown", "message_type", "message_class", "STATS_TOPIC", "STATS_READER",
+           "STATUS_TOPIC", "NOT_RECORDED"]
 
 STATS_TOPIC = "/magsat/stats"                   # statistics and failure records of the nodes (the supervisor)
+STATS_READER = "magsat_launch"                  # the node of the launch process that subscribes to them
 STATUS_TOPIC = "/magsat/recorder/status"        # the recorder's readiness report
 NOT_RECORDED = (STATUS_TOPIC, STATS_TOPIC)      # about the run, not graph traffic: never in a bag
 

@@ -137,7 +137,7 @@ class NodeRestart:
         p = self.node.params
         extra = {r.strip() for r in str(self.node.get_parameter("restart_readers").value).split(",") if r.strip()}
         table = graph_readers()
-        from .interface import NOT_RECORDED
+        from .interface import NOT_RECORDED, STATS_READER, STATS_TOPIC
 
         pubs = [pb for pb in self.node.publishers if pb.topic_name.startswith("/magsat/")]
         t0 = time.monotonic()
@@ -148,6 +148,8 @@ class NodeRestart:
             for pb in pubs:
                 infos = self.node.get_subscriptions_info_by_topic(pb.topic_name)
                 want = table.get(pb.topic_name, set()) | (set() if pb.topic_name in NOT_RECORDED else extra)
+                if pb.topic_name == STATS_TOPIC:      # the supervisor that restarted it (its resumed record)
+                    want = want | {STATS_READER}
                 if not want <= {i.node_name for i in infos} or pb.get_subscription_count() < max(len(want),
                                                                                                 len(infos)):
                     missing.append(pb.topic_name)

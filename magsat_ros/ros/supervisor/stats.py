@@ -19,12 +19,12 @@ from rclpy.context import Context
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.signals import SignalHandlerOptions
 
-from ..runtime.interface import STATS_TOPIC
+from ..runtime.interface import STATS_READER, STATS_TOPIC
 from ..runtime.qos import STATS
 
 __all__ = ["StatsListener", "decode_record"]
 
-NODE_NAME = "magsat_launch"
+NODE_NAME = STATS_READER
 
 
 def decode_record(status: Any) -> dict[str, Any]:
