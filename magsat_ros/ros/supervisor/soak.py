@@ -1,6 +1,6 @@
 """Soak run: a lockstep graph with recording for D days, memory sampled from /proc, bag counts vs prediction.
 
-``soak(SoakOptions) -> dict`` runs ``launcher.launch`` (every node its own process, the recorder on a bag in a
+``soak(SoakOptions) -> dict`` runs ``supervisor.launch`` (every node its own process, the recorder on a bag in a
 temporary or given directory) and, meanwhile, samples ``VmRSS`` from ``/proc/PID/status`` of every child of
 this process (the four graph nodes and the recorder) plus this process (the launcher) every
 ``sample_period_s`` of wall time. Each sample is tagged with the plant's simulated time, read from the
