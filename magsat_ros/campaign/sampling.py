@@ -43,7 +43,7 @@ def draw_value(d: Dispersion, rng: np.random.Generator) -> float:
 
 
 def member_draw(spec: CampaignSpec, member: int) -> MemberDraw:
-    """Seed and drawn inputs of member ``member`` (0-based); range-checked against limits.yaml."""
+    """Seed and drawn inputs of member ``member`` (0-based); range-checked against config/schema.yaml."""
     if not 0 <= member < spec.members:
         raise SpecError(f"member: {member!r} is out of range [0, {spec.members - 1}]")
     draws_ss, sim_ss = member_seed_sequence(spec.seed, member).spawn(2)

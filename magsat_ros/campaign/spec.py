@@ -16,8 +16,8 @@ Layout (every key required unless marked optional)::
         atmosphere_density_scale: {dist: lognormal, sigma_ln: 0.3}  # median optional (default: nominal)
         atmosphere_superrotation_scale: {dist: uniform, low: 0.8, high: 1.2}
 
-A dispersed key is a number in config/limits.yaml (``numbers``) or one of simulate()'s non-config member
-overrides (limits.yaml ``campaign_member_overrides``). Whether the simulator really uses it per member is
+A dispersed key is a number of config/schema.yaml or one of simulate()'s non-config member
+overrides (schema.yaml ``campaign_member_overrides``). Whether the simulator really uses it per member is
 checked by :func:`magsat_ros.campaign.verify.verify_dispersions` before any member runs.
 """
 from __future__ import annotations
@@ -29,7 +29,8 @@ from typing import Any, Mapping
 
 import yaml
 
-from ..core.params import Params, load_limits, load_params
+from ..core.params import Params, load_params
+from ..core.schema import check_number, load_schema, member_override_ranges
 from .errors import SpecError
 
 __all__ = ["Dispersion", "CampaignSpec", "load_spec", "spec_from_dict", "DISTRIBUTIONS", "key_range", "nominal_value"]
@@ -93,19 +94,16 @@ class CampaignSpec:
 
 def key_range(key: str) -> tuple[float, float]:
     """Valid range of a dispersible key; SpecError (listing what is dispersible) for anything else."""
-    lim = load_limits()
-    if key in lim["numbers"]:
-        lo, hi = lim["numbers"][key]
-        return float(lo), float(hi)
-    special = lim.get("campaign_member_overrides", {})
+    spec = load_schema().get(key)
+    if spec is not None and spec.type == "number" and spec.range is not None:
+        return float(spec.range[0]), float(spec.range[1])
+    special = member_override_ranges()
     if key in special:
-        lo, hi = special[key]
-        return float(lo), float(hi)
-    for section in ("integers", "arrays", "choices", "booleans", "strings"):
-        if key in lim[section]:
-            raise SpecError(f"dispersions.{key}: not a dispersible number (it is one of the {section} in "
-                            f"config/limits.yaml); dispersible keys are the numbers there and {sorted(special)}")
-    raise SpecError(f"dispersions.{key}: unknown key (not in config/limits.yaml numbers nor {sorted(special)})")
+        return special[key]
+    if spec is not None:
+        raise SpecError(f"dispersions.{key}: not a dispersible number (its type in config/schema.yaml is "
+                        f"{spec.type}); dispersible keys are the schema's numbers and {sorted(special)}")
+    raise SpecError(f"dispersions.{key}: unknown key (not a number of config/schema.yaml nor {sorted(special)})")
 
 
 def nominal_value(params: Params, key: str) -> float:
@@ -123,13 +121,7 @@ def nominal_value(params: Params, key: str) -> float:
 
 def _number(where: str, v: Any, lo: float = -math.inf, hi: float = math.inf, integer: bool = False,
             open_lo: bool = False) -> Any:
-    ok_type = isinstance(v, int) if integer else isinstance(v, (int, float))
-    rng = f"{'(' if open_lo else '['}{lo}, {hi}]"
-    if isinstance(v, bool) or not ok_type or not math.isfinite(float(v)):
-        raise SpecError(f"{where}: expected {'an integer' if integer else 'a finite number'} in {rng}, got {v!r}")
-    if not (lo < v if open_lo else lo <= v) or not v <= hi:
-        raise SpecError(f"{where}: {v!r} is out of range {rng}")
-    return int(v) if integer else float(v)
+    return check_number(where, v, lo, hi, integer=integer, open_lo=open_lo, error=SpecError)
 
 
 def _dispersion(key: str, d: Any, nominal: Params) -> Dispersion:

@@ -2,7 +2,7 @@
 vectors of the engine (ROS-free; numpy only). Documentation: docs/FAULTS.md.
 
 A fault is ``{at: s, for: s (optional: until the end), fault: NAME, <parameters>}``; the catalogue and every
-parameter's range are in config/limits.yaml (``fault_parameters``). A fault starts at the first control step
+parameter's range are in config/schema.yaml (``fault_parameters``). A fault starts at the first control step
 k with k dt >= at and ends at the first step with k dt >= at + for (start and end steps are where the
 simulator splits its kernel segments, so an inactive fault costs nothing in the hot loop).
 
@@ -42,6 +42,7 @@ from typing import Any, Iterable, Sequence
 import numpy as np
 import yaml
 
+from .schema import check_choice, check_number, fault_catalogue, fault_time_max_s
 from .errors import MagsatError
 
 __all__ = ["FaultError", "Fault", "FaultSchedule", "FAULT_NAMES", "catalogue", "parse_fault", "parse_faults",
@@ -63,17 +64,12 @@ class FaultError(MagsatError):
 
 
 def catalogue() -> dict[str, dict[str, Any]]:
-    """Fault name -> {parameter: [min, max] or [choices...]} from config/limits.yaml ``fault_parameters``."""
-    from .params import load_limits
-
-    fp = load_limits().get("fault_parameters") or {}
-    return {k: dict(v or {}) for k, v in fp.items() if k != "fault_time_max_s"}
+    """Fault name -> {parameter: [min, max] or [choices...]} from config/schema.yaml ``fault_parameters``."""
+    return fault_catalogue()
 
 
 def _time_max() -> float:
-    from .params import load_limits
-
-    return float(load_limits()["fault_parameters"]["fault_time_max_s"][1])
+    return fault_time_max_s()
 
 
 FAULT_NAMES = ("coil_stuck_on", "coil_stuck_off", "gyro_bias_step", "gyro_drift", "ir_bias", "dropout",
@@ -123,11 +119,7 @@ class Fault:
 
 
 def _number(label: str, key: str, v: Any, lo: float, hi: float) -> float:
-    if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(float(v)):
-        raise FaultError(f"{label}: {key} = {v!r} is not a number; valid range [{lo}, {hi}]")
-    if not lo <= float(v) <= hi:
-        raise FaultError(f"{label}: {key} = {v!r} is out of range [{lo}, {hi}]")
-    return float(v)
+    return float(check_number(label, v, lo, hi, error=FaultError, name=key))
 
 
 def parse_fault(entry: Any, label: str = "fault") -> Fault:
@@ -162,9 +154,7 @@ def parse_fault(entry: Any, label: str = "fault") -> Fault:
             raise FaultError(f"{label}: unknown parameter {k!r}; valid: {valid}")
         rng = spec[k]
         if all(isinstance(r, str) for r in rng):
-            if not isinstance(v, str) or v not in rng:
-                raise FaultError(f"{label}: {k} = {v!r} is not one of {rng}")
-            params[k] = v
+            params[k] = check_choice(label, v, rng, error=FaultError, name=k)
         else:
             params[k] = _number(label, k, v, float(rng[0]), float(rng[1]))
     missing = [k for k in spec if k not in params]

@@ -1,31 +1,34 @@
-"""Parameters: `config/magsat.yaml` (ROS 2 parameter-file form) validated against `config/limits.yaml`.
+"""Parameters: the full model, read from the files generated from ``config/schema.yaml`` (core/schema.py).
 
-The core, the batch simulator and every node read the same file. Keys carry their unit (``mass_kg``); the
-YAML comment beside each value gives its source. ``load_params`` checks every key's type and range and names
-the bad key, so a typo or an out-of-range value never reaches the physics.
+``config/magsat.yaml`` (the nodes' ROS 2 parameter file, one section per node plus the shared ``/**``) and
+``config/tools.yaml`` (settings no node uses) together hold every key of the schema. The core, the batch
+simulator, the diagnoser, campaigns and the paper read both through ``load_params``; a node declares only its
+own keys (ros/runtime/node.py) and gets the rest of the model from the same files. Keys carry their unit
+(``mass_kg``); the schema gives each key's unit, range and source. ``load_params`` checks every key's type and
+range (``schema.check``) and names the bad key, so a typo or an out-of-range value never reaches the physics.
 """
 from __future__ import annotations
 
-import math
 import os
 import sys
 from collections.abc import Iterator, Mapping, Sequence
-from datetime import datetime, timezone
+from datetime import datetime
 from pathlib import Path
 from typing import Any
 
 import yaml
 
 from .errors import MagsatError, ParameterError
+from .schema import check, load_schema, parse_utc
 
-__all__ = ["Params", "load_params", "config_dir", "default_config_path", "validate_value", "load_limits",
-           "parse_overrides"]
+__all__ = ["Params", "load_params", "config_dir", "default_config_path", "tools_config_path", "validate_value",
+           "parse_utc", "read_param_file", "parse_overrides"]
 
-_ROS_KEYS = ("/**", "ros__parameters")
+TOOLS_FILE = "tools.yaml"
 
 
 def config_dir() -> Path:
-    """The directory holding magsat.yaml and limits.yaml: the source tree's config/, else <prefix>/share."""
+    """The directory holding schema.yaml, magsat.yaml and tools.yaml: the source tree's config/, else <prefix>/share."""
     env = os.environ.get("MAGSAT_CONFIG_DIR")
     candidates = [Path(env)] if env else []
     here = Path(__file__).resolve()
@@ -36,88 +39,25 @@ def config_dir() -> Path:
                    for pre in os.environ.get("AMENT_PREFIX_PATH", "").split(os.pathsep) if pre]
     candidates += [parent / "share" / "magsat_ros" / "config" for parent in here.parents[3:7]]
     for c in candidates:
-        if (c / "magsat.yaml").is_file():
+        if (c / "schema.yaml").is_file():
             return c
-    raise ParameterError("config/magsat.yaml not found (looked in: " + ", ".join(map(str, candidates)) + ")")
+    raise ParameterError("config/schema.yaml not found (looked in: " + ", ".join(map(str, candidates)) + ")")
 
 
 def default_config_path() -> Path:
     return config_dir() / "magsat.yaml"
 
 
-_LIMITS: dict[str, Any] | None = None
-
-
-def load_limits() -> dict[str, Any]:
-    global _LIMITS
-    if _LIMITS is None:
-        with open(config_dir() / "limits.yaml", encoding="utf-8") as f:
-            _LIMITS = yaml.safe_load(f)
-    return _LIMITS
-
-
-def _is_number(v: Any) -> bool:
-    """A finite-or-not real that converts to float (huge integers that overflow a float are not numbers)."""
-    if not isinstance(v, (int, float)) or isinstance(v, bool):
-        return False
-    try:
-        float(v)
-    except OverflowError:
-        return False
-    return True
+def tools_config_path() -> Path:
+    return config_dir() / TOOLS_FILE
 
 
 def validate_value(key: str, value: Any) -> Any:
-    """Check one parameter against limits.yaml; return it normalized (float/int/bool/str/tuple).
+    """Check one parameter against the schema; return it normalized (float/int/bool/str/tuple).
 
-    Raises ParameterError naming the key, what was given and the valid range.
+    Raises ParameterError naming the key, what was given and the valid range with its unit (``schema.check``).
     """
-    lim = load_limits()
-    if key in lim["numbers"]:
-        lo, hi = lim["numbers"][key]
-        if not _is_number(value) or not math.isfinite(float(value)):
-            raise ParameterError(f"{key}: expected a finite number in [{lo}, {hi}], got {value!r}")
-        if not lo <= float(value) <= hi:
-            raise ParameterError(f"{key}: {value!r} is out of range [{lo}, {hi}]")
-        return float(value)
-    if key in lim["integers"]:
-        lo, hi = lim["integers"][key]
-        if not isinstance(value, int) or isinstance(value, bool):
-            raise ParameterError(f"{key}: expected an integer in [{lo}, {hi}], got {value!r}")
-        if not lo <= value <= hi:
-            raise ParameterError(f"{key}: {value!r} is out of range [{lo}, {hi}]")
-        return int(value)
-    if key in lim["arrays"]:
-        n, lo, hi = lim["arrays"][key]
-        if not isinstance(value, (list, tuple)) or len(value) != n or not all(_is_number(x) for x in value):
-            raise ParameterError(f"{key}: expected a list of {n} numbers in [{lo}, {hi}], got {value!r}")
-        if not all(math.isfinite(float(x)) and lo <= float(x) <= hi for x in value):
-            raise ParameterError(f"{key}: every element must be finite and in [{lo}, {hi}], got {value!r}")
-        return tuple(float(x) for x in value)
-    if key in lim["choices"]:
-        choices = lim["choices"][key]
-        if value not in choices:
-            raise ParameterError(f"{key}: {value!r} is not one of {choices}")
-        return str(value)
-    if key in lim["booleans"]:
-        if not isinstance(value, bool):
-            raise ParameterError(f"{key}: expected true or false, got {value!r}")
-        return value
-    if key in lim["strings"]:
-        if not isinstance(value, str):
-            raise ParameterError(f"{key}: expected an ISO-8601 UTC time string, got {value!r}")
-        try:
-            parse_utc(value)
-        except ValueError:
-            raise ParameterError(f"{key}: {value!r} is not an ISO-8601 UTC time (e.g. 1979-10-30T14:16:00)") from None
-        return value
-    raise ParameterError(f"unknown parameter {key!r} (not in config/limits.yaml)")
-
-
-def parse_utc(text: str) -> datetime:
-    """ISO-8601 -> timezone-aware UTC datetime (naive input is taken as UTC)."""
-    dt = datetime.fromisoformat(text.replace("Z", "+00:00"))
-    return dt.replace(tzinfo=timezone.utc) if dt.tzinfo is None else dt.astimezone(timezone.utc)
+    return check(key, value)
 
 
 class Params(Mapping[str, Any]):
@@ -169,37 +109,42 @@ def _check_consistency(v: Mapping[str, Any]) -> None:
 
 
 def load_params(path: str | os.PathLike[str] | None = None, overrides: Mapping[str, Any] | None = None) -> Params:
-    """Read a ROS 2 parameter file (``/**: ros__parameters:``), validate every key, apply overrides.
+    """The full model: config/magsat.yaml and config/tools.yaml, then ``path`` (a ROS 2 parameter file, any
+    sections: ``/**`` and ``/<node>`` alike), then ``overrides``; every key validated against the schema.
 
-    A key missing from the file takes the default file's value, so a scenario file may hold only what it
+    A key missing from ``path`` keeps the default files' value, so a scenario file may hold only what it
     changes. Raises ParameterError naming the bad key.
     """
+    schema = load_schema()
     default = default_config_path()
-    base = _read_ros_params(default)
+    base = read_param_file(default)
+    base.update(read_param_file(tools_config_path()))
     src = str(default)
     if path is not None and Path(path).resolve() != default.resolve():
-        extra = _read_ros_params(Path(path))
+        extra = read_param_file(Path(path))
         for k in extra:
-            if k not in base:
-                raise ParameterError(f"{path}: unknown parameter {k!r} (not in config/magsat.yaml)")
+            if k not in schema:
+                raise ParameterError(f"{path}: unknown parameter {k!r} (not in config/schema.yaml)")
         base.update(extra)
         src = str(path)
     for k, val in (overrides or {}).items():
-        if k not in base:
-            raise ParameterError(f"unknown parameter {k!r}")
+        if k not in schema:
+            raise ParameterError(f"unknown parameter {k!r} (not in config/schema.yaml)")
         base[k] = val
-    values = {k: validate_value(k, val) for k, val in base.items()}
-    lim = load_limits()
-    known = set(lim["numbers"]) | set(lim["integers"]) | set(lim["arrays"]) | set(lim["choices"]) | \
-        set(lim["booleans"]) | set(lim["strings"])
-    missing = sorted(known - set(values))
+    for k in base:
+        if k not in schema:
+            raise ParameterError(f"{src}: unknown parameter {k!r} (not in config/schema.yaml)")
+    missing = [k for k in schema if k not in base]
     if missing:
-        raise ParameterError(f"{src}: missing parameters {missing}")
+        raise ParameterError(f"{src}: missing parameters {missing} (run `magsat params --write`)")
+    values = {k: check(k, base[k]) for k in schema}
     _check_consistency(values)
     return Params(values, src)
 
 
-def _read_ros_params(path: Path) -> dict[str, Any]:
+def read_param_file(path: Path) -> dict[str, Any]:
+    """The keys of a ROS 2 parameter file, all sections merged (``/**``, ``/plant``, ...); a key given twice
+    with different values is an error (the model has one value per key)."""
     try:
         with open(path, encoding="utf-8") as f:
             doc = yaml.safe_load(f)
@@ -207,20 +152,26 @@ def _read_ros_params(path: Path) -> dict[str, Any]:
         raise ParameterError(f"{path}: no such parameter file") from None
     except yaml.YAMLError as exc:
         raise ParameterError(f"{path}: not valid YAML ({str(exc).splitlines()[0]})") from None
-    if not isinstance(doc, dict):
-        raise ParameterError(f"{path}: expected a ROS 2 parameter file ('/**: ros__parameters: ...')")
-    node = doc
-    for key in _ROS_KEYS:
-        if not isinstance(node, dict) or key not in node:
-            # accept any node name as the top key, as ROS does
-            if key == "/**" and isinstance(node, dict) and len(node) == 1:
-                node = next(iter(node.values()))
-                continue
-            raise ParameterError(f"{path}: expected a ROS 2 parameter file ('/**: ros__parameters: ...')")
-        node = node[key]
-    if not isinstance(node, dict):
-        raise ParameterError(f"{path}: 'ros__parameters' must be a mapping")
-    return dict(node)
+    form = "expected a ROS 2 parameter file ('/**: ros__parameters: ...', or '/<node>: ros__parameters: ...')"
+    if not isinstance(doc, dict) or not doc:
+        raise ParameterError(f"{path}: {form}")
+    out: dict[str, Any] = {}
+    where: dict[str, str] = {}
+    for section, body in doc.items():
+        if not isinstance(body, dict) or "ros__parameters" not in body:
+            raise ParameterError(f"{path}: section {section!r}: {form}")
+        values = body["ros__parameters"]
+        if values is None:
+            continue
+        if not isinstance(values, dict):
+            raise ParameterError(f"{path}: section {section!r}: 'ros__parameters' must be a mapping")
+        for k, v in values.items():
+            if k in out and out[k] != v:
+                raise ParameterError(f"{path}: {k} is set twice, under {where[k]!r} ({out[k]!r}) and under "
+                                     f"{section!r} ({v!r}); the model has one value per key")
+            out[k] = v
+            where[k] = str(section)
+    return out
 
 
 def parse_overrides(items: Sequence[str]) -> dict[str, Any]:

@@ -3,7 +3,7 @@
 Each effect is either a set of continuous parameter keys of ``config/magsat.yaml`` (``kind: parameter``: a nominal
 value, a physical prior range and a finite-difference step per key) or a discrete model-law switch
 (``kind: model_form``: its fitted parameter is the amplitude ``a`` of the difference, 1 = the full switch).
-Every key and switch is checked against ``config/limits.yaml`` on loading, so a typo names itself.
+Every key and switch is checked against ``config/schema.yaml`` on loading, so a typo names itself.
 """
 from __future__ import annotations
 

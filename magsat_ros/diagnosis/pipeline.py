@@ -412,9 +412,11 @@ def _theta_after(d: Diagnoser, theta: Theta, selected: Sequence[str], beta: Mapp
 
 
 def _limits(key: str) -> tuple[float, float]:
-    from ..core.params import load_limits
-    lim = load_limits()["numbers"].get(key, [-np.inf, np.inf])
-    return float(lim[0]), float(lim[1])
+    from ..core.schema import load_schema
+    spec = load_schema().get(key)
+    if spec is None or spec.type != "number" or spec.range is None:
+        return -np.inf, np.inf
+    return float(spec.range[0]), float(spec.range[1])
 
 
 def _whitened_vector(arcs: Sequence[Arc], models: Sequence[stats.ArModel]) -> tuple[np.ndarray, list[np.ndarray]]:

@@ -1,9 +1,11 @@
 """Machinery shared by every magsat node: parameters from the config file, the fast loop, process entry.
 
-Parameters: each node is started with ``--ros-args --params-file config/magsat.yaml`` (the very file the core
-reads). The node declares every key found there automatically, and ``params_from_node`` turns them back
-into a validated core ``Params`` (keys absent from the file take the default file's value). ``use_sim_time`` is
-forced on in every node.
+Parameters: each node is started with ``--ros-args --params-file config/magsat.yaml`` (or a scenario file). It
+declares only its own keys (those whose ``users`` in config/schema.yaml name it), each with its unit, range and
+source in the descriptor, and refuses a set-parameters call with a value outside the key's range (one line
+naming key, unit and range; nothing changes). The rest of the model comes from the same parameter files
+(every section, as ``core.params.load_params`` reads them), so every process flies one model;
+``params_from_node`` returns it validated. ``use_sim_time`` is forced on in every node.
 
 Fast loop (why not ``rclpy.spin``): one lockstep control cycle is three sequential hops
 (plant -> sensors -> fsw -> plant); with rclpy's executors each hop costs ~0.5 ms of Python task machinery,
@@ -33,6 +35,7 @@ import json
 import signal
 import sys
 import time
+from pathlib import Path
 from typing import Any, Callable, Sequence
 
 import numpy as np
@@ -47,8 +50,9 @@ from rclpy.parameter import Parameter
 from rclpy.signals import SignalHandlerOptions
 from rclpy.utilities import remove_ros_args
 
+from ...core import schema
 from ...core.errors import MagsatError, ParameterError
-from ...core.params import Params, load_params
+from ...core.params import Params, load_params, read_param_file
 from .interface import STATS_TOPIC
 from .qos import STATS
 from .wire import step_of_parts
@@ -80,17 +84,70 @@ class HotPathGroup(CallbackGroup):
         return None
 
 
-def params_from_node(node: Node) -> Params:
-    """The core Params from the node's ROS parameters (declared from --params-file); validated."""
-    base = load_params()
-    overrides: dict[str, Any] = {}
-    for key in base:
+def params_files(argv: Sequence[str]) -> list[str]:
+    """The ``--params-file`` paths among the ROS arguments of ``argv``, in order."""
+    out: list[str] = []
+    in_ros = False
+    for i, a in enumerate(argv):
+        if a == "--ros-args":
+            in_ros = True
+        elif a == "--":
+            in_ros = False
+        elif in_ros and a == "--params-file" and i + 1 < len(argv):
+            out.append(argv[i + 1])
+    return out
+
+
+def model_from_files(paths: Sequence[str]) -> dict[str, Any]:
+    """The schema keys set by the parameter files ``paths`` (all sections, later files win). Other keys are the
+    nodes' run-time parameters (``lockstep``, ``faults_file``, ...), left to ROS; ``magsat launch`` checks its
+    --config file with ``load_params`` before it starts any process."""
+    known = schema.load_schema()
+    out: dict[str, Any] = {}
+    for path in paths:
+        out.update({k: v for k, v in read_param_file(Path(path)).items() if k in known})
+    return out
+
+
+def _ros_value(value: Any) -> Any:
+    if isinstance(value, (list, tuple)) or type(value).__name__ == "array":
+        return [float(v) for v in value]
+    return value
+
+
+def params_from_node(node: Node, files: dict[str, Any] | None = None) -> Params:
+    """The core Params: the model of the node's parameter files, with the node's declared keys as they are now
+    (a ``-p key:=value`` included); validated."""
+    overrides = dict(files or {})
+    for key in schema.node_keys(node.get_name()):
         if node.has_parameter(key):
-            value = node.get_parameter(key).value
-            if isinstance(value, (list, tuple)) or type(value).__name__ == "array":
-                value = [float(v) for v in value]
-            overrides[key] = value
+            overrides[key] = _ros_value(node.get_parameter(key).value)
     return load_params(overrides=overrides)
+
+
+def refuse_out_of_range(params: Sequence[Parameter]) -> Any:
+    """Set-parameters callback: refuse the whole call if any schema key in it is out of its range or of the
+    wrong type; the reason is the one line naming key, value, unit and range."""
+    from rcl_interfaces.msg import SetParametersResult
+
+    known = schema.load_schema()
+    for p in params:
+        if p.name in known:
+            try:
+                known[p.name].check(_ros_value(p.value))
+            except ParameterError as exc:
+                return SetParametersResult(successful=False, reason=str(exc))
+    return SetParametersResult(successful=True)
+
+
+def descriptor(spec: schema.Spec) -> Any:
+    from rcl_interfaces.msg import ParameterDescriptor
+
+    text = f"{spec.unit}; valid {spec.range_text()}; source: {spec.source}" + (f" ({spec.note})" if spec.note else "")
+    return ParameterDescriptor(name=spec.key, description=text, dynamic_typing=True)
+
+
+_NODE_ARGV: list[str] | None = None
 
 
 def step_from_stamp(sec: int, nanosec: int, dt_s: float) -> int:
@@ -104,12 +161,17 @@ class MagsatNode(Node):
     stop_requested = False          # set by SIGINT/SIGTERM (run_node): the fast loop returns
 
     def __init__(self, name: str, extra: dict[str, Any] | None = None) -> None:
-        super().__init__(name, automatically_declare_parameters_from_overrides=True,
-                         parameter_overrides=[Parameter("use_sim_time", value=True)])
+        super().__init__(name, parameter_overrides=[Parameter("use_sim_time", value=True)])
         for key, default in (extra or {}).items():
             if not self.has_parameter(key):
                 self.declare_parameter(key, default)
-        self.params = params_from_node(self)
+        files = model_from_files(params_files(_NODE_ARGV if _NODE_ARGV is not None else sys.argv))
+        model = load_params(overrides=files)
+        specs = schema.load_schema()
+        for key in schema.node_keys(name):
+            self.declare_parameter(key, _ros_value(model[key]), descriptor(specs[key]))
+        self.params = params_from_node(self, files)
+        self.add_on_set_parameters_callback(refuse_out_of_range)
         self._period_s = float(self.params["control_period_s"])
         self._readers_checked = False
         self.hot = HotPathGroup()
@@ -359,6 +421,8 @@ def run_node(factory: Callable[[], MagsatNode], description: str, args: Sequence
     for s in (signal.SIGINT, signal.SIGTERM):
         signal.signal(s, on_signal)
     prog = argv[0].rsplit("/", 1)[-1]
+    global _NODE_ARGV
+    _NODE_ARGV = argv
     node = None
     code = 0
     try:

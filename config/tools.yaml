@@ -1,0 +1,42 @@
+# Generated from config/schema.yaml by `magsat params --write`: change the schema, not this file
+# (the test suite checks that the two agree). Every key's unit, valid range, source and users are in
+# config/schema.yaml and docs/PARAMETERS.md; a scenario file holds only the keys it changes.
+# Settings of the tools (no node declares these): the launcher, bag tooling, paper, campaign, diagnosis.
+# Read with config/magsat.yaml by every command that loads the full model (core.params.load_params).
+/**:
+  ros__parameters:
+    # -------------------- spacecraft
+    mass_kg: 179.88                             # kg; seed: seed (other sources 158, 165, 181 kg)
+    body_height_m: 1.55                         # m; seed: seed
+    # -------------------- sensors
+    attitude_definitive_noise_arcsec: 20.0      # arcsec; reference: ref: star-camera definitive attitude, 1 sigma
+    # -------------------- simulation and graph
+    lockstep_sched_batch: true                  # -; measured: measured (magsat bench ros): the launcher runs a lockstep graph's processes under Linux SCHED_BATCH (no wake-up preemption: a publisher finishes its burst of messages before the woken readers run); +6-15 % cycles/s here; false = default policy
+    # -------------------- bags: recorder and replay
+    bag_replay_match_timeout_s: 5.0             # s; setting: replay waits this long for subscribers/fsw before giving up
+    bag_substitute_tolerance: 0.0               # channel unit; setting: |live - recorded| above this (channel's unit) is a divergence; 0 = bit-exact fsw
+    bag_substitute_command_settle_s: 0.1        # s; setting: wall time the substitution lets pass after replaying a ground command
+    # -------------------- paper reproduction (`magsat paper`)
+    paper_rollyaw_orbit_period_min: 92.26       # min; seed: seed: orbit period used for the roll-yaw analysis (Eq. 26)
+    paper_wheel_momentum_ref_Nms: 3.0           # N m s; reference: ref: wheel momentum 3.0 N m s (the configured wheel gives J_w x 1500 rpm)
+    paper_Ixz_sweep_kg_m2: [-2.0, -1.0, -0.5, 0.0, 1.0]# kg m^2; reference: ref: Ixz unknown, sweep -2..+2 (Fig. 6 family)
+    paper_trace_days: 5.0                       # d; seed: seed Figs. 10-11: five days
+    paper_trace_boom_offsets_m: [0.0, 0.09, 1.3, 1.8]# m; seed: seed Figs. 8-11: trim, +9 cm, +1.3 m, +1.8 m
+    paper_jacobian_step: 1.0e-06                # 1; setting: relative central-difference step, numerical linearization
+    paper_sim_record_every: 30                  # steps; setting: record every N control steps in the paper's simulations
+    paper_reentry_utc: "1980-06-11T07:20:00"    # -; reference: ref: reentry 1980-06-11 ~07:20 UT (EOS 61(30) 1980); the mission replay's Cd A/m is calibrated to it for Fig. 6 and the singularity date
+    paper_Ixz_figures_kg_m2: -1.0               # kg m^2; assumed: *assumed*, inside the ref's -2..+2 sweep: any Ixz < -0.79 kg m^2 gives the seed's Fig. 6 signs (theta_e > 0 before May 1980, < 0 after)
+    # -------------------- campaign
+    campaign_probe_duration_s: 600.0            # s; assumed: *assumed*: a run this long must change (bitwise) between the smallest and largest draw of each dispersed key
+    campaign_dask_connect_timeout_s: 10.0       # s; assumed: *assumed*: --scheduler gives up connecting after this long
+    # -------------------- truth-only effects outside the diagnoser's effect library (headless simulator and `magsat flight`)
+    boom_thermal_bend_cp_shift_m: 0.0           # m; assumed: *assumed* 0 (off): shift of the trim boom's aero centre of pressure (body x, z) per unit Sun component across the boom (thermal bend away from the Sun)
+    boom_thermal_time_constant_s: 600.0         # s; assumed: *assumed*: thermal lag of the bend (thin-walled STEM boom, ~10 min)
+    boom_thermal_update_s: 60.0                 # s; assumed: *assumed*: the bend is updated this often (piecewise constant in between)
+    ir_sun_interference_roll_deg: 0.0           # deg; assumed: *assumed* 0 (off): peak Sun spike in the sensed IR roll, once per orbit
+    ir_sun_interference_pitch_deg: 0.0          # deg; assumed: *assumed* 0 (off): peak Sun spike in the sensed IR pitch, once per orbit
+    ir_sun_interference_duration_s: 120.0       # s; assumed: *assumed*: time the Sun takes to cross the scanner's field of view
+    ir_sun_limb_offset_deg: 0.0                 # deg; assumed: *assumed* 0: the scanner sees the Sun when the Sun's direction in the orbit plane is this far ahead of the leading Earth limb (0 = on the limb)
+    # -------------------- restart (`magsat launch --restart`)
+    restart_max_per_node: 5                     # restarts; assumed: *assumed*: --restart gives up on a node (the run stops, naming it) after this many restarts of it
+    restart_lockstep_timeout_s: 120.0           # s; assumed: *assumed*: the plant's lockstep timeout under --restart (a respawn needs interpreter, kernels, discovery and the match wait: 4-10 s measured here, more under load)
