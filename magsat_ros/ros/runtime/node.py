@@ -98,6 +98,30 @@ def params_files(argv: Sequence[str]) -> list[str]:
     return out
 
 
+def param_args(argv: Sequence[str], node: str) -> dict[str, Any]:
+    """The ``-p key:=value`` (or ``-p node:key:=value`` for ``node``) among the ROS arguments, values read as YAML
+    as ROS reads them. ROS ranks a ``/<node>`` section of a parameter file above a plain ``-p``; the node applies
+    these last, so a value typed on the command line is the one the node flies."""
+    import yaml
+
+    out: dict[str, Any] = {}
+    in_ros = False
+    for i, a in enumerate(argv):
+        if a == "--ros-args":
+            in_ros = True
+        elif a == "--":
+            in_ros = False
+        elif in_ros and a in ("-p", "--param") and i + 1 < len(argv) and ":=" in argv[i + 1]:
+            name, text = argv[i + 1].split(":=", 1)
+            target, _, key = name.rpartition(":")
+            if target in ("", node):
+                try:
+                    out[key] = yaml.safe_load(text)
+                except yaml.YAMLError:
+                    out[key] = text
+    return out
+
+
 def model_from_files(paths: Sequence[str]) -> dict[str, Any]:
     """The schema keys set by the parameter files ``paths`` (all sections, later files win). Other keys are the
     nodes' run-time parameters (``lockstep``, ``faults_file``, ...), left to ROS; ``magsat launch`` checks its
@@ -165,11 +189,15 @@ class MagsatNode(Node):
         for key, default in (extra or {}).items():
             if not self.has_parameter(key):
                 self.declare_parameter(key, default)
-        files = model_from_files(params_files(_NODE_ARGV if _NODE_ARGV is not None else sys.argv))
+        argv = _NODE_ARGV if _NODE_ARGV is not None else sys.argv
+        files = model_from_files(params_files(argv))
         model = load_params(overrides=files)
         specs = schema.load_schema()
+        typed = param_args(argv, name)
         for key in schema.node_keys(name):
             self.declare_parameter(key, _ros_value(model[key]), descriptor(specs[key]))
+            if key in typed:
+                self.set_parameters([Parameter(key, value=typed[key])])
         self.params = params_from_node(self, files)
         self.add_on_set_parameters_callback(refuse_out_of_range)
         self._period_s = float(self.params["control_period_s"])
