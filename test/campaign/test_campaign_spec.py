@@ -10,7 +10,8 @@ import yaml
 from magsat_ros.campaign import SpecError, load_spec, spec_from_dict
 from magsat_ros.campaign.spec import DISTRIBUTIONS
 from magsat_ros.cli.main import main
-from magsat_ros.core.params import load_limits, load_params
+from magsat_ros.core.params import load_params
+from magsat_ros.core.schema import load_schema, member_override_ranges
 
 DEFAULT_SPEC = Path(__file__).resolve().parents[2] / "config" / "campaign_default.yaml"
 
@@ -53,11 +54,11 @@ def test_default_spec_disperses_every_quantity_the_issue_names() -> None:
     (_with(dispersions={"inertia_Ixx_kg_m2": {"dist": "normal", "sigma": 1.0, "width": 2}}),
      ["dispersions.inertia_Ixx_kg_m2", "unknown field 'width'", "['sigma', 'mean']"]),
     (_with(dispersions={"dynamics_substeps": {"dist": "uniform", "low": 1, "high": 3}}),
-     ["dispersions.dynamics_substeps", "not a dispersible number", "integers"]),
+     ["dispersions.dynamics_substeps", "not a dispersible number", "is integer"]),
     (_with(dispersions={"aero_enabled": {"dist": "uniform", "low": 0, "high": 1}}),
-     ["dispersions.aero_enabled", "not a dispersible number", "booleans"]),
+     ["dispersions.aero_enabled", "not a dispersible number", "is bool"]),
     (_with(dispersions={"aero_N0_m3": {"dist": "normal", "sigma": 0.1}}),
-     ["dispersions.aero_N0_m3", "not a dispersible number", "arrays"]),
+     ["dispersions.aero_N0_m3", "not a dispersible number", "is array"]),
     (_with(dispersions={"inertia_Ixx_kg_m2": {"sigma": 1.0}}), ["dispersions.inertia_Ixx_kg_m2", "'dist'"]),
     (_with(dispersions={}), ["campaign.dispersions", "non-empty"]),
     (_with(members=0), ["campaign.members", "out of range [1,"]),
@@ -79,10 +80,11 @@ def test_bad_spec_names_the_key_and_the_valid_range(doc: dict, words: list[str])
         assert w in msg, (w, msg)
 
 
-def test_dispersible_keys_are_the_limits_numbers_and_simulate_member_overrides() -> None:
-    lim = load_limits()
-    for key in list(lim["numbers"])[:5] + list(lim["campaign_member_overrides"]):
-        lo, hi = (lim["numbers"].get(key) or lim["campaign_member_overrides"][key])
+def test_dispersible_keys_are_the_schema_numbers_and_simulate_member_overrides() -> None:
+    numbers = {k: s.range for k, s in load_schema().items() if s.type == "number"}
+    special = member_override_ranges()
+    for key in list(numbers)[:5] + list(special):
+        lo, hi = (numbers.get(key) or special[key])
         d = {"dist": "uniform", "low": lo, "high": lo + 0.5 * (hi - lo)}
         spec = spec_from_dict({"campaign": _with(dispersions={key: d})})
         assert spec.keys == [key]

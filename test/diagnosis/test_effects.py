@@ -4,7 +4,8 @@ from __future__ import annotations
 import pytest
 
 from magsat_ros.core.errors import ParameterError
-from magsat_ros.core.params import load_limits, load_params
+from magsat_ros.core.params import load_params
+from magsat_ros.core.schema import load_schema
 from magsat_ros.diagnosis.effects import load_effects, nominal_params, parse_effects_arg
 
 # issue 5, section 1: the library must hold at least these
@@ -22,7 +23,7 @@ def test_library_holds_every_required_effect_with_a_source():
 def test_every_effect_is_off_in_the_nominal_model_and_its_prior_is_inside_the_limits():
     lib = load_effects()
     nom = nominal_params()
-    lim = load_limits()["numbers"]
+    lim = {k: s.range for k, s in load_schema().items() if s.type == "number"}
     for e in lib.values():
         if e.kind == "parameter":
             for k in e.keys:

@@ -2,7 +2,7 @@
 
 - ``FlightLogic.apply_command``: >= 10,000 inputs (NaN, inf, out of range, wrong type, unknown command) give no
   crash; a rejection carries a reason and leaves the flight-logic state bit for bit unchanged; an acceptance
-  holds a value that config/limits.yaml (read here with yaml, independently of the core's validator) allows,
+  holds a value that config/schema.yaml (read here with yaml, independently of the core's validator) allows,
   and changes exactly the commanded state entry.
 - The ground console's parser (``magsat_ros.ros.nodes.ground.parse_command`` / ``parse_script``): >= 10,000
   malformed lines and scripts give either a CommandError (one line) or a command the flight logic accepts.
@@ -26,9 +26,9 @@ from magsat_ros.core.params import load_params
 BUDGET = 10_000                     # issue 6: at least 10,000 fuzzed inputs per entry point
 FUZZ = settings(max_examples=BUDGET, deadline=None, database=None, derandomize=True,
                 suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large])
-LIMITS = yaml.safe_load((Path(__file__).resolve().parents[3] / "config" / "limits.yaml").read_text())
+SCHEMA = yaml.safe_load((Path(__file__).resolve().parents[3] / "config" / "schema.yaml").read_text())["parameters"]
 PARAMS = load_params()
-# command -> the limits.yaml key holding its valid range (the boom's range is capped by the boom's length)
+# command -> the schema key holding its valid range (the boom's range is capped by the boom's length)
 RANGE_KEY = {"boom_length_m": "trim_boom_length_initial_m", "pitch_bias_deg": "pitch_bias_deg",
              "rollyaw_error_bound_deg": "rollyaw_error_bound_deg", "dump_band_rpm": "dump_band_rpm"}
 FLOAT_MAX_INT = 2 ** 1000           # integers float() can convert (see the xfail test for larger ones)
@@ -39,22 +39,22 @@ def _real(v: Any) -> bool:
 
 
 def allowed(name: Any, value: Any) -> bool:
-    """Independent truth: is (name, value) a valid ground command according to limits.yaml?"""
+    """Independent truth: is (name, value) a valid ground command according to the schema?"""
     if name not in COMMANDS:
         return False
     if name in RANGE_KEY:
-        lo, hi = LIMITS["numbers"][RANGE_KEY[name]]
+        lo, hi = SCHEMA[RANGE_KEY[name]]["range"]
         if name == "boom_length_m":
             hi = min(hi, PARAMS["trim_boom_length_max_m"])
         return _real(value) and math.isfinite(float(value)) and lo <= float(value) <= hi
     if name == "coils_enabled":
         return isinstance(value, bool)
-    return isinstance(value, str) and value in LIMITS["choices"]["fsw_mode"]
+    return isinstance(value, str) and value in SCHEMA["fsw_mode"]["choices"]
 
 
 def _ranges_near_limits() -> st.SearchStrategy[float]:
     """Values around every command's limits (inside, on and just outside), to reach both verdicts often."""
-    edges = sorted({float(x) for k in RANGE_KEY.values() for x in LIMITS["numbers"][k]})
+    edges = sorted({float(x) for k in RANGE_KEY.values() for x in SCHEMA[k]["range"]})
     return st.one_of(st.sampled_from(edges),
                      st.floats(min_value=-400.0, max_value=6000.0),
                      st.sampled_from(edges).map(lambda e: math.nextafter(e, math.inf)),
@@ -78,7 +78,7 @@ PAIRS = st.one_of(
     st.tuples(NAMES, VALUES),
     st.tuples(st.sampled_from(sorted(RANGE_KEY)), _ranges_near_limits()),
     st.tuples(st.just("coils_enabled"), st.one_of(st.booleans(), st.integers(0, 1), st.sampled_from(["on", "off"]))),
-    st.tuples(st.just("fsw_mode"), st.one_of(st.sampled_from(LIMITS["choices"]["fsw_mode"]), st.text(max_size=10))))
+    st.tuples(st.just("fsw_mode"), st.one_of(st.sampled_from(SCHEMA["fsw_mode"]["choices"]), st.text(max_size=10))))
 
 
 def test_flight_logic_survives_10000_bad_commands() -> None:

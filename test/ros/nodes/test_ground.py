@@ -1,4 +1,4 @@
-"""Ground console parsing: every command is type- and range-checked against config/limits.yaml before it is
+"""Ground console parsing: every command is type- and range-checked against config/schema.yaml before it is
 sent (the same limits the flight logic enforces), scripts are 'at <t> <command>' lines."""
 from __future__ import annotations
 
