@@ -4,7 +4,7 @@ VENV ?= .venv
 PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed
 
-.PHONY: venv demo test check bench clean
+.PHONY: venv demo test check bench params clean
 
 $(STAMP): requirements.txt requirements-bsk.txt setup.py
 	$(PYTHON) -m venv $(VENV)
@@ -27,6 +27,10 @@ check:
 
 test: $(STAMP) check
 	$(PY) -m pytest -q -p no:cacheprovider test
+
+# regenerate config/magsat.yaml, config/tools.yaml and docs/PARAMETERS.md from config/schema.yaml
+params: $(STAMP)
+	$(VENV)/bin/magsat params --write
 
 bench: $(STAMP)
 	$(VENV)/bin/magsat bench core --json

@@ -1,6 +1,6 @@
 # Example fault scenario (docs/FAULTS.md): `magsat sim --faults config/faults_example.yaml`,
 # `magsat launch --faults config/faults_example.yaml`. Times in s of simulation time; `for` optional
-# (= until the end of the run). Parameter ranges: config/limits.yaml `fault_parameters`.
+# (= until the end of the run). Parameter ranges: config/schema.yaml `fault_parameters`.
 faults:
   - {at: 600.0, for: 300.0, fault: gyro_bias_step, step_deg_s: 0.02}
   - {at: 1200.0, for: 120.0, fault: dropout, sensor: ir}

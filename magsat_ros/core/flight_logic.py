@@ -265,7 +265,7 @@ class FlightLogic:
         return act
 
     def apply_command(self, name: str, value: Any, member: int | None = None) -> tuple[bool, str]:
-        """A ground command, range-checked against config/limits.yaml; a refused command changes nothing."""
+        """A ground command, range-checked against config/schema.yaml; a refused command changes nothing."""
         members = range(self.batch) if member is None else [member]
         try:
             if name not in COMMANDS:

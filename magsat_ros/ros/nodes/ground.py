@@ -10,7 +10,7 @@ Commands (operator units; sent in SI on /magsat/ground/*, see conversions.GROUND
   boom <m>  pitch_bias <deg>  rollyaw_bound <deg>  dump_band <rpm>  coils on|off  mode mission|pitch_only|standby
 Run control (plant services): pause, resume, step, run_until <t_s>, fault <spec> (docs/FAULTS.md); and status, help, quit.
 
-Every command is checked for type and range (config/limits.yaml, the flight logic's own limits) before it is
+Every command is checked for type and range (config/schema.yaml, the flight logic's own limits) before it is
 sent; the console then waits for the fsw's acknowledgement in /magsat/fsw/status (``command_count`` moves on)
 and prints accepted or rejected with the fsw's reason. In lockstep a script is deterministic: for each line
 the console runs the plant until the line's time (run_until), sends the command while the plant waits, gets

@@ -13,7 +13,7 @@ h = J_w (Omega_rel - omega_y) (dynamics.py), exact to an ulp.
 
 Ground-command values travel in SI; the operator's units (deg, rpm) are converted at both ends, and degrees
 recovered on board are rounded to 1e-9 deg so that 10 deg -> rad -> deg is 10 again (a range check at the
-edge of limits.yaml then sees the number the operator typed).
+edge of its schema range then sees the number the operator typed).
 """
 from __future__ import annotations
 

@@ -96,7 +96,7 @@ TOPIC_TABLE: list[dict[str, str]] = [
     _row("topic", "/magsat/ground/boom_length", "std_msgs/msg/Float64", "-", "m", "on command", _C, "ground",
          "fsw", "trim boom length command, [0, trim_boom_length_max_m]"),
     _row("topic", "/magsat/ground/pitch_bias", "std_msgs/msg/Float64", "-", "rad", "on command", _C, "ground",
-         "fsw", "pitch bias (limits.yaml pitch_bias_deg range)"),
+         "fsw", "pitch bias (schema.yaml pitch_bias_deg range)"),
     _row("topic", "/magsat/ground/rollyaw_error_bound", "std_msgs/msg/Float64", "-", "rad", "on command", _C,
          "ground", "fsw", "roll-yaw error bound (rollyaw_error_bound_deg range)"),
     _row("topic", "/magsat/ground/dump_band", "std_msgs/msg/Float64", "-", "rad/s", "on command", _C, "ground",
