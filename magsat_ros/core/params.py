@@ -10,7 +10,6 @@ range (``schema.check``) and names the bad key, so a typo or an out-of-range val
 from __future__ import annotations
 
 import os
-import sys
 from collections.abc import Iterator, Mapping, Sequence
 from datetime import datetime
 from pathlib import Path
@@ -19,29 +18,12 @@ from typing import Any
 import yaml
 
 from .errors import MagsatError, ParameterError
-from .schema import check, load_schema, parse_utc
+from .schema import check, config_dir, load_schema, parse_utc
 
 __all__ = ["Params", "load_params", "config_dir", "default_config_path", "tools_config_path", "validate_value",
            "parse_utc", "read_param_file", "parse_overrides"]
 
 TOOLS_FILE = "tools.yaml"
-
-
-def config_dir() -> Path:
-    """The directory holding schema.yaml, magsat.yaml and tools.yaml: the source tree's config/, else <prefix>/share."""
-    env = os.environ.get("MAGSAT_CONFIG_DIR")
-    candidates = [Path(env)] if env else []
-    here = Path(__file__).resolve()
-    candidates += [here.parents[2] / "config", Path(sys.prefix) / "share" / "magsat_ros" / "config"]
-    # after `colcon build`: <prefix>/share/magsat_ros/config, found as ament_index finds packages (without
-    # importing it: the core stays ROS-free), then by walking up from this file's install location
-    candidates += [Path(pre) / "share" / "magsat_ros" / "config"
-                   for pre in os.environ.get("AMENT_PREFIX_PATH", "").split(os.pathsep) if pre]
-    candidates += [parent / "share" / "magsat_ros" / "config" for parent in here.parents[3:7]]
-    for c in candidates:
-        if (c / "schema.yaml").is_file():
-            return c
-    raise ParameterError("config/schema.yaml not found (looked in: " + ", ".join(map(str, candidates)) + ")")
 
 
 def default_config_path() -> Path:

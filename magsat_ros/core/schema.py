@@ -17,6 +17,8 @@ from __future__ import annotations
 
 import json
 import math
+import os
+import sys
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from datetime import datetime, timezone
@@ -30,7 +32,7 @@ from .errors import MagsatError, ParameterError
 __all__ = ["Spec", "load_schema", "schema_doc", "check", "check_number", "check_choice", "node_keys", "NODES",
            "fault_catalogue", "fault_time_max_s", "member_override_ranges",
            "TOOLS", "SOURCES", "render_node_file", "render_tools_file", "render_docs", "GENERATED", "stale_files",
-           "write_files", "format_value", "parse_utc"]
+           "write_files", "format_value", "parse_utc", "config_dir"]
 
 # the nodes of the graph (the recorder reads its keys through load_params and declares none; the ground console
 # declares the ground-settable values it checks commands against)
@@ -184,9 +186,24 @@ _DOC: dict[str, Any] | None = None
 _SCHEMA: dict[str, Spec] | None = None
 
 
-def schema_path() -> Path:
-    from .params import config_dir
+def config_dir() -> Path:
+    """The directory holding schema.yaml, magsat.yaml and tools.yaml: the source tree's config/, else <prefix>/share."""
+    env = os.environ.get("MAGSAT_CONFIG_DIR")
+    candidates = [Path(env)] if env else []
+    here = Path(__file__).resolve()
+    candidates += [here.parents[2] / "config", Path(sys.prefix) / "share" / "magsat_ros" / "config"]
+    # after `colcon build`: <prefix>/share/magsat_ros/config, found as ament_index finds packages (without
+    # importing it: the core stays ROS-free), then by walking up from this file's install location
+    candidates += [Path(pre) / "share" / "magsat_ros" / "config"
+                   for pre in os.environ.get("AMENT_PREFIX_PATH", "").split(os.pathsep) if pre]
+    candidates += [parent / "share" / "magsat_ros" / "config" for parent in here.parents[3:7]]
+    for c in candidates:
+        if (c / "schema.yaml").is_file():
+            return c
+    raise ParameterError("config/schema.yaml not found (looked in: " + ", ".join(map(str, candidates)) + ")")
 
+
+def schema_path() -> Path:
     return config_dir() / SCHEMA_FILE
 
 
