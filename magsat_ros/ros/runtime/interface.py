@@ -120,7 +120,7 @@ TOPIC_TABLE: list[dict[str, str]] = [
          "wheel_stuck, boom_jam; default start = the next step); refusals name the reason"),
     _row("parameter", "/plant: lockstep, real_time_factor, days, run_until_s, start_paused, "
          "faults_file, fault_spec", "bool, double, double, double, bool, string, string", "-", "-, x, d, s, -", "-", "-", "plant", "launcher, ground",
-         "plus every key of config/magsat.yaml via --params-file (all nodes)"),
+         "plus the node's own keys of config/magsat.yaml via --params-file (docs/PARAMETERS.md)"),
 ]
 
 
