@@ -43,7 +43,7 @@ SOURCES = {
     "seed": "the seed paper (Eq. N = its equation N)",
     "reference": "the reference sheet of Magsat's published numbers",
     "derived": "derived by the reference sheet from seed or reference numbers",
-    "assumed": "assumed: no published value; an engineering choice",
+    "assumed": "no published value: an engineering choice",
     "standard": "a published standard constant or record (WGS-84, IERS, IGRF-13, launch records)",
     "measured": "measured on this software (the command is in the note)",
     "setting": "a model switch or software setting, no physical source",
