@@ -91,4 +91,5 @@ def test_out_of_range_ros_arg_at_start_is_one_line_exit_2():
     _, err = node.communicate(timeout=120)
     assert node.returncode == 2
     lines = [ln for ln in err.splitlines() if ln.strip()]
-    assert lines == ["gyro: gyro_noise_deg_s: 5.0 deg/s is out of range [0.0, 1.0] deg/s"]
+    assert len(lines) == 1                                     # prefixed with the program's name
+    assert lines[0].endswith(": gyro_noise_deg_s: 5.0 deg/s is out of range [0.0, 1.0] deg/s")
