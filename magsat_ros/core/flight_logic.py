@@ -265,7 +265,15 @@ class FlightLogic:
         return act
 
     def apply_command(self, name: str, value: Any, member: int | None = None) -> tuple[bool, str]:
-        """A ground command, range-checked against config/limits.yaml; a refused command changes nothing."""
+        """A ground command, range-checked against config/limits.yaml; a refused command changes nothing.
+
+        ``member`` picks one member of the batch (valid: 0 .. batch - 1); None commands every member. A member
+        outside the batch is refused with a reason naming the valid range, and nothing is recorded.
+        """
+        if member is not None:
+            if isinstance(member, bool) or not isinstance(member, (int, np.integer)) or not 0 <= member < self.batch:
+                return False, f"member = {member!r} is outside the batch (valid: 0 .. {self.batch - 1})"
+            member = int(member)
         members = range(self.batch) if member is None else [member]
         try:
             if name not in COMMANDS:

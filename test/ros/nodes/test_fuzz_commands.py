@@ -31,7 +31,7 @@ PARAMS = load_params()
 # command -> the limits.yaml key holding its valid range (the boom's range is capped by the boom's length)
 RANGE_KEY = {"boom_length_m": "trim_boom_length_initial_m", "pitch_bias_deg": "pitch_bias_deg",
              "rollyaw_error_bound_deg": "rollyaw_error_bound_deg", "dump_band_rpm": "dump_band_rpm"}
-FLOAT_MAX_INT = 2 ** 1000           # integers float() can convert (see the xfail test for larger ones)
+FLOAT_MAX_INT = 2 ** 1000           # integers float() can convert (larger ones: test_huge_integer_command_is_rejected_not_raised)
 
 
 def _real(v: Any) -> bool:
@@ -113,11 +113,15 @@ def test_huge_integer_command_is_rejected_not_raised() -> None:
     assert not ok and reason
 
 
-@pytest.mark.xfail(strict=True, raises=IndexError,
-                   reason="FlightLogic.apply_command does not range-check member= (reported to lead)")
-def test_command_to_a_member_outside_the_batch_is_rejected_not_raised() -> None:
-    ok, reason = FlightLogic(PARAMS, batch=2).apply_command("pitch_bias_deg", 1.0, member=2)
-    assert not ok and reason
+@pytest.mark.parametrize("member", [2, -1, 1.0, True, "1"])
+def test_command_to_a_member_outside_the_batch_is_rejected_and_changes_nothing(member: Any) -> None:
+    fl = FlightLogic(PARAMS, batch=2)
+    state0 = fl.state.copy()
+    ok, reason = fl.apply_command("pitch_bias_deg", 1.0, member=member)
+    assert not ok and "valid: 0 .. 1" in reason and repr(member) in reason
+    assert np.array_equal(fl.state, state0) and fl.last_command == [None, None]
+    ok, _ = fl.apply_command("pitch_bias_deg", 1.0, member=1)      # the last valid member is accepted
+    assert ok and fl.state[1].tolist() != state0[1].tolist() and fl.state[0].tolist() == state0[0].tolist()
 
 
 # ---------------------------------------------------------------- ground console parser
