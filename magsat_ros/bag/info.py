@@ -65,7 +65,7 @@ def bag_info(path: str | os.PathLike[str], digest: bool = False, digest_exclude:
 
 def format_info(info: dict[str, Any]) -> str:
     lines = [f"Bag:        {info['path']}",
-             f"Files:      " + ", ".join(f"{f['path']} ({f['size_bytes']} B{'' if f['complete'] else ', INCOMPLETE'})"
+             "Files:      " + ", ".join(f"{f['path']} ({f['size_bytes']} B{'' if f['complete'] else ', INCOMPLETE'})"
                                        for f in info["files"]),
              f"Messages:   {info['message_count']}",
              f"Duration:   {info['duration_s']:.3f} s (log time)",

@@ -32,7 +32,7 @@ from typing import Any
 import numpy as np
 from numba import njit
 
-from .frames import dcm_from_quat, dcm_ON, euler312_from_dcm, quat_hamilton
+from .frames import dcm_from_quat, quat_hamilton
 
 __all__ = [
     "IQ", "IW", "IH", "IL", "NX", "NA", "NE", "ENV", "PV", "NPV", "physics_vector", "panel_geometry",

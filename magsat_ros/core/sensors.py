@@ -28,7 +28,7 @@ from typing import Any
 import numpy as np
 from numba import njit
 
-from .dynamics import IH, IQ, IW, RPM_PER_RAD_S, _dcm_elems, orbit_frame_elems
+from .dynamics import IH, IW, RPM_PER_RAD_S, _dcm_elems, orbit_frame_elems
 
 __all__ = ["M_ROLL", "M_PITCH", "M_GYRO", "M_TACH", "NM", "NOISE_CHUNK", "NSP", "sensor_vector",
            "NoiseStream", "measure", "measure_row", "quantize"]

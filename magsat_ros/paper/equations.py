@@ -24,7 +24,7 @@ from dataclasses import dataclass
 from typing import Any, Callable, Mapping
 
 import numpy as np
-from scipy import integrate, linalg
+from scipy import integrate
 
 __all__ = [
     "orbit_rate_rad_s", "semi_major_axis_for_period_m",

@@ -10,14 +10,13 @@
 from __future__ import annotations
 
 import math
-from datetime import timedelta
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from . import equations as paper
 from ..core.params import Params
+from . import equations as paper
 from . import scenarios as S
 
 __all__ = ["fig6_equilibrium_pitch_mission", "fig4_5_instantaneous_pitch", "fig8_11_pitch_axis_traces",
