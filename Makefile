@@ -4,7 +4,9 @@ VENV ?= .venv
 PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed
 
-.PHONY: venv demo test check bench clean
+.PHONY: venv demo test check lint bench clean
+# the ROS-free packages: ruff and mypy (config in pyproject.toml)
+LINT_PKGS := magsat_ros/core magsat_ros/sim magsat_ros/bag magsat_ros/diagnosis magsat_ros/campaign magsat_ros/paper
 
 $(STAMP): requirements.txt requirements-bsk.txt setup.py
 	$(PYTHON) -m venv $(VENV)
@@ -25,8 +27,13 @@ demo: $(STAMP)
 check:
 	$(PYTHON) tools/check_structure.py --allow magsat_ros/diagnosis/pipeline.py
 
-test: $(STAMP) check
-	$(PY) -m pytest -q -p no:cacheprovider test
+lint: $(STAMP)
+	$(PY) -m ruff check $(LINT_PKGS)
+	$(PY) -m mypy
+
+# -rs: every skip with its reason; test/conftest.py fails the run if the Basilisk tests skip with bsk installed
+test: $(STAMP) check lint
+	$(PY) -m pytest -q -rs -p no:cacheprovider test
 
 bench: $(STAMP)
 	$(VENV)/bin/magsat bench core --json
