@@ -74,10 +74,9 @@ def test_every_node_resolves_through_the_ament_index_and_runs_from_the_install_s
     assert str(install) in where.stdout
 
 
-def test_resolved_plant_reads_the_installed_config_and_names_its_missing_partners(install):
+def test_resolved_plant_reads_the_installed_config_and_names_its_missing_partners(install, ros_domain):
     env = sourced_env(install)
-    # our range 10-39, the block of test/ros/nodes/test_graph.py (BASE + 4): concurrent suites do not collide
-    env.update(ROS_DOMAIN_ID=str(10 + 5 * (os.getpid() % 6) + 4), ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST")
+    env.update(ROS_DOMAIN_ID=str(ros_domain), ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST")
     plant = resolve(env, "magsat_ros", "plant")
     cfg = install / "magsat_ros" / "share" / "magsat_ros" / "config" / "magsat.yaml"
     res = subprocess.run([str(plant), "--ros-args", "--params-file", str(cfg), "-p", "graph_wait_s:=2.0"], env=env,

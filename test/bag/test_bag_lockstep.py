@@ -21,17 +21,16 @@ from magsat_ros.ros.supervisor.supervisor import LaunchOptions, launch  # noqa: 
 from magsat_ros.ros.runtime.interface import TOPIC_TABLE  # noqa: E402
 
 DAYS = 0.001            # 86 control steps of 1 s
-DOMAIN = 53
 GRAPH_NODES = ("plant", "ir_scanner", "gyro", "fsw")
 IGNORED = {"/rosout", "/parameter_events"}
 CORE_TOPICS = {"/magsat/sensors/ir", "/magsat/sensors/gyro", "/magsat/sensors/wheel_tach", "/magsat/cmd/joints",
                "/magsat/cmd/coil_dipole", "/magsat/truth/odom"}
 
 
-def _run(bag: Path) -> tuple[object, dict]:
+def _run(bag: Path, domain: int) -> tuple[object, dict]:
     """``magsat launch --record BAG`` as the CLI runs it (the launcher starts the recorder through
     ``start_recorder``, pre-subscribed to the interface table by default)."""
-    res = launch(LaunchOptions(days=DAYS, domain=DOMAIN, record=str(bag), progress=False))
+    res = launch(LaunchOptions(days=DAYS, domain=domain, record=str(bag), progress=False))
     assert res.code == 0, res.message
     assert res.recorder is not None
     return res, res.recorder
@@ -47,27 +46,24 @@ def _complete(stats: dict) -> bool:
                if n not in IGNORED and n not in WALL_CLOCK_STATUS)
 
 
-def _run_complete(tmp: Path, name: str, attempts: int = 2) -> tuple[object, dict]:
-    """A run whose recording is complete from step 0. The recorder is subscribed before the nodes start, but
-    each node's endpoints still have to be matched with it, and the plant starts stepping once its *partners*
-    are matched; on a loaded machine the recorder's matching can come a step late (the run then shows
-    ``missed_before_subscribe`` > 0 and is redone, up to ``attempts`` times)."""
-    for i in range(attempts):
-        bag = tmp / (name if i == 0 else f"{name}_retry{i}")
-        res, stats = _run(bag)
-        if _complete(stats):
-            if i:
-                (tmp / name).rename(tmp / f"{name}_incomplete")
-                bag.rename(tmp / name)
-            return res, stats
-    pytest.fail(f"no complete recording in {attempts} lockstep runs: {stats}")
+def _run_complete(tmp: Path, name: str, domain: int) -> tuple[object, dict]:
+    """One recorded lockstep run; its recording must be complete from step 0 (the start-up handshake of
+    docs/BAGS.md: the plant holds step 0 until the recorder has matched every publisher and every writer has
+    matched the recorder). A step-driven message sent before the recorder matched fails here: no rerun."""
+    res, stats = _run(tmp / name, domain)
+    missed = {n: s["missed_before_subscribe"] for n, s in stats["topics"].items()
+              if n not in IGNORED and n not in WALL_CLOCK_STATUS and s["missed_before_subscribe"]}
+    lost = {n: s["lost"] for n, s in stats["topics"].items() if n not in IGNORED and s["lost"]}
+    assert not missed, f"the recording missed the first step(s): {missed}"
+    assert not lost, f"the recorder lost messages: {lost}"
+    return res, stats
 
 
 @pytest.fixture(scope="module")
-def runs(tmp_path_factory):
+def runs(tmp_path_factory, module_ros_domains):
     tmp = tmp_path_factory.mktemp("lockstep")
-    a = _run_complete(tmp, "a")
-    b = _run_complete(tmp, "b")
+    a = _run_complete(tmp, "a", module_ros_domains.new())
+    b = _run_complete(tmp, "b", module_ros_domains.new())
     return tmp, a, b
 
 
@@ -148,7 +144,7 @@ def test_two_lockstep_runs_give_the_same_digest(runs) -> None:
 
 
 def _substitute(bag: Path, *params: str) -> dict:
-    env = dict(os.environ, ROS_DOMAIN_ID=str(DOMAIN + 1), ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST")
+    env = dict(os.environ)          # the session's private domain and localhost-only discovery (conftest)
     args = [a for p in params for a in ("--param", p)]
     out = subprocess.run([sys.executable, "-m", "magsat_ros.ros.nodes.replay", str(bag), "--substitute", "fsw", "--json",
                           *args], env=env, capture_output=True, text=True, timeout=180)

@@ -441,6 +441,7 @@ class PlantNode(MagsatNode):
             self._rec_sub = self.create_subscription(DiagnosticArray, STATUS_TOPIC, on_status, STATUS_QOS)
         ok = self._rec_counts is not None
         if ok:
+            up = {n for n, _ in self.get_node_names_and_namespaces()}
             for row in TOPIC_TABLE:
                 t = row["topic"]
                 if row.get("kind") != "topic" or t in NOT_RECORDED:
@@ -448,7 +449,9 @@ class PlantNode(MagsatNode):
                 if not any(i.node_name == "recorder" for i in self.get_subscriptions_info_by_topic(t)):
                     ok = False
                     break
-                n_pub = self.count_publishers(t)
+                # publishers the plant has discovered, and at least the table's publisher once its node is up
+                # (a node seen before its endpoints must not make its topic look publisher-less)
+                n_pub = max(self.count_publishers(t), int(row["publisher"].split()[0] in up))
                 if n_pub and self._rec_counts.get(t, 0) < n_pub:
                     ok = False
                     break

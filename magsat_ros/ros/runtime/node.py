@@ -163,8 +163,18 @@ class MagsatNode(Node):
         Returns the topics still unmatched at the timeout (also logged)."""
         pubs = [pb for pb in self.publishers if pb.topic_name.startswith("/magsat/")]
         deadline = time.monotonic() + float(self.params["start_match_timeout_s"])
+
+        def unmatched(pb: Any, recorder_up: bool) -> bool:
+            # a recorder in the graph records every topic: until this node has discovered the recorder's
+            # subscription on a topic, the count of readers to match is short by one
+            if recorder_up and not any(i.node_name == "recorder"
+                                       for i in self.get_subscriptions_info_by_topic(pb.topic_name)):
+                return True
+            return bool(pb.get_subscription_count() < self.readers_to_match(pb))
+
         while True:
-            missing = [pb.topic_name for pb in pubs if pb.get_subscription_count() < self.readers_to_match(pb)]
+            recorder_up = any(n == "recorder" for n, _ in self.get_node_names_and_namespaces())
+            missing = [pb.topic_name for pb in pubs if unmatched(pb, recorder_up)]
             if not missing or time.monotonic() > deadline:
                 break
             time.sleep(0.01)

@@ -7,7 +7,6 @@ and the answer must be the sensor model's reading of the state sent (checked aga
 """
 from __future__ import annotations
 
-import os
 import subprocess
 import sys
 import time
@@ -18,7 +17,6 @@ import pytest
 
 from magsat_ros.core.params import default_config_path, load_params
 
-DOMAIN = 170
 PY = sys.executable
 
 
@@ -38,20 +36,13 @@ def test_partial_is_true_only_for_a_half_received_unanswered_step() -> None:
 
 
 @pytest.fixture()
-def ir_process():
-    env = dict(os.environ, ROS_DOMAIN_ID=str(DOMAIN), ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST",
-               PYTHONUNBUFFERED="1")
-    proc = subprocess.Popen([PY, "-m", "magsat_ros.ros.nodes.ir_scanner", "--ros-args", "--params-file",
-                             str(default_config_path()), "-p", "use_sim_time:=true"], env=env,
-                            stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
-    yield proc
-    if proc.poll() is None:
-        proc.terminate()
-        try:
-            proc.wait(timeout=15)
-        except subprocess.TimeoutExpired:
-            proc.kill()
-            proc.wait()
+def ir_process(ros_domains, procs):
+    domain = ros_domains.new()
+    proc = procs.popen([PY, "-m", "magsat_ros.ros.nodes.ir_scanner", "--ros-args", "--params-file",
+                        str(default_config_path()), "-p", "use_sim_time:=true"], env=ros_domains.env(domain),
+                       stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+    proc.domain = domain
+    return proc
 
 
 def test_every_arrival_order_of_odom_and_joints_is_answered_once_with_the_model_reading(ir_process, monkeypatch
@@ -76,7 +67,7 @@ def test_every_arrival_order_of_odom_and_joints_is_answered_once_with_the_model_
     w = hot_layouts()
     monkeypatch.setenv("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
     ctx = rclpy.Context()
-    rclpy.init(context=ctx, domain_id=DOMAIN)
+    rclpy.init(context=ctx, domain_id=ir_process.domain)
     try:
         node = rclpy.create_node("arrival_order_feeder", context=ctx)
         pub_odom = node.create_publisher(Odometry, "/magsat/truth/odom", TELEMETRY)

@@ -3,8 +3,8 @@
 Independent truth: the kind of damage is known by construction (random bytes, a file cut in half, a bag whose
 only topic is of an unrelated or unknown type, a directory without any .mcap file, a path that does not
 exist). Each tool must say so in exactly one line on stderr, exit with status 2 (the CLI's error status) and
-print no Python traceback. ROS domains 80-84 (replay starts rclpy only after the bag has been opened, so a
-refused bag never reaches the middleware; the domain keeps a stray one private anyway).
+print no Python traceback. Replay starts rclpy only after the bag has been opened, so a refused bag never
+reaches the middleware; the session's private ROS domain (test/conftest.py) keeps a stray one private anyway.
 """
 from __future__ import annotations
 
@@ -18,13 +18,11 @@ import pytest
 from magsat_ros.bag.writer import BagWriter
 
 PY = sys.executable
-DOMAIN = 80 + os.getpid() % 5
 
 
 def _env() -> dict[str, str]:
-    env = dict(os.environ)
-    env.update(ROS_DOMAIN_ID=str(DOMAIN), ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST", PYTHONUNBUFFERED="1")
-    return env
+    """The session's environment: its private domain and localhost-only discovery (set by test/conftest.py)."""
+    return dict(os.environ, PYTHONUNBUFFERED="1")
 
 
 def _good_bag(path: Path, n: int = 200) -> Path:

@@ -17,7 +17,6 @@ from magsat_ros.core.params import load_params  # noqa: E402
 from magsat_ros.ros.supervisor.supervisor import LaunchOptions, launch  # noqa: E402
 from magsat_ros.sim import simulate  # noqa: E402
 
-DOMAIN = 71
 DAYS = 0.001            # 86 control steps of 1 s
 SCENARIO = """faults:
   - {at: 10.0, for: 30.0, fault: gyro_bias_step, step_deg_s: 0.05}
@@ -35,11 +34,11 @@ def _messages(bag: Path, topic: str) -> list:
     return [store.deserialize_cdr(m.data, typ) for m in rd.messages([topic])]
 
 
-def test_faults_file_events_in_bag_and_graph_equals_headless(tmp_path: Path) -> None:
+def test_faults_file_events_in_bag_and_graph_equals_headless(tmp_path: Path, ros_domain: int) -> None:
     f = tmp_path / "faults.yaml"
     f.write_text(SCENARIO)
     bag = tmp_path / "bag"
-    res = launch(LaunchOptions(days=DAYS, domain=DOMAIN, record=str(bag), faults=str(f), progress=False))
+    res = launch(LaunchOptions(days=DAYS, domain=ros_domain, record=str(bag), faults=str(f), progress=False))
     assert res.code == 0, res.message
     events = []
     for msg in _messages(bag, "/magsat/events"):
@@ -64,11 +63,11 @@ def test_faults_file_events_in_bag_and_graph_equals_headless(tmp_path: Path) -> 
     np.testing.assert_allclose(q, qs, rtol=0, atol=EQUIV_ATOL)
 
 
-def test_launch_refuses_a_bad_fault_file(tmp_path: Path) -> None:
+def test_launch_refuses_a_bad_fault_file(tmp_path: Path, ros_domain: int) -> None:
     f = tmp_path / "bad.yaml"
     f.write_text("faults:\n  - {at: 5.0, fault: gyro_bias_step, step_deg_s: 7.0}\n")
     with pytest.raises(MagsatError, match=r"entry 1 \(gyro_bias_step\): step_deg_s = 7.0 is out of range"):
-        launch(LaunchOptions(days=DAYS, domain=DOMAIN, faults=str(f), progress=False))
+        launch(LaunchOptions(days=DAYS, domain=ros_domain, faults=str(f), progress=False))
 
 
 def test_console_fault_command_parses_and_refuses_bad_specs() -> None:
@@ -83,12 +82,12 @@ def test_console_fault_command_parses_and_refuses_bad_specs() -> None:
         parse_command("fault meltdown", p)
 
 
-def test_runtime_fault_from_the_console_jams_the_boom_and_lands_in_the_bag(tmp_path: Path) -> None:
+def test_runtime_fault_from_the_console_jams_the_boom_and_lands_in_the_bag(tmp_path: Path, ros_domain: int) -> None:
     """Script: boom command at 10 s, ``fault boom_jam for=30`` at 20 s through /magsat/plant/fault."""
     script = tmp_path / "s.txt"
     script.write_text("at 10 boom 5.5\nat 20 fault boom_jam for=30\n")
     bag = tmp_path / "bag"
-    res = launch(LaunchOptions(days=DAYS, domain=DOMAIN + 1, record=str(bag), script=str(script), progress=False))
+    res = launch(LaunchOptions(days=DAYS, domain=ros_domain, record=str(bag), script=str(script), progress=False))
     assert res.code == 0, res.message
     ev = [({v.key: v.value for v in st.values}) for m in _messages(bag, "/magsat/events") for st in m.status]
     jam = [e for e in ev if e["fault"] == "boom_jam"]
@@ -104,14 +103,14 @@ def test_runtime_fault_from_the_console_jams_the_boom_and_lands_in_the_bag(tmp_p
     assert boom[k1 + 5] == pytest.approx(boom[k0] + 5 * rate, abs=1e-12)
 
 
-UPLINK_DOMAIN = 55      # the restart/uplink share of the domains: 55-59
 UPLINK = """faults:
   - {at: 5.0, for: 10.0, fault: command_loss}
   - {at: 25.0, for: 10.0, fault: command_delay, delay_s: 20.0}
 """
 
 
-def test_uplink_faults_in_the_graph_lose_and_delay_commands_as_headless(tmp_path: Path) -> None:
+def test_uplink_faults_in_the_graph_lose_and_delay_commands_as_headless(tmp_path: Path, ros_domain: int
+                                                                        ) -> None:
     """``boom 5.5`` at 10 s falls in a command_loss window: no acknowledgement, the boom never moves; ``boom
     6.0`` at 30 s falls in a 20 s command_delay window: the fsw applies it from step 50. Truth: the headless
     simulator with the same script and faults (core.faults.filter_commands), to the graph's wire rounding."""
@@ -120,7 +119,7 @@ def test_uplink_faults_in_the_graph_lose_and_delay_commands_as_headless(tmp_path
     script = tmp_path / "s.txt"
     script.write_text("at 10 boom 5.5\nat 30 boom 6.0\n")
     bag = tmp_path / "bag"
-    res = launch(LaunchOptions(days=DAYS, domain=UPLINK_DOMAIN, record=str(bag), faults=str(f), script=str(script),
+    res = launch(LaunchOptions(days=DAYS, domain=ros_domain, record=str(bag), faults=str(f), script=str(script),
                                progress=False))
     assert res.code == 0, res.message
     assert "some commands were refused or unacknowledged" in res.message

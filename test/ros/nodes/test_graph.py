@@ -1,4 +1,4 @@
-"""Real node processes on private ROS domains (10-19), checked against the headless core.
+"""Real node processes on private ROS domains (each test its own, from the conftest allocator), checked against the headless core.
 
 Each test starts the launcher (every node its own process) and, where it must observe, a probe process on
 the same domain; the launcher's own teardown stops every node, and the test kills anything left.
@@ -21,9 +21,6 @@ from magsat_ros.core.params import load_params
 
 HERE = Path(__file__).resolve().parent
 PY = sys.executable
-# Our range is 10-39; a block of 5 picked from the pid, so two suites running at once (a CI clone next to a
-# working tree) do not share a domain. Graph tests use BASE + 0..3, the colcon layout test BASE + 4.
-BASE = 10 + 5 * (os.getpid() % 6)
 
 
 def graph_env(domain: int) -> dict[str, str]:
@@ -117,7 +114,7 @@ def _bag_counts_and_arrays(bag: Path) -> tuple[dict[str, int], dict[str, tuple[n
     return counts, arr, status
 
 
-def test_lockstep_graph_equals_headless_simulator_and_every_topic_carries_messages(tmp_path):
+def test_lockstep_graph_equals_headless_simulator_and_every_topic_carries_messages(tmp_path, ros_domain):
     """>= 1,000 lockstep steps equal simulate() with the same config and seed; a raw out-of-range boom
     command published onto the command topic mid-run is rejected with a reason and changes nothing.
 
@@ -130,10 +127,10 @@ def test_lockstep_graph_equals_headless_simulator_and_every_topic_carries_messag
     days = 0.015                                       # 1,296 steps
     n = int(round(days * 86400 / load_params()["control_period_s"]))
     bag = tmp_path / "bag"
-    probe = start_probe(BASE, tmp_path / "probe.json", n - 10, "--only", "^/magsat/fsw/status$",
+    probe = start_probe(ros_domain, tmp_path / "probe.json", n - 10, "--only", "^/magsat/fsw/status$",
                         "--inject", "boom_length_m=50.0@200")
     time.sleep(1.0)
-    code, _out, err = finish(start_launch(BASE, days, "--record", str(bag)), 240)
+    code, _out, err = finish(start_launch(ros_domain, days, "--record", str(bag)), 240)
     pcode, _pout, perr = finish(probe, 90)
     assert code == 0, err[-3000:]
     assert pcode == 0, perr[-3000:]
@@ -165,7 +162,7 @@ def test_lockstep_graph_equals_headless_simulator_and_every_topic_carries_messag
     np.testing.assert_allclose(joints[:, 0], res.boom_length_m[0, kj], rtol=0, atol=1e-12)
 
 
-def test_ground_script_boom_command_changes_yaw_torque_and_attitude_as_core_predicts(tmp_path):
+def test_ground_script_boom_command_changes_yaw_torque_and_attitude_as_core_predicts(tmp_path, ros_domain):
     """A scripted `boom 8.0` at t = 300 s (lockstep, applied at step 300): acknowledged; the boom ramps at
     trim_boom_rate_m_s; the published yaw torque moves by P_d N_L,z (L^2 - L0^2) (seed Eq. 9 term); the
     trajectory equals simulate(commands=[(300, 'boom_length_m', 8.0)]) and departs from the uncommanded one."""
@@ -175,7 +172,7 @@ def test_ground_script_boom_command_changes_yaw_torque_and_attitude_as_core_pred
     script = tmp_path / "boom.txt"
     script.write_text("# boom extension\nat 300 boom 8.0\n")
     days = 0.009                                        # 777 steps; the boom reaches 8.0 m at t = 630 s
-    rec = run_graph(tmp_path, BASE + 1, days, launch_args=("--script", str(script)),
+    rec = run_graph(tmp_path, ros_domain, days, launch_args=("--script", str(script)),
                     probe_args=("--only", "truth|relative_wind|fsw/status"))
     acks = rec["acks"]
     assert acks and acks[0]["last_verdict.accepted"] == "true" and acks[0]["last_command.name"] == "boom_length_m"
@@ -229,7 +226,7 @@ def test_ground_script_boom_command_changes_yaw_torque_and_attitude_as_core_pred
     assert checked >= 10
 
 
-def test_momentum_dump_triggers_when_wheel_speed_leaves_its_band(tmp_path):
+def test_momentum_dump_triggers_when_wheel_speed_leaves_its_band(tmp_path, ros_domain):
     """Ground narrows the dump band to 10 rpm and biases pitch 10 deg at t = 100 s: the pitch manoeuvre moves
     the wheel > 10 rpm off nominal, the fsw reports dump_active and fires the X/Z coils, as simulate() does."""
     from magsat_ros.sim.batch import simulate
@@ -237,7 +234,7 @@ def test_momentum_dump_triggers_when_wheel_speed_leaves_its_band(tmp_path):
     script = tmp_path / "dump.txt"
     script.write_text("at 100 dump_band 10\nat 100 pitch_bias 10\n")
     days = 0.004                                        # 345 steps
-    rec = run_graph(tmp_path, BASE + 2, days, launch_args=("--script", str(script)),
+    rec = run_graph(tmp_path, ros_domain, days, launch_args=("--script", str(script)),
                     probe_args=("--only", "truth/odom|truth/joints|fsw/status"))
     last = rec["acks"][-1]                               # the ack of the second command (statuses are best effort)
     assert last["command_count"] == "2" and last["last_verdict.accepted"] == "true"
@@ -256,8 +253,8 @@ def test_momentum_dump_triggers_when_wheel_speed_leaves_its_band(tmp_path):
     assert dev_rpm[kj < first].max() > 10.0            # it left its band before the dump began
 
 
-def test_killing_a_node_makes_the_launcher_exit_nonzero_and_name_it(tmp_path):
-    proc = start_launch(BASE + 3, 1.0)
+def test_killing_a_node_makes_the_launcher_exit_nonzero_and_name_it(tmp_path, ros_domain):
+    proc = start_launch(ros_domain, 1.0)
     deadline = time.monotonic() + 90
     gyro_pid = None
     while time.monotonic() < deadline and gyro_pid is None:

@@ -39,10 +39,10 @@ def _publish(env: dict[str, str]) -> dict[str, int]:
 
 
 @pytest.fixture(scope="module")
-def runs(tmp_path_factory):
+def runs(tmp_path_factory, module_ros_domains):
     """Run 1: recorder stopped by SIGTERM. Run 2: the same sequence, recorder SIGKILLed after a flush."""
     tmp = tmp_path_factory.mktemp("rec")
-    env = _env(44)
+    env = _env(module_ros_domains.new())
     p1 = start_recorder(tmp / "run1", env=env, expect=(), extra_args=["--expect", "/gen/imu:sensor_msgs/msg/Imu:best_effort"])
     pw = start_recorder(tmp / "wall", env=env, expect=(), extra_args=["--clock", "wall", "--topics", "^/gen/float$"])
     try:
@@ -142,9 +142,9 @@ def test_same_sequence_gives_the_same_digest_and_sigkill_loses_nothing_flushed(r
     assert not r3.truncated and bag_digest(r3)["sha256"] == d1["sha256"]
 
 
-def test_recorder_refuses_to_overwrite_an_existing_bag(runs) -> None:
+def test_recorder_refuses_to_overwrite_an_existing_bag(runs, ros_domain) -> None:
     tmp = runs[0]
     out = subprocess.run([sys.executable, "-m", "magsat_ros.ros.nodes.recorder", str(tmp / "run1")],
-                         capture_output=True, text=True, env=_env(44), timeout=60)
+                         capture_output=True, text=True, env=_env(ros_domain), timeout=60)
     assert out.returncode == 2
     assert out.stderr.strip().endswith("exists already, not overwriting") and out.stderr.count("\n") == 1

@@ -47,9 +47,9 @@ def _count_in_metadata(bag: Path, topic: str) -> int:
 
 
 @pytest.fixture(scope="module")
-def bags(tmp_path_factory):
+def bags(tmp_path_factory, module_ros_domains):
     tmp = tmp_path_factory.mktemp("replay")
-    env = _env(45)
+    env = _env(module_ros_domains.new())
     rec = start_recorder(tmp / "orig", env=env, expect=(), extra_args=["--exclude", "^/(rosout|parameter_events)$"])
     try:
         out = subprocess.run([sys.executable, str(GEN), str(STEPS), "--period", "0.005"], env=env,
@@ -57,7 +57,7 @@ def bags(tmp_path_factory):
         assert out.returncode == 0, out.stderr[-500:]
     finally:
         stop_recorder(rec)
-    env2 = _env(46)
+    env2 = _env(module_ros_domains.new())
     rec = start_recorder(tmp / "replayed", env=env2, expect=(), extra_args=["--exclude", "^/(rosout|parameter_events)$"])
     try:
         _replay(env2, str(tmp / "orig"), "--rate", str(RATE))
@@ -129,8 +129,60 @@ def test_topic_filter_remap_offset_and_duration_select_the_window(bags) -> None:
 @pytest.mark.parametrize("args, needle", [(["NOPE"], "no such bag"), (["BAG", "--rate", "0"], "must be > 0"),
                                            (["BAG", "--topics", "/nope"], "'/nope' is not in"),
                                            (["BAG", "--remap", "gen:=x"], "expected /from:=/to")])
-def test_replay_refuses_bad_input_with_one_line(bags, tmp_path: Path, args, needle) -> None:
+def test_replay_refuses_bad_input_with_one_line(bags, tmp_path: Path, args, needle, ros_domain) -> None:
     args = [{"NOPE": str(tmp_path / "nope"), "BAG": str(bags / "orig")}.get(a, a) for a in args]
     out = subprocess.run([sys.executable, "-m", "magsat_ros.ros.nodes.replay", *args], capture_output=True, text=True,
-                         env=_env(47), timeout=60)
+                         env=_env(ros_domain), timeout=60)
     assert out.returncode == 2 and needle in out.stderr and out.stderr.count("\n") == 1, out.stderr
+
+
+def _clockless_bag(path: Path, n: int) -> Path:
+    """A bag of /gen/float only (no /clock), message k at log time 0.5 k s carrying 0.25 k."""
+    from rclpy.serialization import serialize_message
+    from std_msgs.msg import Float64
+
+    from magsat_ros.bag.writer import BagWriter
+
+    with BagWriter(path) as w:
+        t = w.add_topic("/gen/float", "std_msgs/msg/Float64")
+        for k in range(n):
+            w.write(t, k * STEP_NS, serialize_message(Float64(data=0.25 * k)))
+    return path
+
+
+STEP_NS = int(STEP_S * 1e9)
+
+
+def test_replay_of_a_bag_without_clock_synthesizes_it_at_every_log_time(tmp_path: Path, ros_domain: int) -> None:
+    """Truth: the log times written into the bag. The replayed run, recorded, holds /clock = each log time once,
+    and /gen/float unchanged, each stamped (by the recorder, from /clock) with its original log time."""
+    n = 40
+    src = _clockless_bag(tmp_path / "noclock", n)
+    env = _env(ros_domain)
+    rec = start_recorder(tmp_path / "out", env=env, expect=(), extra_args=["--topics", "^/(clock|gen/float)$"])
+    try:
+        _replay(env, str(src), "--rate", str(RATE))
+    finally:
+        stop_recorder(rec)
+    out = load_bag(tmp_path / "out")
+    clock_ns = out["/clock"]["clock.sec"].astype(np.int64) * 1_000_000_000 + out["/clock"]["clock.nanosec"]
+    np.testing.assert_array_equal(clock_ns, STEP_NS * np.arange(n))
+    np.testing.assert_array_equal(out["/gen/float"]["data"], 0.25 * np.arange(n))
+    assert np.mean(out["/gen/float"]["log_time_ns"] == STEP_NS * np.arange(n)) >= 0.95
+
+
+def test_replay_exclude_leaves_out_the_matching_topics_only(bags, tmp_path: Path, ros_domain: int) -> None:
+    """Truth: the original bag. ``--exclude`` drops exactly the matching topic; every other topic is replayed
+    with its original count and bytes."""
+    env = _env(ros_domain)
+    rec = start_recorder(tmp_path / "out", env=env, expect=(), extra_args=["--exclude", "^/(rosout|parameter_events)$"])
+    try:
+        _replay(env, str(bags / "orig"), "--rate", str(RATE), "--exclude", "^/gen/float$")
+    finally:
+        stop_recorder(rec)
+    orig, got = BagReader(bags / "orig"), BagReader(tmp_path / "out")
+    assert "/gen/float" in orig.topics and "/gen/float" not in got.topics
+    assert {n: t.count for n, t in got.topics.items()} == {n: t.count for n, t in orig.topics.items()
+                                                           if n != "/gen/float"}
+    d_orig, d_got = bag_digest(orig)["topics"], bag_digest(got)["topics"]
+    assert all(d_got[n]["sha256"] == d_orig[n]["sha256"] for n in d_got)

@@ -1,7 +1,8 @@
 """The lockstep graph as real processes: soak counts and memory, a node killed mid-run, two graphs side by side.
 
-ROS domains 85-99 (each test its own; two for the side-by-side test), localhost discovery; every process is
-started through `magsat launch` / `magsat soak`, whose teardown stops every node; the test kills what is left.
+Each graph on its own ROS domain from the conftest allocator (two for the side-by-side test), localhost
+discovery; every process is started through `magsat launch` / `magsat soak` in its own process group, which
+the conftest's teardown stops if anything is left.
 Independent truths: the message count the plant's publish schedule predicts from the step count (one
 message per step plus the step-0 state), the node we killed ourselves, the domain each graph was given.
 """
@@ -22,19 +23,16 @@ from magsat_ros.core.params import load_params
 from magsat_ros.ros.supervisor.soak import child_processes, predicted_counts
 
 PY = sys.executable
-BASE = 85 + 5 * (os.getpid() % 3)          # 85-89, 90-94 or 95-99
 DT = float(load_params()["control_period_s"])
 
 
-def _env(domain: int) -> dict[str, str]:
-    env = dict(os.environ)
-    env.update(ROS_DOMAIN_ID=str(domain), ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST", PYTHONUNBUFFERED="1")
-    return env
-
-
-def _start(domain: int, *args: str) -> subprocess.Popen[str]:
-    return subprocess.Popen([PY, "-m", "magsat_ros.cli.main", *args, "--domain", str(domain), "--json"],
-                            env=_env(domain), stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+def _start(procs, domains, *args: str, domain: int | None = None) -> tuple[subprocess.Popen[str], int]:
+    """``magsat ARGS --domain D --json`` on ``domain`` (default: a fresh one); stopped by the ``procs`` teardown
+    if left."""
+    domain = domains.new() if domain is None else domain
+    p = procs.popen([PY, "-m", "magsat_ros.cli.main", *args, "--domain", str(domain), "--json"],
+                    env=domains.env(domain), stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    return p, domain
 
 
 def _finish(p: subprocess.Popen[str], timeout: float) -> tuple[int, dict, str]:
@@ -64,17 +62,14 @@ def _finish(p: subprocess.Popen[str], timeout: float) -> tuple[int, dict, str]:
 RSS_GROWTH_BOUND_KB = 8 * 1024
 
 
-def test_soak_count_equals_the_step_prediction_and_memory_is_flat(tmp_path: Path) -> None:
+def test_soak_count_equals_the_step_prediction_and_memory_is_flat(tmp_path: Path, procs, ros_domains) -> None:
     days = 0.1
     n = int(round(days * 86400 / DT))
-    for attempt in range(3):        # the recorder's subscription-matching race can miss the first steps
-        code, rep, err = _finish(_start(BASE, "soak", "--days", str(days), "--sample-s", "0.25"), 300)
-        assert rep, err[-3000:]
-        assert rep["steps"] == n
-        if rep["all_predicted_match"]:
-            break
-        print("soak attempt", attempt, {k: v for k, v in rep["topics"].items() if v["match"] is False})
-    assert code == 0 and rep["all_predicted_match"], rep["topics"]
+    code, rep, err = _finish(_start(procs, ros_domains, "soak", "--days", str(days), "--sample-s", "0.25")[0], 300)
+    assert rep, err[-3000:]
+    assert rep["steps"] == n
+    # every step-driven topic from step 0: a recording that missed its first step fails here
+    assert code == 0 and rep["all_predicted_match"], {k: v for k, v in rep["topics"].items() if v["match"] is False}
     pred = predicted_counts(n, int(load_params()["telemetry_every_n_steps"]))
     for name, want in pred.items():
         assert rep["topics"][name]["recorded"] == want
@@ -98,10 +93,10 @@ def _wait_stepping(bag: Path, proc: subprocess.Popen[str], timeout: float) -> No
 
 
 @pytest.mark.parametrize("victim", ["gyro", "fsw"])
-def test_a_node_killed_mid_run_is_named_and_the_bag_is_finalized(tmp_path: Path, victim: str) -> None:
+def test_a_node_killed_mid_run_is_named_and_the_bag_is_finalized(tmp_path: Path, victim: str, procs,
+                                                                 ros_domains) -> None:
     bag = tmp_path / "bag"
-    dom = BASE + 1 + (victim == "fsw")
-    p = _start(dom, "launch", "--days", "0.2", "--record", str(bag))
+    p, _dom = _start(procs, ros_domains, "launch", "--days", "0.2", "--record", str(bag))
     try:
         _wait_stepping(bag, p, 120)
         kids = {name: pid for pid, name in child_processes(p.pid).items()}
@@ -134,31 +129,27 @@ def test_a_node_killed_mid_run_is_named_and_the_bag_is_finalized(tmp_path: Path,
     assert 0 < d["count"] <= rep["steps"] + 1
 
 
-def test_two_graphs_side_by_side_do_not_cross_talk(tmp_path: Path) -> None:
+def test_two_graphs_side_by_side_do_not_cross_talk(tmp_path: Path, procs, ros_domains) -> None:
     script = tmp_path / "a.script"
     script.write_text("at 60 boom 6.0\n")
     da, db = 0.004, 0.006
-    for attempt in range(2):
-        bags = {"a": tmp_path / f"a{attempt}", "b": tmp_path / f"b{attempt}"}
-        pa = _start(BASE + 3, "launch", "--days", str(da), "--record", str(bags["a"]), "--script", str(script))
-        pb = _start(BASE + 4, "launch", "--days", str(db), "--record", str(bags["b"]))
-        (ca, ra, ea), (cb, rb, eb) = _finish(pa, 300), _finish(pb, 300)
-        assert ca == 0, ea[-3000:]
-        assert cb == 0, eb[-3000:]
-        info = {k: bag_info(v) for k, v in bags.items()}
-        cnt = {k: {t["name"]: t for t in i["topics"]} for k, i in info.items()}
-        if all(cnt[k]["/magsat/truth/odom"]["count"] == n + 1 and cnt[k]["/magsat/truth/odom"]["lost"] == 0
-               for k, n in (("a", round(da * 86400 / DT)), ("b", round(db * 86400 / DT)))):
-            break
+    bags = {"a": tmp_path / "a", "b": tmp_path / "b"}
+    pa, dom_a = _start(procs, ros_domains, "launch", "--days", str(da), "--record", str(bags["a"]), "--script",
+                       str(script))
+    pb, dom_b = _start(procs, ros_domains, "launch", "--days", str(db), "--record", str(bags["b"]))
+    assert dom_a != dom_b
+    (ca, ra, ea), (cb, rb, eb) = _finish(pa, 300), _finish(pb, 300)
+    assert ca == 0, ea[-3000:]
+    assert cb == 0, eb[-3000:]
+    info = {k: bag_info(v) for k, v in bags.items()}
+    cnt = {k: {t["name"]: t for t in i["topics"]} for k, i in info.items()}
     na, nb = round(da * 86400 / DT), round(db * 86400 / DT)
     assert ra["steps"] == na and rb["steps"] == nb
     for k, n in (("a", na), ("b", nb)):
         c = cnt[k]
         odom = c["/magsat/truth/odom"]
-        # exactly its own steps, none of the other's: what the bag holds plus what the recorder reports it
-        # missed before its subscription matched (a late match under load; its counters say so)
-        assert odom["lost"] == 0 and odom["count"] + odom["missed_before_subscribe"] == n + 1
-        assert odom["count"] >= n + 1 - 10
+        # exactly its own steps from step 0, none of the other's
+        assert odom["lost"] == 0 and odom["missed_before_subscribe"] == 0 and odom["count"] == n + 1
         assert c["/clock"]["count"] <= n + 1
         assert info[k]["end_ns"] == n * int(round(DT * 1e9))
     # the ground command of graph a is in a's bag only
@@ -167,7 +158,7 @@ def test_two_graphs_side_by_side_do_not_cross_talk(tmp_path: Path) -> None:
 
 
 def test_recorder_sigkilled_during_a_launch_loses_at_most_one_flush_and_repair_recovers_the_rest(
-        tmp_path: Path) -> None:
+        tmp_path: Path, procs, ros_domains) -> None:
     """SIGKILL the recorder of a real `magsat launch --record` run; `magsat bag repair` gives a complete bag.
 
     Truth: the plant's own step count. What the recorder had not yet closed into a chunk (at most
@@ -180,7 +171,7 @@ def test_recorder_sigkilled_during_a_launch_loses_at_most_one_flush_and_repair_r
     from magsat_ros.bag.load import load_bag
 
     bag = tmp_path / "bag"
-    p = _start(BASE + 3, "launch", "--days", "0.2", "--record", str(bag))
+    p, _dom = _start(procs, ros_domains, "launch", "--days", "0.2", "--record", str(bag))
     try:
         _wait_stepping(bag, p, 120)
         time.sleep(1.5)
@@ -230,7 +221,8 @@ def _fsw_verdicts(bag: Path) -> list[dict[str, str]]:
     return out
 
 
-def test_bad_messages_on_the_command_topics_are_rejected_and_change_nothing(tmp_path: Path) -> None:
+def test_bad_messages_on_the_command_topics_are_rejected_and_change_nothing(tmp_path: Path, procs,
+                                                                            ros_domains) -> None:
     """A foreign node publishes NaN, +-inf, out-of-range floats and unknown mode strings onto the ground topics.
 
     Truth: a run of the same graph without the foreign node. The fsw must reject every message with a reason
@@ -247,28 +239,26 @@ def test_bad_messages_on_the_command_topics_are_rejected_and_change_nothing(tmp_
     want = predicted_counts(n, int(load_params()["telemetry_every_n_steps"]))
     digests = {}
     for label in ("clean", "bad"):
-        for attempt in range(3):       # redo a run whose recording missed the first steps (matching race)
-            bag = tmp_path / f"{label}{attempt}"
-            dom = BASE + (0 if label == "clean" else 2)
-            pub = None
-            if label == "bad":
-                pub = subprocess.Popen([PY, str(HERE / "bad_publisher.py"), str(tmp_path / "sent.json")],
-                                       env=_env(dom), stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-            p = _start(dom, "launch", "--days", str(days), "--record", str(bag))
-            code, rep, err = _finish(p, 300)
-            if pub is not None:
-                try:
-                    pout, perr = pub.communicate(timeout=60)
-                except subprocess.TimeoutExpired:
-                    pub.kill()
-                    pout, perr = pub.communicate()
-                assert pub.returncode == 0, perr[-2000:]
-            assert code == 0, err[-3000:]
-            d = bag_digest(bag, exclude=())["topics"]
-            if all(t in d and d[t]["count"] - d[t]["repeats"] == want[t] for t in TRAJECTORY_TOPICS):
-                break
-        else:
-            pytest.fail(f"{label}: recording incomplete in 3 attempts")
+        bag = tmp_path / label
+        dom = ros_domains.new()
+        pub = None
+        if label == "bad":
+            pub = procs.popen([PY, str(HERE / "bad_publisher.py"), str(tmp_path / "sent.json")],
+                              env=ros_domains.env(dom), stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+        p, _dom = _start(procs, ros_domains, "launch", "--days", str(days), "--record", str(bag), domain=dom)
+        code, rep, err = _finish(p, 300)
+        if pub is not None:
+            try:
+                pout, perr = pub.communicate(timeout=60)
+            except subprocess.TimeoutExpired:
+                pub.kill()
+                pout, perr = pub.communicate()
+            assert pub.returncode == 0, perr[-2000:]
+        assert code == 0, err[-3000:]
+        d = bag_digest(bag, exclude=())["topics"]
+        # the recording holds every step from step 0 (no rerun of an incomplete one)
+        got = {t: d[t]["count"] - d[t]["repeats"] if t in d else 0 for t in TRAJECTORY_TOPICS}
+        assert got == {t: want[t] for t in TRAJECTORY_TOPICS}, label
         digests[label] = {t: d[t]["sha256"] for t in TRAJECTORY_TOPICS}
         if label == "bad":
             bad_bag = bag

@@ -1,7 +1,7 @@
-"""`magsat launch --restart` and the `node_restart` fault (issue 6: a node dies mid-run, the run goes on).
+"""`magsat launch --restart` and the `node_restart` fault (a node dies mid-run, the run goes on).
 
-Graph tests on ROS_DOMAIN_ID 160-168 (three per run, see BASE; localhost discovery; `launch` stops every
-process it started). Truths:
+Graph tests each on its own ROS domain (test/conftest.py; localhost discovery; `launch` stops every process
+it started). Truths:
 - the steps the run must hold: `robustness.soak.predicted_counts` (the plant's publish schedule), and every
   step 0..n by header stamp on the step-driven topics;
 - the trajectory: `sim.restart.reference_run`, the closed loop stepped from Python with `sim.Plant`
@@ -26,11 +26,6 @@ from magsat_ros.sim.restart import reference_run
 from magsat_ros.ros.supervisor.soak import predicted_counts
 from magsat_ros.sim import simulate
 
-# this file's ROS domains: 160-168, three per pytest process (picked by pid, as test_graph_robustness does, so
-# that two test runs at once on one machine, e.g. two engineers' suites, rarely share a domain: a shared domain
-# cross-talks, docs/ROBUSTNESS.md)
-BASE = 160 + 3 * (os.getpid() % 3)
-DOMAIN_RESTART, DOMAIN_NO_RESTART, DOMAIN_OUTSIDE_KILL = BASE, BASE + 1, BASE + 2
 P = load_params()
 DT = float(P["control_period_s"])
 N = 100                                  # control steps of the graph runs
@@ -116,26 +111,22 @@ def _launch_recorded(tmp_path: Path, domain: int, restart: bool, scenario: str, 
     if script:
         sc = tmp_path / "script.txt"
         sc.write_text(script)
-    for attempt in range(3):
-        bag = tmp_path / f"bag{attempt}"
-        res = launcher.launch(launcher.LaunchOptions(days=DAYS, domain=domain, record=str(bag), faults=str(f),
-                                                     script=None if sc is None else str(sc), restart=restart,
-                                                     progress=False))
-        # the recorder's start-up race (docs/ROBUSTNESS.md): a run whose recorder matched a publisher after its
-        # first messages is redone; nothing after the start is excused (a restarted publisher is not counted
-        # there: its first messages must be in the bag)
-        topics = (res.recorder or {}).get("topics", {})
-        missed = {n: topics[n]["missed_before_subscribe"] for n in PREDICTED if topics.get(n, {}).get(
-            "missed_before_subscribe")}
-        if not missed:
-            return res, bag
-        print("recorder start-up missed messages, attempt", attempt, missed)
+    bag = tmp_path / "bag"
+    res = launcher.launch(launcher.LaunchOptions(days=DAYS, domain=domain, record=str(bag), faults=str(f),
+                                                 script=None if sc is None else str(sc), restart=restart,
+                                                 progress=False))
+    # the bag holds the run from step 0 (docs/BAGS.md, start-up handshake): nothing sent before the recorder
+    # matched (a restarted publisher is not counted there: its first messages must be in the bag)
+    topics = (res.recorder or {}).get("topics", {})
+    missed = {n: topics[n]["missed_before_subscribe"] for n in PREDICTED if topics.get(n, {}).get(
+        "missed_before_subscribe")}
+    assert not missed, f"the recording missed the first step(s): {missed}"
     return res, bag
 
 
-def test_restart_brings_back_gyro_and_fsw_the_bag_holds_every_step_and_truth_equals_headless(tmp_path: Path
-                                                                                           ) -> None:
-    res, bag = _launch_recorded(tmp_path, DOMAIN_RESTART, True, SCENARIO, SCRIPT)
+def test_restart_brings_back_gyro_and_fsw_the_bag_holds_every_step_and_truth_equals_headless(
+        tmp_path: Path, ros_domain: int) -> None:
+    res, bag = _launch_recorded(tmp_path, ros_domain, True, SCENARIO, SCRIPT)
     assert res.code == 0, res.message
     assert res.steps == N
     assert [(r["node"], r["exit"], r["dying_at_step"], r["resumed_at_step"]) for r in res.restarts] == [
@@ -193,9 +184,10 @@ def test_restart_brings_back_gyro_and_fsw_the_bag_holds_every_step_and_truth_equ
     assert last["command_count"] == "2"
 
 
-def test_without_restart_a_node_restart_fault_stops_the_run_naming_the_node(tmp_path: Path) -> None:
+def test_without_restart_a_node_restart_fault_stops_the_run_naming_the_node(tmp_path: Path, ros_domain: int
+                                                                           ) -> None:
     kill = 20
-    res, bag = _launch_recorded(tmp_path, DOMAIN_NO_RESTART, False,
+    res, bag = _launch_recorded(tmp_path, ros_domain, False,
                                 f"faults:\n  - {{at: {kill}.0, fault: node_restart, node: ir_scanner}}\n", None)
     assert res.code == 1 and res.failed_node == "ir_scanner", res.message
     assert "node 'ir_scanner' died (killed by SIGKILL)" in res.message
@@ -208,8 +200,8 @@ def test_without_restart_a_node_restart_fault_stops_the_run_naming_the_node(tmp_
 
 
 
-def test_an_outside_sigkill_of_the_ir_scanner_at_any_moment_is_survived_and_truth_equals_headless(tmp_path: Path
-                                                                                                ) -> None:
+def test_an_outside_sigkill_of_the_ir_scanner_at_any_moment_is_survived_and_truth_equals_headless(
+        tmp_path: Path, ros_domains, ros_domain: int, procs) -> None:
     """Not the fault's clean step boundary: the scanner is SIGKILLed from outside 0.3 s into the stepping
     (anywhere in a step, possibly between its IR and tach messages; 3,000 steps last >= 3 s at the graph's
     fastest, so the kill is inside the run). With --restart the run ends normally; every step is
@@ -225,11 +217,9 @@ def test_an_outside_sigkill_of_the_ir_scanner_at_any_moment_is_survived_and_trut
     n = 3000
     days = n * DT / 86400.0
     bag = tmp_path / "bag"
-    env = dict(os.environ, ROS_DOMAIN_ID=str(DOMAIN_OUTSIDE_KILL), ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST",
-               PYTHONUNBUFFERED="1")
-    proc = subprocess.Popen([sys.executable, "-m", "magsat_ros.cli.main", "launch", "--days", repr(days),
-                             "--record", str(bag), "--restart", "--domain", str(DOMAIN_OUTSIDE_KILL), "--json"],
-                            env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    proc = procs.popen([sys.executable, "-m", "magsat_ros.cli.main", "launch", "--days", repr(days),
+                        "--record", str(bag), "--restart", "--domain", str(ros_domain), "--json"],
+                       env=ros_domains.env(ros_domain), stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     try:
         assert proc.stderr is not None
         deadline = time.monotonic() + 180.0
@@ -275,7 +265,7 @@ def test_an_outside_sigkill_of_the_ir_scanner_at_any_moment_is_survived_and_trut
     np.testing.assert_allclose(q, sim.q_BN[0], rtol=0, atol=EQUIV_ATOL)
 
 
-def test_restarts_per_node_are_bounded_by_the_config(tmp_path: Path) -> None:
+def test_restarts_per_node_are_bounded_by_the_config(tmp_path: Path, ros_domain: int) -> None:
     """restart_max_per_node = 1: the gyro's first death (step 10) is restarted, its second (step 20) ends the
     run naming it, as without --restart."""
     from magsat_ros.core.params import default_config_path
@@ -287,7 +277,7 @@ def test_restarts_per_node_are_bounded_by_the_config(tmp_path: Path) -> None:
     f = tmp_path / "faults.yaml"
     f.write_text("faults:\n  - {at: 10.0, fault: node_restart, node: gyro}\n"
                  "  - {at: 20.0, fault: node_restart, node: gyro}\n")
-    res = launcher.launch(launcher.LaunchOptions(days=DAYS, domain=DOMAIN_NO_RESTART, config=str(cfg),
+    res = launcher.launch(launcher.LaunchOptions(days=DAYS, domain=ros_domain, config=str(cfg),
                                                  faults=str(f), restart=True, progress=False))
     assert res.code == 1 and res.failed_node == "gyro", res.message
     assert "node 'gyro' died (killed by SIGKILL)" in res.message
