@@ -395,7 +395,7 @@ def _row_theta_e_before_singularity(ctx: Context) -> tuple[Any, str, str]:
 
 def _row_sensitivity_density_vs_bias(ctx: Context) -> tuple[Any, str, str]:
     p = ctx.mission_params.replace(inertia_Ixz_kg_m2=float(ctx.params["paper_Ixz_figures_kg_m2"]))
-    out = []
+    out: list[tuple[Any, float, float, float]] = []
     for d in ("1980-01-22", "1980-05-04"):
         a, e, _ = ctx.elements(d)
         base = paper.equilibrium_pitch_integral_series_rad(a, e, p)
