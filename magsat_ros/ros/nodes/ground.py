@@ -223,21 +223,10 @@ class GroundConsole:
             return False, f"no fsw status on /magsat/fsw/status within {self.ack_timeout_s:g} s (is the fsw up?)"
         with self.cond:
             count0 = int(self.fsw.get("command_count", "0"))
-        pub = self.pubs[cmd.name]
-        # every reader the graph shows on the topic (the fsw, a recorder) matched on this writer's side first: a
-        # reader not yet matched gets nothing, and the bag would miss a command the fsw applied
-        deadline = time.monotonic() + self.ack_timeout_s
-        while (pub.get_subscription_count() < self.node.count_subscribers(pub.topic_name)
-               and time.monotonic() < deadline):
-            time.sleep(0.01)
-        pub.publish(self.cv.ground_to_msg(cmd.name, cmd.value))
+        self.pubs[cmd.name].publish(self.cv.ground_to_msg(cmd.name, cmd.value))
         ok = self.wait_for(lambda: int(self.fsw.get("command_count", "0")) > count0, self.ack_timeout_s)
         if not ok:
             return False, f"no acknowledgement from the fsw within {self.ack_timeout_s:g} s"
-        # and taken by every reader (the recorder too) before a one-shot console exits with it
-        from rclpy.duration import Duration
-
-        pub.wait_for_all_acked(Duration(seconds=max(0.0, deadline - time.monotonic()) + 1.0))
         with self.cond:
             accepted = self.fsw.get("last_verdict.accepted") == "true"
             reason = self.fsw.get("last_verdict.reason", "")
