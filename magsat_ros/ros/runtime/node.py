@@ -49,7 +49,7 @@ from rclpy.utilities import remove_ros_args
 
 from ...core.errors import MagsatError, ParameterError
 from ...core.params import Params, load_params
-from .interface import STATS_TOPIC
+from .interface import NOT_RECORDED, STATS_TOPIC
 from .qos import STATS
 from .wire import step_of_parts
 
@@ -165,10 +165,10 @@ class MagsatNode(Node):
         deadline = time.monotonic() + float(self.params["start_match_timeout_s"])
 
         def unmatched(pb: Any, recorder_up: bool) -> bool:
-            # a recorder in the graph records every topic: until this node has discovered the recorder's
-            # subscription on a topic, the count of readers to match is short by one
-            if recorder_up and not any(i.node_name == "recorder"
-                                       for i in self.get_subscriptions_info_by_topic(pb.topic_name)):
+            # a recorder in the graph records every topic of the run: until this node has discovered the
+            # recorder's subscription on a topic, the count of readers to match is short by one
+            if recorder_up and pb.topic_name not in NOT_RECORDED and not any(
+                    i.node_name == "recorder" for i in self.get_subscriptions_info_by_topic(pb.topic_name)):
                 return True
             return bool(pb.get_subscription_count() < self.readers_to_match(pb))
 
