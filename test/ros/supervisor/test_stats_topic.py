@@ -9,7 +9,6 @@ ROS domain 60 + pid % 5.
 from __future__ import annotations
 
 import io
-import os
 
 import pytest
 
@@ -18,15 +17,14 @@ from magsat_ros.core.params import load_params
 
 launcher = pytest.importorskip("magsat_ros.ros.supervisor.supervisor")
 
-DOMAIN = 60 + os.getpid() % 5
 
 
-def test_final_records_arrive_and_no_statistics_text_reaches_stdout(tmp_path):
+def test_final_records_arrive_and_no_statistics_text_reaches_stdout(tmp_path, ros_domain):
     days = 0.002                                        # 173 steps
     dt = float(load_params()["control_period_s"])
     n = int(round(days * 86400.0 / dt))
     stream = io.StringIO()
-    res = launcher.launch(launcher.LaunchOptions(days=days, domain=DOMAIN, record=str(tmp_path / "bag"),
+    res = launcher.launch(launcher.LaunchOptions(days=days, domain=ros_domain, record=str(tmp_path / "bag"),
                                                  stream=stream, progress=False))
     assert res.code == 0, res.message
     assert set(res.stats) == {"plant", "ir_scanner", "gyro", "fsw"}
