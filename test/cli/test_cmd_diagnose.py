@@ -18,3 +18,4 @@ def test_bad_arguments_give_one_line_and_exit_2(argv, needle, capsys, tmp_path, 
     assert main(argv) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and needle in err[0]
+
