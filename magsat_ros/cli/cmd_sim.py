@@ -49,6 +49,7 @@ def run_sim(days: float, seed: int, config: str | None, batch: int, out: str | N
     report = res.summary()
     report["config"] = params.source
     report["timing"] = res.meta.get("timing", {})
+    report["reentry"] = res.meta.get("reentry")
     if schedule is not None:
         report["faults"] = faults
         report["fault_events"] = [{k: e[k] for k in ("t_s", "fault", "phase", "spec")}
@@ -76,6 +77,8 @@ def summary_text(rep: dict[str, Any]) -> str:
         if len(rep["members"]) > 8 and m is rep["members"][7]:
             lines.append(f"  ... {len(rep['members']) - 8} more members in --json")
             break
+    if rep.get("reentry"):
+        lines.append(f"  {rep['reentry']['line']}: the run ended there, after {rep['steps']} steps")
     if "fault_events" in rep:
         lines.append(f"  fault events ({rep['faults']}): {len(rep['fault_events'])}")
         lines += [f"    t = {e['t_s']:9.1f} s  {e['phase']:5s}  {e['spec']}" for e in rep["fault_events"][:20]]

@@ -23,7 +23,7 @@ from . import atmosphere as atm
 from . import magnetics as mag
 from . import orbit as orb
 
-__all__ = ["Environment", "build_environment", "orbit_track"]
+__all__ = ["Environment", "build_environment", "orbit_track", "tabulation_reach_s"]
 
 
 class Environment(NamedTuple):
@@ -77,7 +77,21 @@ def orbit_track(params: Any, t_s: np.ndarray) -> dict[str, np.ndarray]:
             "argp": np.mod(argp, 2 * math.pi), "n": n_tot}
 
 
-def _coarse_grid(t: np.ndarray, step_s: float, pad: int = 3) -> np.ndarray:
+_TABLE_PAD = 3   # coarse-table nodes beyond each end of a requested span (quintic Lagrange interpolation)
+
+
+def tabulation_reach_s(params: Any) -> float:
+    """How far past the last requested time the environment's coarse tables (IGRF, NRLMSIS) evaluate the orbit:
+    the padding nodes plus the alignment of the grid to multiples of its step."""
+    steps = [0.0]
+    if params["magnetic_model"] == "igrf":
+        steps.append(float(params["magnetic_table_step_s"]))
+    if params["atmosphere_density_model"] != "exponential":
+        steps.append(float(params["atmosphere_nrlmsis_table_step_s"]))
+    return (_TABLE_PAD + 1) * max(steps)
+
+
+def _coarse_grid(t: np.ndarray, step_s: float, pad: int = _TABLE_PAD) -> np.ndarray:
     k0 = math.floor(t[0] / step_s) - pad
     k1 = math.ceil(t[-1] / step_s) + pad
     return np.arange(k0, k1 + 1, dtype=np.float64) * step_s

@@ -33,12 +33,13 @@ from numba import njit
 from scipy.integrate import solve_ivp
 
 from .atmosphere import density_exponential
+from .errors import MagsatError
 
 __all__ = [
     "OrbitElements", "elements_from_params", "kepler_E", "solve_kepler", "true_anomaly",
     "true_anomaly_exact", "true_anomaly_eq18", "j2_secular_rates", "propagate", "propagate_kernel",
     "elements_to_rv", "rv_to_elements", "MeanElementsHistory", "mean_elements_history", "drag_decay_rates",
-    "MissionReplay", "mission_replay", "julian_date", "gmst_rad", "sun_unit_N", "in_eclipse_cylindrical",
+    "MissionReplay", "mission_replay", "Reentry", "ReentryError", "reentry", "julian_date", "gmst_rad", "sun_unit_N", "in_eclipse_cylindrical",
     "period_s",
 ]
 
@@ -318,19 +319,101 @@ def _decay_rhs_factory(params: Any, with_decay: bool):
     return el, rhs
 
 
+@dataclass(frozen=True)
+class Reentry:
+    """The end of the orbit: the mean altitude a - R_e falls to ``orbit_reentry_altitude_km``."""
+    t_s: float            # s since epoch_utc
+    utc: datetime
+    altitude_km: float
+
+    def line(self) -> str:
+        """One line for a user: when and why the run ended."""
+        return (f"reentry: the mean altitude fell to {self.altitude_km:g} km (orbit_reentry_altitude_km) on "
+                f"{self.utc:%Y-%m-%d %H:%M} UTC, day {self.t_s / _DAY_S:.2f} after the epoch")
+
+
+class ReentryError(MagsatError):
+    """Mean elements were asked for after the reentry (the orbit no longer exists then)."""
+
+    def __init__(self, event: Reentry, t_s: float) -> None:
+        super().__init__(f"t = {t_s / _DAY_S:.2f} d is after the {event.line()}")
+        self.event = event
+
+
+def _reentry_event(el: OrbitElements, params: Any):
+    h_stop_m = params["orbit_reentry_altitude_km"] * 1e3
+
+    def event(_t: float, y: np.ndarray) -> float:
+        return y[0] - el.earth_radius_m - h_stop_m
+    event.terminal = True  # type: ignore[attr-defined]
+    return event
+
+
+class _DecaySolution(NamedTuple):
+    sol: Any                  # scipy OdeSolution (dense output of DOP853) of [a, e, raan, argp, M] on [0, t_hi_s]
+    t_hi_s: float
+    reentry: Reentry | None   # the terminal event, if it fell within the integration
+
+
+_DECAY_CACHE: dict[tuple[Any, ...], _DecaySolution] = {}
+_DECAY_HORIZON_S = 420.0 * _DAY_S   # first integration span: the simulator's longest run plus margin
+
+
+def _decay_solution(params: Any, t_needed_s: float) -> _DecaySolution:
+    """One dense integration of the decaying mean elements from the epoch, shared by every chunk and run of the
+    same orbit (each call used to integrate again from the epoch), extended if a later time is asked for."""
+    el, rhs = _decay_rhs_factory(params, True)
+    key = (el, params["orbit_cd_area_over_mass_m2_kg"], params["atmosphere_density_k_kg_m3"],
+           params["atmosphere_scale_height_km"], params["atmosphere_density_scale"],
+           params["orbit_reentry_altitude_km"])
+    got = _DECAY_CACHE.get(key)
+    if got is not None and (got.reentry is not None or got.t_hi_s >= t_needed_s):
+        return got
+    horizon = max(_DECAY_HORIZON_S, 1.5 * t_needed_s)
+    y0 = np.array([el.a_m, el.e, el.raan_rad, el.argp_rad, el.M0_rad])
+    sol = solve_ivp(rhs, (0.0, horizon), y0, method="DOP853", rtol=1e-11, atol=1e-9,
+                    events=_reentry_event(el, params), dense_output=True)
+    if sol.status == -1:
+        raise RuntimeError(f"mean element integration failed: {sol.message}")
+    event = None
+    if sol.t_events[0].size:
+        t_re = float(sol.t_events[0][0])
+        event = Reentry(t_s=t_re, utc=el.epoch + timedelta(seconds=t_re),
+                        altitude_km=float(params["orbit_reentry_altitude_km"]))
+    if len(_DECAY_CACHE) >= 16:
+        _DECAY_CACHE.pop(next(iter(_DECAY_CACHE)))
+    got = _DECAY_CACHE[key] = _DecaySolution(sol.sol, float(sol.t[-1]), event)
+    return got
+
+
+def reentry(params: Any, horizon_s: float) -> Reentry | None:
+    """The reentry within ``horizon_s`` seconds of the epoch, or None (drag decay off, or the orbit lasts longer).
+
+    From the same integration as ``mean_elements_history``, so a run that stops before ``Reentry.t_s`` never asks
+    it for a later time."""
+    if not params["orbit_drag_decay_enabled"] or horizon_s <= 0.0:
+        return None
+    ev = _decay_solution(params, horizon_s).reentry
+    return ev if ev is not None and ev.t_s <= horizon_s else None
+
+
 def mean_elements_history(params: Any, t_s: Any, decay: bool | None = None) -> MeanElementsHistory:
     """Mean elements on ``t_s`` (s since epoch, increasing, t_s[0] >= 0): drag decay of a and e (if
-    ``orbit_drag_decay_enabled``, or ``decay``) and J2 drift, integrated with scipy's solve_ivp (DOP853).
+    ``orbit_drag_decay_enabled``, or ``decay``) and J2 drift. With decay, integrated once from the epoch with
+    scipy's solve_ivp (DOP853, dense output, cached per orbit); a time after the reentry (``reentry``) raises
+    ``ReentryError`` naming its date. Without decay the elements drift at the constant J2 rates.
     Inclination is held constant (drag in a rotating atmosphere changes it by < 0.01 deg over the mission)."""
     t = np.atleast_1d(np.asarray(t_s, dtype=np.float64))
     with_decay = params["orbit_drag_decay_enabled"] if decay is None else decay
     el, rhs = _decay_rhs_factory(params, with_decay)
     y0 = np.array([el.a_m, el.e, el.raan_rad, el.argp_rad, el.M0_rad])
-    if t[-1] > 0.0:
-        sol = solve_ivp(rhs, (0.0, float(t[-1])), y0, method="DOP853", t_eval=t, rtol=1e-11, atol=1e-9)
-        if sol.status != 0:
-            raise RuntimeError(f"mean element integration failed: {sol.message}")
-        Y = sol.y
+    if with_decay and t[-1] > 0.0:
+        got = _decay_solution(params.replace(orbit_drag_decay_enabled=True), float(t[-1]))
+        if got.reentry is not None and t[-1] > got.reentry.t_s:
+            raise ReentryError(got.reentry, float(t[-1]))
+        Y = np.asarray(got.sol(t)).reshape(5, t.size)
+    elif t[-1] > 0.0:
+        Y = y0[:, None] + np.outer(rhs(0.0, y0), t)
     else:
         Y = np.repeat(y0[:, None], t.size, axis=1)
     a, e = Y[0], np.maximum(Y[1], 0.0)
@@ -364,13 +447,8 @@ def mission_replay(params: Any, max_days: float = 2000.0, sample_step_days: floa
     (reentry 1980-05-18), mean period 92.26 min on 1980-02-29 at 320 x 450 km. The actual 225.7-day life needs
     Cd A/m = 0.01246 m^2/kg with this averaging (then 92.26 min falls on 1980-03-15)."""
     el, rhs = _decay_rhs_factory(params, True)
-    h_stop_m = params["orbit_reentry_altitude_km"] * 1e3
-
-    def reentry(_t: float, y: np.ndarray) -> float:
-        return y[0] - el.earth_radius_m - h_stop_m
-    reentry.terminal = True  # type: ignore[attr-defined]
     y0 = np.array([el.a_m, el.e, el.raan_rad, el.argp_rad, el.M0_rad])
-    sol = solve_ivp(rhs, (0.0, max_days * _DAY_S), y0, method="DOP853", events=reentry, rtol=1e-9,
+    sol = solve_ivp(rhs, (0.0, max_days * _DAY_S), y0, method="DOP853", events=_reentry_event(el, params), rtol=1e-9,
                     atol=1e-6, dense_output=True)
     if sol.t_events[0].size == 0:
         raise RuntimeError(f"no reentry within {max_days} days")

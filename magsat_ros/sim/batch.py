@@ -30,7 +30,7 @@ from ..core.errors import ParameterError
 from ..core.faults import FaultSchedule, VectorFaults, filter_commands, parse_faults
 from ..core.flight_logic import F_BIAS, F_DUMP, F_FIREX, F_FIREY, F_FIREZ, FlightLogic
 from ..core.sensors import NM, NoiseStream, sensor_vector
-from .plant import CHUNK_STEPS, SPECIAL_OVERRIDES, EnvironmentChunks, initial_state, member_step
+from .plant import CHUNK_STEPS, SPECIAL_OVERRIDES, EnvironmentChunks, initial_state, member_step, run_length
 from .results import SimResult, derive_records
 from .thermal_boom import ThermalBoomBend
 
@@ -157,7 +157,9 @@ def simulate(params: Any, days: float, seeds: Sequence[int] = (0,), member_overr
             raise ParameterError(f"member_overrides: {key} must be the same for every member")
     dt = float(p0["control_period_s"])
     substeps = int(p0["dynamics_substeps"])
-    n_steps = int(round(float(days) * 86400.0 / dt))
+    n_steps, reentry = run_length(p0, int(round(float(days) * 86400.0 / dt)))
+    if n_steps == 0:
+        raise ParameterError(f"days: the run ends before its first step; {reentry.line()}")
     n_rec = n_steps // record_every + 1
 
     srp = special.get("srp_scale")
@@ -267,6 +269,8 @@ def simulate(params: Any, days: float, seeds: Sequence[int] = (0,), member_overr
         verdicts=verdicts, final_x=x.copy(), fsw_state=fl.state.copy(), dt=dt, n_steps=n_steps,
         record_every=record_every)
     res.meta["timing"] = timing
+    res.meta["reentry"] = None if reentry is None else {"t_s": reentry.t_s, "utc": f"{reentry.utc:%Y-%m-%dT%H:%M:%SZ}",
+                                                        "altitude_km": reentry.altitude_km, "line": reentry.line()}
     res.meta["fault_events"] = [] if vf is None else list(vf.log)
     if lost:
         res.command_verdicts.sort(key=lambda v: v["t_s"])

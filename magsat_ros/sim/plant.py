@@ -70,14 +70,48 @@ class EnvironmentChunks:
 
     def chunk(self, c: int) -> np.ndarray:
         if c not in self._cache:
-            from ..core.environment import build_environment
+            from ..core.environment import build_environment, tabulation_reach_s
+            from ..core.orbit import ReentryError
 
-            self._cache[c] = np.ascontiguousarray(pack_environment(build_environment(self.params, self.times(c))))
+            t = self.times(c)
+            try:
+                rows = pack_environment(build_environment(self.params, t))
+            except ReentryError as err:
+                # rows after the last step a run can take before the reentry (``run_length``) are never stepped
+                # through: NaN, so that any use of them would show
+                ok = t <= err.event.t_s - tabulation_reach_s(self.params)
+                if not ok.any():
+                    raise
+                head = pack_environment(build_environment(self.params, t[ok]))
+                rows = np.full((t.size, head.shape[1]), np.nan)
+                rows[:head.shape[0]] = head
+            self._cache[c] = np.ascontiguousarray(rows)
         return self._cache[c]
+
 
     def drop_before(self, c: int) -> None:
         for k in [k for k in self._cache if k < c]:
             del self._cache[k]
+
+def run_length(params: Any, n_steps: int) -> tuple[int, Any]:
+    """Control steps a run of ``n_steps`` takes, and the ``core.orbit.Reentry`` that cuts it short (else None).
+
+    With drag decay the orbit ends where the mean altitude reaches ``orbit_reentry_altitude_km``; the run ends at
+    the last control step whose environment (including the tables' interpolation reach past it,
+    ``core.environment.tabulation_reach_s``) lies before that instant."""
+    from ..core.environment import tabulation_reach_s
+    from ..core.orbit import reentry
+
+    dt = float(params["control_period_s"])
+    reach_s = tabulation_reach_s(params)
+    event = reentry(params, n_steps * dt + reach_s)
+    if event is None:
+        return n_steps, None
+    last = int(math.floor((event.t_s - reach_s) / dt))
+    if last >= n_steps:
+        return n_steps, None
+    return max(last, 0), event
+
 
 
 def initial_state(params: Any, wheel_speed_rpm: float | None = None, env_row: np.ndarray | None = None) -> np.ndarray:

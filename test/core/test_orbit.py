@@ -210,3 +210,41 @@ def test_njit_kernel_equals_vectorised_propagation():
                                       float(wd), float(pd), n + float(md), MU)
         np.testing.assert_allclose(rk, r[k], rtol=1e-13, atol=1e-6)
         np.testing.assert_allclose(vk, v[k], rtol=1e-13, atol=1e-9)
+
+
+# A circular orbit decaying in the seed's Eq. 2 atmosphere: da/dt = -B rho(a - R_e) sqrt(mu a) exactly (tangential
+# drag, v = sqrt(mu / a)), so the time to the reentry altitude is a quadrature, independent of the integrator.
+FAST_DECAY = dict(orbit_perigee_altitude_km=350.0, orbit_apogee_altitude_km=350.0, orbit_drag_decay_enabled=True,
+                  orbit_cd_area_over_mass_m2_kg=1.0, magnetic_model="dipole", atmosphere_density_model="exponential")
+
+
+def circular_lifetime_s(p) -> float:
+    from scipy.integrate import quad
+    el = orb.elements_from_params(p)
+    k, H = p["atmosphere_density_k_kg_m3"], p["atmosphere_scale_height_km"]
+    B = p["orbit_cd_area_over_mass_m2_kg"]
+    a_stop = el.earth_radius_m + p["orbit_reentry_altitude_km"] * 1e3
+
+    def dt_da(a: float) -> float:
+        rho = k * math.exp(-(a - el.earth_radius_m) * 1e-3 / H)
+        return 1.0 / (B * rho * math.sqrt(el.mu_m3_s2 * a))
+    return quad(dt_da, a_stop, el.a_m, epsrel=1e-12, limit=200)[0]
+
+
+def test_reentry_of_a_circular_orbit_matches_the_lifetime_quadrature():
+    p = P.replace(**FAST_DECAY)
+    ev = orb.reentry(p, 30 * 86400.0)
+    assert ev is not None and ev.altitude_km == p["orbit_reentry_altitude_km"]
+    assert ev.t_s == pytest.approx(circular_lifetime_s(p), rel=1e-7)
+    assert ev.utc.isoformat()[:10] in ev.line()
+    assert orb.reentry(p, 0.5 * ev.t_s) is None                      # not within a shorter horizon
+    assert orb.reentry(P, 400 * 86400.0) is None                      # no decay, no reentry
+
+
+def test_mean_elements_after_the_reentry_name_its_date_instead_of_failing_in_the_integrator():
+    p = P.replace(**FAST_DECAY)
+    ev = orb.reentry(p, 30 * 86400.0)
+    h = orb.mean_elements_history(p, np.array([0.0, ev.t_s - 0.01]))
+    assert (h.a_m[-1] - RE) / 1e3 == pytest.approx(p["orbit_reentry_altitude_km"], abs=1e-3)
+    with pytest.raises(orb.ReentryError, match=f"reentry.*{ev.utc:%Y-%m-%d}"):
+        orb.mean_elements_history(p, np.array([0.0, ev.t_s + 60.0]))

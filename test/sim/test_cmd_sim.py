@@ -6,6 +6,7 @@ import subprocess
 import sys
 
 import numpy as np
+import pytest
 
 from magsat_ros.cli.main import main
 from magsat_ros.core.params import load_params
@@ -58,3 +59,34 @@ def test_sim_faults_option(tmp_path, capsys) -> None:
                        capture_output=True, text=True, timeout=300)
     lines = r.stderr.strip().splitlines()
     assert r.returncode == 2 and len(lines) == 1 and "entry 1 (wheel_stuck): negative duration" in lines[0], r.stderr
+
+
+FAST_DECAY = dict(orbit_perigee_altitude_km=350.0, orbit_apogee_altitude_km=380.0, orbit_drag_decay_enabled=True,
+                  orbit_cd_area_over_mass_m2_kg=1.0, magnetic_model="dipole", atmosphere_density_model="exponential")
+
+
+def test_sim_ends_at_the_reentry_with_one_line_naming_the_date(tmp_path, capsys) -> None:
+    """A fast-decaying orbit: the run asked for 2 days ends at the reentry (``orbit.reentry``, checked against the
+    lifetime quadrature in test/core/test_orbit.py), at the last step whose environment tables lie before it, with
+    finite states to the end, and says so in one line."""
+    import math
+
+    from magsat_ros.core.environment import tabulation_reach_s
+    from magsat_ros.core.orbit import reentry
+
+    cfg = tmp_path / "decay.yaml"
+    cfg.write_text("/**:\n  ros__parameters:\n" + "".join(f"    {k}: {json.dumps(v)}\n" for k, v in FAST_DECAY.items()))
+    p = load_params(cfg)
+    t_life = reentry(p, 2 * 86400.0).t_s
+    assert t_life < 2 * 86400.0
+    out = tmp_path / "run.npz"
+    assert main(["sim", "--days", "2", "--config", str(cfg), "--record-every", "600", "--out", str(out), "--json"]) == 0
+    rep = json.loads(capsys.readouterr().out)
+    assert rep["reentry"]["t_s"] == t_life
+    with np.load(out) as z:
+        assert np.all(np.isfinite(z["q_BN"])) and np.all(np.isfinite(z["wheel_speed_rpm"]))
+    dt = p["control_period_s"]
+    assert rep["steps"] == math.floor((t_life - tabulation_reach_s(p)) / dt)
+    assert main(["sim", "--days", "2", "--config", str(cfg), "--record-every", "600"]) == 0
+    text = capsys.readouterr().out
+    assert "reentry: the mean altitude fell to 150 km" in text and rep["reentry"]["utc"][:10] in text
