@@ -43,7 +43,7 @@ from ...core.dynamics import E_B, E_RHO, IH, IQ, IW, P_DENS, delivered_dipole_B,
 from ...core.errors import MagsatError
 from ...core.faults import load_faults, parse_fault_spec
 from ...core.frames import dcm_from_quat, dcm_ON, euler312_from_dcm
-from ...sim.plant import Plant
+from ...sim.plant import Plant, run_length
 from ..runtime import conversions as cv
 from ..runtime.node import FastLoop, MagsatNode, NodeFailure, run_node
 from ..runtime.qos import CLOCK, COMMAND, TELEMETRY
@@ -78,7 +78,12 @@ class PlantNode(MagsatNode):
         days = float(self.param("days"))
         if not 0.0 <= days <= 400.0:
             raise NodeFailure(f"days: {days!r} is out of range [0, 400] (0 = run until stopped)")
-        self.n_steps = int(round(days * 86400.0 / self.dt)) if days > 0 else -1
+        n_asked = int(round(days * 86400.0 / self.dt)) if days > 0 else -1
+        # with drag decay the run ends at the reentry, as the headless simulator's (sim.plant.run_length)
+        n_end, self.reentry = run_length(p, n_asked if n_asked >= 0 else int(round(400 * 86400.0 / self.dt)))
+        self.n_steps = n_end if (n_asked >= 0 or self.reentry is not None) else -1
+        if self.reentry is not None:
+            self.get_logger().info(f"{self.reentry.line()}: the run ends at step {self.n_steps}")
         ff = str(self.param("faults_file"))
         self.plant = Plant(p, seed=int(p["seed"]), faults=load_faults(ff) if ff else None)
         self.tel_every = int(p["telemetry_every_n_steps"])
