@@ -1,5 +1,5 @@
 """`magsat launch [--days D] [--lockstep | --rate RTF] [--record BAG] [--config FILE] [--script FILE] [--faults FILE]
-[--restart]`."""
+[--restart] [--composed]`."""
 from __future__ import annotations
 
 import argparse
@@ -14,7 +14,7 @@ def run(args: argparse.Namespace) -> int:
 
     opt = LaunchOptions(days=args.days, lockstep=args.rate is None, rate=args.rate or 1.0, record=args.record,
                         config=args.config, domain=args.domain, script=args.script, progress=not args.json,
-                        faults=args.faults, restart=args.restart)
+                        faults=args.faults, restart=args.restart, composed=args.composed)
     res = launch(opt)
     if args.json:
         emit(res.as_dict(), True)
@@ -42,5 +42,9 @@ def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
                    help="respawn a dead ir_scanner, gyro or fsw from its last published state and go on (at most "
                         "restart_max_per_node times each) instead of stopping; the plant and the recorder are not "
                         "restarted (docs/ROBUSTNESS.md)")
+    p.add_argument("--composed", action="store_true",
+                   help="plant, ir_scanner, gyro, fsw and the recorder as separate nodes in ONE process (same "
+                        "topics, types and QoS; faster; no fault isolation, so --restart and node_restart faults "
+                        "are refused)")
     p.add_argument("--json", action="store_true", help="print the run's summary as JSON")
     p.set_defaults(func=run)

@@ -273,6 +273,11 @@ class Recorder(Node):
         def one(data: bytes, mi: dict[str, Any]) -> None:
             if self._cpu_first is None:
                 self._cpu_first = time.process_time()
+            if len(data) & 3:
+                # the payload as a network reader gets it: the middleware pads a sample to 4 bytes between
+                # processes but hands a reader in the publisher's own process the unpadded bytes; padded, a
+                # bag's bytes do not depend on where the recorder ran (composed or separate processes)
+                data = data + b"\x00" * (4 - (len(data) & 3))
             c.received += 1
             seq = mi.get("publication_sequence_number") or 0
             if seq:

@@ -202,12 +202,17 @@ class MagsatNode(Node):
 class FastLoop:
     """Serve a node's hot subscriptions from a persistent wait set; the rest through an executor."""
 
-    def __init__(self, node: MagsatNode, service_period_s: float = 0.05, full_service_period_s: float = 1.0) -> None:
+    def __init__(self, node: MagsatNode, service_period_s: float = 0.05, full_service_period_s: float = 1.0,
+                 executor: SingleThreadedExecutor | None = None) -> None:
+        """``executor``: one shared by the nodes of a process (the caller adds them; ros/supervisor/composed.py),
+        else the node's own."""
         self.node = node
         self.service_period_s = service_period_s
         self.full_service_period_s = full_service_period_s
-        self.executor = SingleThreadedExecutor(context=node.context)
-        self.executor.add_node(node)
+        if executor is None:
+            executor = SingleThreadedExecutor(context=node.context)
+            executor.add_node(node)
+        self.executor = executor
 
     def service(self, turns: int = 3) -> None:
         for _ in range(turns):

@@ -74,6 +74,7 @@ class LaunchOptions:
     stop_timeout_s: float = 10.0
     stream: TextIO | None = None
     sched_batch: bool | None = None         # lockstep under SCHED_BATCH; None = the config's lockstep_sched_batch
+    composed: bool = False                  # every node (and the recorder) in one process (ros/supervisor/composed.py)
 
 
 @dataclass
@@ -193,6 +194,10 @@ def _describe_exit(code: int) -> str:
 
 def launch(opt: LaunchOptions) -> LaunchResult:
     """Run the graph (see module docstring); returns when it has stopped; never leaves a child running."""
+    if opt.composed:
+        from .composed import launch_composed
+
+        return launch_composed(opt)
     out = opt.stream or sys.stderr
     config = str(Path(opt.config).resolve()) if opt.config else str(default_config_path())
     params = load_params(config)                 # a bad config fails here, in one line, before any process

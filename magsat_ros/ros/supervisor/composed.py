@@ -1,0 +1,466 @@
+"""``magsat launch --composed``: plant, ir_scanner, gyro, fsw and the recorder in ONE process.
+
+Each stays a separate rclpy node (its own name, publishers, subscriptions, services and QoS, all in one
+context), so the DDS graph other processes see is the separate-process graph's: ``ros2 topic echo``, the
+ground console and the Foxglove bridge work unchanged. What changes is who serves them: one loop
+(``ComposedLoop``) over ONE persistent rcl wait set holding every node's lockstep subscriptions, with raw CDR
+takes (the per-process ``FastLoop`` of ros/runtime/node.py, extended across the nodes), one
+``SingleThreadedExecutor`` shared by the nodes for services, parameters and slow topics (run only when a
+node's ``FastLoop.poll`` finds work, and once every ``full_service_period_s``), and the recorder drained every
+``bag_batch_period_s`` between turns. A lockstep cycle then costs no process switch: the publish of one node
+makes the next node's subscription ready before the loop waits again.
+
+Why this loop and not rclpy's EventsExecutor: ``magsat bench ros`` measures both on a three-node ring in one
+process (``three_hop_cycles_per_s``, bench/rclpy_loops.py); they are within the run-to-run spread of each other
+(and both ~20x the default executor), while this loop keeps the nodes' raw-CDR hot path and their
+callback groups unchanged, and the EventsExecutor stays experimental in rclpy.
+
+Refused in composed mode (one line, exit 2): ``--restart`` and ``node_restart`` faults (one process holds every
+node: a node that dies takes the others with it, there is nothing to restart in isolation). The
+separate-process graph stays the default.
+
+Process entry: ``python -m magsat_ros.ros.supervisor.composed [--record BAG] --ros-args --params-file CONFIG
+-p use_sim_time:=true -p plant:days:=D ...`` (``node:key:=value`` sets one node's parameter). It prints the
+nodes' ``MAGSAT_STAT`` lines like the separate processes do, and the recorder's final counters as
+``MAGSAT_RECORDER {json}``. Exit: the plant's status (0 at the end of the run), 2 on a configuration error,
+3 on a NodeFailure.
+"""
+from __future__ import annotations
+
+import argparse
+import gc
+import json
+import os
+import signal
+import sys
+import time
+from pathlib import Path
+from typing import Any, Sequence
+
+from ...core.errors import MagsatError
+
+__all__ = ["ComposedLoop", "launch_composed", "main", "RECORDER_PREFIX", "COMPOSED_NODES", "check_composable"]
+
+RECORDER_PREFIX = "MAGSAT_RECORDER "
+COMPOSED_NODES = ("ir_scanner", "gyro", "fsw", "plant")    # construction order (the plant last, as launched)
+
+
+def check_composable(restart: bool, faults: str | None) -> None:
+    """Raise MagsatError (one line) for what composed mode refuses."""
+    if restart:
+        raise MagsatError("--composed --restart: refused; every node shares one process in composed mode, so a "
+                          "node that dies cannot be restarted alone (run without --composed for --restart)")
+    if faults:
+        from ...core.faults import load_faults
+
+        sched = load_faults(faults)
+        kinds = {f.name for f in getattr(sched, "faults", [])}
+        if "node_restart" in kinds:
+            raise MagsatError(f"--composed --faults {faults}: refused; a node_restart fault kills one node's "
+                              "process, which in composed mode holds every node (run without --composed)")
+
+
+class ComposedLoop:
+    """Serve the hot subscriptions of several MagsatNodes from one wait set (see module docstring)."""
+
+    def __init__(self, nodes: Sequence[Any], recorder: Any = None, service_period_s: float = 0.05,
+                 full_service_period_s: float = 1.0) -> None:
+        from rclpy.executors import SingleThreadedExecutor
+
+        from ..runtime.node import FastLoop
+
+        self.nodes = list(nodes)
+        self.recorder = recorder
+        ctx = self.nodes[0].context
+        self.executor = SingleThreadedExecutor(context=ctx)
+        for n in self.nodes:
+            self.executor.add_node(n)
+        # the recorder's queues are drained by the loop (``drain_all``); its own executor (its message-lost
+        # events, its callbacks) turns once every full_service_period_s: in the shared one, its always-ready
+        # subscriptions would make every service turn rebuild a wait set over every recorded topic
+        self.rec_executor = None
+        if recorder is not None:
+            self.rec_executor = SingleThreadedExecutor(context=ctx)
+            self.rec_executor.add_node(recorder)
+        self.polls = [FastLoop(n, service_period_s, full_service_period_s, executor=self.executor)
+                      for n in self.nodes]
+        self.service_period_s = service_period_s
+        self.full_service_period_s = full_service_period_s
+        self.batch_period_s = float(recorder.batch_period_s) if recorder is not None else 0.0
+
+    def poll(self) -> bool:
+        """``FastLoop.poll`` for every node at once: the newest /clock to each node's time source, then one
+        persistent wait set over every node's other entities (rebuilt only when a node adds or removes one),
+        checked without waiting. A fresh wait set per node and turn cost ~4 ms per call here."""
+        from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
+
+        others: list[Any] = []
+        srv: list[Any] = []
+        cli: list[Any] = []
+        tmr: list[Any] = []
+        for node in self.nodes:
+            hot = {id(x) for x in node.hot_subs}
+            for sub in node.subscriptions:
+                if id(sub) in hot:
+                    continue
+                if sub.topic_name == "/clock":
+                    last = None
+                    while True:
+                        got = sub.handle.take_message(sub.msg_type, sub.raw)
+                        if got is None:
+                            break
+                        last = got[0]
+                    if last is not None:
+                        sub.callback(last)
+                else:
+                    others.append(sub)
+            srv += node.services
+            cli += node.clients
+            tmr += node.timers
+        key = tuple(id(e) for e in others + srv + cli + tmr)
+        if key != getattr(self, "_poll_key", None):
+            self._poll_key = key
+            self._poll_ws = _rclpy.WaitSet(len(others), 0, len(tmr), len(cli), len(srv), 0,
+                                           self.nodes[0].context.handle)
+            self._poll_entities = (others, tmr, cli, srv)
+        ws = self._poll_ws
+        others, tmr, cli, srv = self._poll_entities
+        ws.clear_entities()
+        for sub in others:
+            ws.add_subscription(sub.handle)
+        for t in tmr:
+            ws.add_timer(t.handle)
+        for c in cli:
+            ws.add_client(c.handle)
+        for v in srv:
+            ws.add_service(v.handle)
+        ws.wait(0)
+        return any(ws.get_ready_entities(kind) for kind in ("subscription", "timer", "client", "service"))
+
+    def run(self, done: Any) -> None:
+        """Until ``done()`` or the context shuts down (SIGINT/SIGTERM through rclpy's handlers)."""
+        from rclpy.executors import ExternalShutdownException
+        from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
+
+        nodes = self.nodes
+        ctx = nodes[0].context
+        follow = [list(n.hot_followers) for n in nodes]
+        leads = [[s for s in n.hot_subs if s not in f] for n, f in zip(nodes, follow)]
+        ws = _rclpy.WaitSet(sum(len(n.hot_subs) for n in nodes), 0, 0, 0, 0, 0, ctx.handle)
+        plan = list(zip(nodes, leads, follow))
+        rec = self.recorder
+        next_service = next_full = next_drain = 0.0
+        wait_s = 0.0
+
+        def take(node: Any, s: Any) -> None:
+            while True:
+                got = s.handle.take_message(s.msg_type, s.raw)
+                if got is None:
+                    return
+                node.n_sub += 1
+                if node.cpu_at_first is None:
+                    node.cpu_at_first = time.process_time()
+                s.callback(got[0])
+
+        try:
+            while ctx.ok() and not done():
+                ws.clear_entities()
+                for node, ld, fl in plan:
+                    for s in ld:
+                        ws.add_subscription(s.handle)
+                    if fl and node.partial():
+                        for s in fl:
+                            ws.add_subscription(s.handle)
+                ws.wait(int(max(0.0, wait_s) * 1e9))
+                ready = ws.get_ready_entities("subscription")
+                for node, ld, fl in plan:
+                    woke = False
+                    for s in fl:
+                        take(node, s)
+                    for s in ld:
+                        if s.handle.pointer in ready:
+                            woke = True
+                            take(node, s)
+                    if woke:
+                        node.n_wake += 1
+                now = time.monotonic()
+                if rec is not None and now >= next_drain:
+                    next_drain = now + self.batch_period_s
+                    rec.drain_all()
+                    rec.periodic()
+                if now >= next_service:
+                    next_service = now + self.service_period_s
+                    if now >= next_full:
+                        next_full = now + self.full_service_period_s
+                        self.polls[0].service(2 * len(nodes))
+                        if self.rec_executor is not None:
+                            self.rec_executor.spin_once(timeout_sec=0.0)
+                    elif self.poll():
+                        self.polls[0].service(len(nodes))
+                now = time.monotonic()
+                wait_s = min(node.tick(now) for node in nodes)
+                if rec is not None:
+                    wait_s = min(wait_s, max(0.0, next_drain - now))
+        except ExternalShutdownException:
+            pass
+        except _rclpy.RCLError:
+            if ctx.ok():
+                raise
+
+
+def _factory(name: str) -> Any:
+    if name == "plant":
+        from ..nodes.plant import PlantNode
+
+        return PlantNode
+    if name == "fsw":
+        from ..nodes.fsw import FswNode
+
+        return FswNode
+    if name == "gyro":
+        from ..nodes.gyro import GyroNode
+
+        return GyroNode
+    from ..nodes.ir_scanner import IrScannerNode
+
+    return IrScannerNode
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """The composed process (see module docstring)."""
+    import rclpy
+    from rclpy.utilities import remove_ros_args
+
+    from ...core.errors import ParameterError
+    from ...core.params import load_params
+    from ..runtime.node import NodeFailure
+
+    argv = list(sys.argv if argv is None else argv)
+    ap = argparse.ArgumentParser(prog="magsat-composed", description="plant, ir_scanner, gyro, fsw (and the "
+                                 "recorder) as separate rclpy nodes in one process")
+    ap.add_argument("--record", default=None, metavar="BAG")
+    ap.add_argument("--config", default=None, metavar="FILE", help="parameter file of the recorder")
+    ap.add_argument("--profile", default=None, metavar="FILE",
+                    help="profile the run's loop with cProfile into FILE (pstats format)")
+    args = ap.parse_args(remove_ros_args(argv)[1:])
+    rclpy.init(args=argv)
+    nodes: list[Any] = []
+    recorder = None
+    code = 0
+    try:
+        if args.record:
+            from ..nodes.recorder import Recorder, expect_specs_from_interface
+
+            recorder = Recorder(args.record, load_params(args.config))
+            for spec in expect_specs_from_interface():
+                recorder.expect(spec)
+            recorder.discover()
+        for name in COMPOSED_NODES:
+            nodes.append(_factory(name)())
+        plant = nodes[-1]
+        gc.freeze()                     # see runtime.node.run_node
+        loop = ComposedLoop(nodes, recorder)
+        if args.profile:
+            import cProfile
+
+            prof = cProfile.Profile()
+            try:
+                prof.runcall(loop.run, plant.finished)
+            finally:
+                prof.dump_stats(args.profile)
+        else:
+            loop.run(plant.finished)
+        code = int(getattr(plant, "exit_code", 0))
+    except NodeFailure as exc:
+        sys.stderr.write(f"composed: {exc}\n")
+        code = 3
+    except (ParameterError, MagsatError) as exc:
+        sys.stderr.write(f"composed: {exc}\n")
+        code = 2
+    except KeyboardInterrupt:
+        code = 0
+    finally:
+        for n in nodes:
+            try:
+                n.print_stat(time.monotonic(), force=True, final=True)
+            except Exception:  # noqa: BLE001 - shutting down
+                pass
+        if recorder is not None:
+            try:
+                recorder.drain_all()
+            except Exception:  # noqa: BLE001 - the context may be gone; what was taken is written below
+                pass
+            st = recorder.finalize()
+            sys.stdout.write(RECORDER_PREFIX + json.dumps(st, sort_keys=True) + "\n")
+            sys.stdout.flush()
+        for n in nodes + ([recorder] if recorder is not None else []):
+            try:
+                n.destroy_node()
+            except Exception:  # noqa: BLE001
+                pass
+        rclpy.try_shutdown()
+    return code
+
+
+# ---------------------------------------------------------------------- supervisor side
+def launch_composed(opt: Any) -> Any:
+    """``launch`` for ``opt.composed``: the one composed process (and the ground console on ``--script``, a
+    process of its own); progress, signals and the result as ``supervisor.launch``."""
+    from ...core.params import default_config_path, load_params
+    from .supervisor import LaunchResult, _Child, _describe_exit, default_domain, graph_env, node_command
+
+    out = opt.stream or sys.stderr
+    check_composable(bool(opt.restart), opt.faults)
+    config = str(Path(opt.config).resolve()) if opt.config else str(default_config_path())
+    params = load_params(config)
+    if not 0.0 < float(opt.days) <= 400.0:
+        raise MagsatError(f"--days: {opt.days!r} is out of range (0, 400]")
+    if not opt.lockstep and not 0.0 < float(opt.rate) <= 1.0e6:
+        raise MagsatError(f"--rate: {opt.rate!r} is out of range (0, 1e6] (real-time factor)")
+    if opt.script and not Path(opt.script).is_file():
+        raise MagsatError(f"--script: {opt.script} is not a file")
+    if opt.record and Path(opt.record).exists():
+        from ...bag.errors import BagExistsError
+
+        raise BagExistsError(f"{opt.record} exists already, not overwriting")
+    domain = default_domain() if opt.domain is None else int(opt.domain)
+    if not 0 <= domain <= 232:
+        raise MagsatError(f"--domain: {domain} is out of range [0, 232]")
+    env = graph_env(domain)
+    dt = float(params["control_period_s"])
+    n_steps = int(round(float(opt.days) * 86400.0 / dt))
+
+    common: dict[str, Any] = dict(opt.ros_params)
+    if opt.faults:
+        common["faults_file"] = str(Path(opt.faults).resolve())
+    plant_p: dict[str, Any] = dict(lockstep=bool(opt.lockstep), real_time_factor=float(opt.rate),
+                                   days=float(opt.days), wait_for_recorder=bool(opt.record))
+    if opt.script:
+        plant_p["start_paused"] = True
+    cmd = node_command("plant", config, common)
+    cmd[2] = "magsat_ros.ros.supervisor.composed"
+    ros_at = cmd.index("--ros-args")
+    extra = ["--config", config] + (["--record", str(Path(opt.record).resolve())] if opt.record else [])
+    cmd = cmd[:ros_at] + extra + cmd[ros_at:]
+    for k, v in plant_p.items():
+        cmd += ["-p", f"plant:{k}:={'true' if v is True else 'false' if v is False else v}"]
+
+    stats: dict[str, dict[str, Any]] = {}
+    rec_stats: dict[str, Any] = {}
+    import threading
+
+    lock = threading.Lock()
+
+    def on_stat(rec: dict[str, Any]) -> None:
+        with lock:
+            stats[str(rec.get("node"))] = rec
+
+    class _ComposedChild(_Child):
+        def _read_out(self, on_stat: Any, echo: Any) -> None:   # + the recorder's final counters
+            assert self.proc.stdout is not None
+            for line in self.proc.stdout:
+                if line.startswith(RECORDER_PREFIX):
+                    try:
+                        rec_stats.update(json.loads(line[len(RECORDER_PREFIX):]))
+                    except json.JSONDecodeError:
+                        pass
+                elif line.startswith("MAGSAT_STAT "):
+                    try:
+                        on_stat(json.loads(line[len("MAGSAT_STAT "):]))
+                    except json.JSONDecodeError:
+                        pass
+                elif line.strip():
+                    echo.write(f"[composed] {line}")
+
+    stop = {"signal": 0}
+
+    def on_signal(signum: int, _frame: Any) -> None:
+        stop["signal"] = signum
+
+    old = {s: signal.signal(s, on_signal) for s in (signal.SIGINT, signal.SIGTERM)}
+    t0 = time.monotonic()
+    children: dict[str, Any] = {}
+    result = LaunchResult(code=0, message="")
+    run_start: dict[str, float] = {}
+    try:
+        children["composed"] = _ComposedChild("plant", cmd, env, on_stat, out)
+        if opt.script:
+            gcmd = [sys.executable, "-m", "magsat_ros.ros.nodes.ground", "--script", opt.script,
+                    "--lockstep" if opt.lockstep else "--free-running", "--ros-args", "--params-file", config]
+            children["ground"] = _Child("ground", gcmd, env, on_stat, out)
+        out.write(f"magsat launch: composed (plant, ir_scanner, gyro, fsw{', recorder' if opt.record else ''} in "
+                  f"one process) ROS_DOMAIN_ID={domain} ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST "
+                  f"({'lockstep' if opt.lockstep else f'{opt.rate:g} x real time'}, {opt.days:g} d = "
+                  f"{n_steps} steps); console: ROS_DOMAIN_ID={domain} magsat-ground\n")
+        out.flush()
+        next_progress = time.monotonic() + 1.0
+        while True:
+            time.sleep(0.05)
+            now = time.monotonic()
+            with lock:
+                ps = dict(stats.get("plant", {}))
+            if ps.get("step", 0) > 0 and "t" not in run_start:
+                run_start["t"] = now
+            if stop["signal"]:
+                result = LaunchResult(code=130 if stop["signal"] == signal.SIGINT else 143,
+                                      message=f"stopped by {signal.Signals(stop['signal']).name}")
+                break
+            code = children["composed"].proc.poll()
+            if code is not None:
+                if code == 0 and "ground" in children:
+                    try:
+                        if children["ground"].proc.wait(timeout=5.0) == 3:
+                            run_start["ground_note"] = 1.0
+                    except Exception:  # noqa: BLE001 - a console still running is stopped below
+                        pass
+                if code == 0:
+                    result = LaunchResult(code=0, message=f"done: {n_steps} steps (composed)" + (
+                        "; ground script: some commands were refused or unacknowledged"
+                        if "ground_note" in run_start else ""))
+                else:
+                    children["composed"].join(2.0)
+                    tail = [ln for ln in children["composed"].stderr_tail if ln.strip()]
+                    why = tail[-1] if tail else _describe_exit(code)
+                    result = LaunchResult(code=2 if code == 2 else 1,
+                                          message=f"composed graph stopped ({_describe_exit(code)}): {why}",
+                                          failed_node="composed")
+                break
+            g = children.get("ground")
+            if g is not None and g.proc.poll() not in (None, 0, 3):
+                result = LaunchResult(code=1, message=f"node 'ground' died ({_describe_exit(g.proc.returncode)})",
+                                      failed_node="ground")
+                break
+            if opt.progress and now >= next_progress:
+                next_progress = now + 5.0
+                t_s = float(ps.get("t_s", 0.0))
+                wall = now - run_start.get("t", now)
+                out.write(f"t = {t_s:,.0f} s ({t_s / 86400:.3f} d, {100.0 * ps.get('step', 0) / max(n_steps, 1):.1f}"
+                          f" %)  real-time factor {t_s / wall if wall > 0 else 0.0:,.0f}x  steps "
+                          f"{ps.get('step', 0):,}\n")
+                out.flush()
+        result.run_wall_s = time.monotonic() - run_start["t"] if "t" in run_start else 0.0
+    finally:
+        from .supervisor import _stop_all
+
+        # the composed process finalizes its bag after SIGINT: give it the recorder's time
+        _stop_all(children, max(float(opt.stop_timeout_s), 30.0 if opt.record else 0.0))
+        for s, h in old.items():
+            signal.signal(s, h)
+    with lock:
+        result.stats = {k: dict(v) for k, v in stats.items()}
+    ps = result.stats.get("plant", {})
+    result.steps = int(ps.get("step", 0))
+    result.sim_time_s = float(ps.get("t_s", 0.0))
+    result.wall_s = time.monotonic() - t0
+    result.messages = sum(int(s.get("pub", 0)) for s in result.stats.values())
+    result.recorder = dict(rec_stats) if opt.record else None
+    if opt.record and not rec_stats and result.code == 0:
+        result.code = 1
+        result.message += "; the recorder's counters did not arrive (`magsat bag repair` recovers the bag)"
+    out.write(f"magsat launch: {result.message}\n")
+    out.flush()
+    return result
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
