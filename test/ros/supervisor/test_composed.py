@@ -1,0 +1,82 @@
+"""``magsat launch --composed``: every node in one process, the same DDS graph.
+
+ROS domains 175-177, localhost discovery. The truth: the separate-process graph's bag (its digest) and the
+headless simulator (what another process receives on the truth topic).
+"""
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import yaml
+
+from magsat_ros.core.params import load_params
+
+HERE = Path(__file__).resolve().parent
+PROBE = HERE.parent / "nodes" / "probe.py"
+PY = sys.executable
+DAYS = 0.003                          # 259 lockstep steps
+DOMAIN = 175
+
+
+def _env(domain: int) -> dict[str, str]:
+    import os
+
+    return dict(os.environ, ROS_DOMAIN_ID=str(domain), ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST",
+                PYTHONUNBUFFERED="1")
+
+
+def _launch(domain: int, *extra: str) -> subprocess.CompletedProcess:
+    return subprocess.run([PY, "-m", "magsat_ros.cli.main", "launch", "--days", str(DAYS), "--domain", str(domain),
+                           *extra], env=_env(domain), capture_output=True, text=True, timeout=300)
+
+
+def test_composed_bag_digest_equals_separate_processes_and_another_process_receives_the_truth(tmp_path):
+    from magsat_ros.bag import bag_digest
+    from magsat_ros.sim.batch import simulate
+
+    n = int(round(DAYS * 86400 / load_params()["control_period_s"]))
+    probe = subprocess.Popen([PY, str(PROBE), str(tmp_path / "probe.json"), "--until-step", str(n),
+                              "--only", "^/magsat/truth/odom$"], env=_env(DOMAIN), stdout=subprocess.PIPE,
+                             stderr=subprocess.PIPE, text=True)
+    time.sleep(1.0)                   # the probe subscribes before the plant's first step
+    composed = _launch(DOMAIN, "--composed", "--record", str(tmp_path / "composed"))
+    _pout, perr = probe.communicate(timeout=90)
+    assert composed.returncode == 0, composed.stderr[-3000:]
+    assert probe.returncode == 0, perr[-3000:]
+    separate = _launch(DOMAIN + 1, "--record", str(tmp_path / "separate"))
+    assert separate.returncode == 0, separate.stderr[-3000:]
+    a, b = bag_digest(tmp_path / "separate"), bag_digest(tmp_path / "composed")
+    assert a["topics"]["/magsat/truth/odom"]["count"] == n + 1
+    assert a["sha256"] == b["sha256"], {t: (a["topics"].get(t), b["topics"].get(t)) for t in a["topics"]
+                                         if a["topics"].get(t) != b["topics"].get(t)}
+    # the truth topic as another process saw it equals the headless simulator, step by step
+    rec = json.loads((tmp_path / "probe.json").read_text())
+    d = rec["data"]["odom"]
+    ks = np.array(sorted(int(k) for k in d))
+    odom = np.array([d[str(k)] for k in ks])
+    assert len(ks) > 0.9 * n      # best-effort telemetry: a cross-process reader may miss a sample
+    res = simulate(load_params(), DAYS, seeds=[0])
+    q_sim = res.q_BN[0, ks]
+    sign = np.sign(np.sum(q_sim * odom[:, :4], axis=1))[:, None]
+    np.testing.assert_allclose(odom[:, :4] * sign, q_sim, rtol=0, atol=1e-9)
+    np.testing.assert_allclose(odom[:, 4:7], res.omega_BN_B_rad_s[0, ks], rtol=0, atol=1e-9)
+
+
+def test_composed_refuses_restart_and_node_restart_faults_in_one_line(tmp_path):
+    bag = tmp_path / "bag"
+    r = _launch(DOMAIN + 2, "--composed", "--restart", "--record", str(bag))
+    assert r.returncode == 2
+    lines = [ln for ln in r.stderr.splitlines() if ln.strip()]
+    assert len(lines) == 1 and "--restart" in lines[0] and "refused" in lines[0], r.stderr
+    faults = tmp_path / "faults.yaml"
+    faults.write_text(yaml.safe_dump({"faults": [{"fault": "node_restart", "at": 10.0, "node": "fsw"}]}))
+    r = _launch(DOMAIN + 2, "--composed", "--faults", str(faults), "--record", str(bag))
+    assert r.returncode == 2
+    lines = [ln for ln in r.stderr.splitlines() if ln.strip()]
+    assert len(lines) == 1 and "node_restart" in lines[0], r.stderr
+    assert not bag.exists()
