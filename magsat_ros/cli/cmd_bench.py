@@ -35,4 +35,7 @@ def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
     p.add_argument("target", choices=sorted(TARGETS), help="what to measure")
     p.add_argument("--json", action="store_true", help="print the report as JSON")
     p.add_argument("--quick", action="store_true", help="a shorter run (for smoke checks)")
+    p.add_argument("--profile", default=None, nargs="?", const="magsat_bench_ros.pstats", metavar="FILE",
+                   help="ros: also run the composed graph (recorder on) under cProfile, write the pstats FILE "
+                        "(default magsat_bench_ros.pstats) and report where the loop's time goes")
     p.set_defaults(func=run)

@@ -341,6 +341,8 @@ def launch_composed(opt: Any) -> Any:
     cmd[2] = "magsat_ros.ros.supervisor.composed"
     ros_at = cmd.index("--ros-args")
     extra = ["--config", config] + (["--record", str(Path(opt.record).resolve())] if opt.record else [])
+    if getattr(opt, "profile", None):
+        extra += ["--profile", str(Path(opt.profile).resolve())]
     cmd = cmd[:ros_at] + extra + cmd[ros_at:]
     for k, v in plant_p.items():
         cmd += ["-p", f"plant:{k}:={'true' if v is True else 'false' if v is False else v}"]

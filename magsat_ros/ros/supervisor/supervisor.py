@@ -75,6 +75,7 @@ class LaunchOptions:
     stream: TextIO | None = None
     sched_batch: bool | None = None         # lockstep under SCHED_BATCH; None = the config's lockstep_sched_batch
     composed: bool = False                  # every node (and the recorder) in one process (ros/supervisor/composed.py)
+    profile: str | None = None              # composed: cProfile the process's loop into this file (bench ros --profile)
 
 
 @dataclass
