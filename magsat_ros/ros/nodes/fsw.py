@@ -64,7 +64,7 @@ class FswNode(MagsatNode):
                 self._uplink = sched
         self._delayed: list[tuple[int, str, Any]] = []
         self.commands_lost = 0
-        from ..supervisor.restart import NodeRestart, restore_fsw_state
+        from ..runtime.restart import NodeRestart, restore_fsw_state
 
         self.restart = NodeRestart(self, ff, self.dt)     # node_restart fault; resume after launch --restart
         restore_fsw_state(self)                           # a restarted fsw: its last ground-settable state
@@ -181,7 +181,7 @@ class FswNode(MagsatNode):
         self.get_logger().info(f"ground command {name} = {value!r}: {'accepted' if accepted else 'REJECTED'} "
                                f"({reason})")
         self.publish_status()
-        self.print_stat(time.monotonic(), force=True)    # the launcher keeps the last ground state (--restart)
+        self.report_stats(time.monotonic(), force=True)   # the supervisor keeps the last ground state (--restart)
 
     def publish_status(self) -> None:
         k = max(self.last_k, 0)
@@ -194,12 +194,12 @@ class FswNode(MagsatNode):
         self.n_pub += 1
 
     def stat_fields(self) -> dict[str, Any]:
-        from ..supervisor.restart import fsw_ground_state
+        from ..runtime.restart import fsw_ground_state
 
         return {"step": self.last_k, "commands": self.command_count, "ground_state": fsw_ground_state(self)}
 
     def tick(self, now: float) -> float:
-        self.print_stat(now)
+        self.report_stats(now)
         if now >= self._status_next:
             self._status_next = now + 1.0
             self.publish_status()

@@ -5,19 +5,29 @@
   truth of the step it waits on every ``lockstep_retry_s``, and sensors and fsw answer a repeated step from
   their cache (never stepping a model twice), so a dropped sample costs time, not determinism.
 - ``COMMAND``: reliable, keep last 10, volatile, for actuator commands (fsw -> plant) and ground commands.
+- ``STATS``: reliable, keep last 20, volatile, for the nodes' statistics and failure records (/magsat/stats).
 - ``CLOCK``: /clock as rclpy's time source subscribes to it (best effort, keep last 1 on the subscriber side);
   published best effort, keep last 1.
 """
 from __future__ import annotations
 
+from typing import Any
+
+import yaml
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy, qos_profile_sensor_data
 
-__all__ = ["TELEMETRY", "COMMAND", "CLOCK", "describe"]
+from ...bag.reader import TopicMeta
+
+__all__ = ["TELEMETRY", "COMMAND", "CLOCK", "STATS", "describe", "qos_to_dict", "qos_from_offered"]
 
 TELEMETRY = qos_profile_sensor_data
 COMMAND = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10, reliability=ReliabilityPolicy.RELIABLE,
                      durability=DurabilityPolicy.VOLATILE)
 CLOCK = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1, reliability=ReliabilityPolicy.BEST_EFFORT,
+                   durability=DurabilityPolicy.VOLATILE)
+# the nodes' statistics and failure records for the launch supervisor: reliable, so that a record sent just
+# before a node ends (its last counts, a failure, a node_restart) is acknowledged before the process goes
+STATS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=20, reliability=ReliabilityPolicy.RELIABLE,
                    durability=DurabilityPolicy.VOLATILE)
 
 
@@ -26,3 +36,41 @@ def describe(profile: QoSProfile) -> str:
     rel = "reliable" if profile.reliability == ReliabilityPolicy.RELIABLE else "best_effort"
     dur = "transient_local" if profile.durability == DurabilityPolicy.TRANSIENT_LOCAL else "volatile"
     return f"{rel} keep_last({profile.depth}) {dur}"
+
+
+def _duration_dict(d: Any) -> dict[str, int]:
+    ns = int(getattr(d, "nanoseconds", 0))
+    sec, nsec = divmod(ns, 1_000_000_000)
+    return {"sec": sec, "nsec": nsec}
+
+
+def qos_to_dict(q: QoSProfile) -> dict[str, Any]:
+    """rosbag2 (metadata v9) form of one offered QoS profile."""
+    return {
+        "history": q.history.name.lower(),
+        "depth": int(q.depth),
+        "reliability": q.reliability.name.lower(),
+        "durability": q.durability.name.lower(),
+        "deadline": _duration_dict(q.deadline),
+        "lifespan": _duration_dict(q.lifespan),
+        "liveliness": q.liveliness.name.lower(),
+        "liveliness_lease_duration": _duration_dict(q.liveliness_lease_duration),
+        "avoid_ros_namespace_conventions": bool(q.avoid_ros_namespace_conventions),
+    }
+
+
+def qos_from_offered(meta: TopicMeta, min_depth: int = 100) -> QoSProfile:
+    """Publisher QoS reproducing the recorded publishers' reliability and durability."""
+    try:
+        profiles = yaml.safe_load(meta.offered_qos_profiles) if meta.offered_qos_profiles else []
+    except yaml.YAMLError:
+        profiles = []
+    profiles = profiles if isinstance(profiles, list) else []
+    rel = [str(p.get("reliability", "")) for p in profiles if isinstance(p, dict)]
+    dur = [str(p.get("durability", "")) for p in profiles if isinstance(p, dict)]
+    depth = max([int(p.get("depth", 0) or 0) for p in profiles if isinstance(p, dict)] + [min_depth])
+    best_effort = any(r in ("best_effort", "2") for r in rel)
+    transient = bool(dur) and all(d in ("transient_local", "1") for d in dur)
+    return QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=depth,
+                      reliability=ReliabilityPolicy.BEST_EFFORT if best_effort else ReliabilityPolicy.RELIABLE,
+                      durability=DurabilityPolicy.TRANSIENT_LOCAL if transient else DurabilityPolicy.VOLATILE)

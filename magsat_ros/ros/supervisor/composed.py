@@ -20,9 +20,9 @@ node: a node that dies takes the others with it, there is nothing to restart in 
 separate-process graph stays the default.
 
 Process entry: ``python -m magsat_ros.ros.supervisor.composed [--record BAG] --ros-args --params-file CONFIG
--p use_sim_time:=true -p plant:days:=D ...`` (``node:key:=value`` sets one node's parameter). It prints the
-nodes' ``MAGSAT_STAT`` lines like the separate processes do, and the recorder's final counters as
-``MAGSAT_RECORDER {json}``. Exit: the plant's status (0 at the end of the run), 2 on a configuration error,
+-p use_sim_time:=true -p plant:days:=D ...`` (``node:key:=value`` sets one node's parameter). Each node
+publishes its statistics records on /magsat/stats as in a process of its own; the recorder's final counters
+go to the bag's metadata. Exit: the plant's status (0 at the end of the run), 2 on a configuration error,
 3 on a NodeFailure.
 """
 from __future__ import annotations
@@ -30,7 +30,6 @@ from __future__ import annotations
 import argparse
 import gc
 import json
-import os
 import signal
 import sys
 import time
@@ -39,9 +38,8 @@ from typing import Any, Sequence
 
 from ...core.errors import MagsatError
 
-__all__ = ["ComposedLoop", "launch_composed", "main", "RECORDER_PREFIX", "COMPOSED_NODES", "check_composable"]
+__all__ = ["ComposedLoop", "ComposedSupervisor", "main", "COMPOSED_NODES", "check_composable"]
 
-RECORDER_PREFIX = "MAGSAT_RECORDER "
 COMPOSED_NODES = ("ir_scanner", "gyro", "fsw", "plant")    # construction order (the plant last, as launched)
 
 
@@ -86,7 +84,9 @@ class ComposedLoop:
                       for n in self.nodes]
         self.service_period_s = service_period_s
         self.full_service_period_s = full_service_period_s
-        self.batch_period_s = float(recorder.batch_period_s) if recorder is not None else 0.0
+        # one wake-up drains a batch; in one process a drain costs a take on every recorded topic, so batches
+        # are bigger than the recorder process's (still far below bag_subscription_depth at any step rate)
+        self.batch_period_s = max(0.02, float(recorder.batch_period_s)) if recorder is not None else 0.0
 
     def poll(self) -> bool:
         """``FastLoop.poll`` for every node at once: the newest /clock to each node's time source, then one
@@ -196,7 +196,7 @@ class ComposedLoop:
                         if self.rec_executor is not None:
                             self.rec_executor.spin_once(timeout_sec=0.0)
                     elif self.poll():
-                        self.polls[0].service(len(nodes))
+                        self.polls[0].service(1)
                 now = time.monotonic()
                 wait_s = min(node.tick(now) for node in nodes)
                 if rec is not None:
@@ -229,11 +229,13 @@ def _factory(name: str) -> Any:
 def main(argv: Sequence[str] | None = None) -> int:
     """The composed process (see module docstring)."""
     import rclpy
+    from rclpy.duration import Duration
+    from rclpy.signals import SignalHandlerOptions
     from rclpy.utilities import remove_ros_args
 
     from ...core.errors import ParameterError
     from ...core.params import load_params
-    from ..runtime.node import NodeFailure
+    from ..runtime.node import MagsatNode, NodeFailure
 
     argv = list(sys.argv if argv is None else argv)
     ap = argparse.ArgumentParser(prog="magsat-composed", description="plant, ir_scanner, gyro, fsw (and the "
@@ -243,7 +245,13 @@ def main(argv: Sequence[str] | None = None) -> int:
     ap.add_argument("--profile", default=None, metavar="FILE",
                     help="profile the run's loop with cProfile into FILE (pstats format)")
     args = ap.parse_args(remove_ros_args(argv)[1:])
-    rclpy.init(args=argv)
+    rclpy.init(args=argv, signal_handler_options=SignalHandlerOptions.NO)
+
+    def on_signal(_signum: int, _frame: Any) -> None:
+        MagsatNode.stop_requested = True
+
+    for sig in (signal.SIGINT, signal.SIGTERM):
+        signal.signal(sig, on_signal)
     nodes: list[Any] = []
     recorder = None
     code = 0
@@ -259,21 +267,31 @@ def main(argv: Sequence[str] | None = None) -> int:
             nodes.append(_factory(name)())
         plant = nodes[-1]
         gc.freeze()                     # see runtime.node.run_node
+
+        def done() -> bool:
+            return bool(plant.finished() or MagsatNode.stop_requested)
+
         loop = ComposedLoop(nodes, recorder)
         if args.profile:
             import cProfile
 
             prof = cProfile.Profile()
             try:
-                prof.runcall(loop.run, plant.finished)
+                prof.runcall(loop.run, done)
             finally:
                 prof.dump_stats(args.profile)
         else:
-            loop.run(plant.finished)
+            loop.run(done)
         code = int(getattr(plant, "exit_code", 0))
     except NodeFailure as exc:
         sys.stderr.write(f"composed: {exc}\n")
         code = 3
+        if nodes:
+            try:
+                nodes[-1].publish_record({"failure": f"composed: {exc}", "failed_node": exc.failed_node},
+                                         error=True, wait_s=1.0)
+            except Exception:  # noqa: BLE001 - the exit status still tells
+                pass
     except (ParameterError, MagsatError) as exc:
         sys.stderr.write(f"composed: {exc}\n")
         code = 2
@@ -282,17 +300,20 @@ def main(argv: Sequence[str] | None = None) -> int:
     finally:
         for n in nodes:
             try:
-                n.print_stat(time.monotonic(), force=True, final=True)
+                n.report_stats(time.monotonic(), force=True, final=True)
             except Exception:  # noqa: BLE001 - shutting down
+                pass
+        for n in nodes:
+            try:
+                n._stats_pub.wait_for_all_acked(Duration(seconds=1))
+            except Exception:  # noqa: BLE001
                 pass
         if recorder is not None:
             try:
                 recorder.drain_all()
             except Exception:  # noqa: BLE001 - the context may be gone; what was taken is written below
                 pass
-            st = recorder.finalize()
-            sys.stdout.write(RECORDER_PREFIX + json.dumps(st, sort_keys=True) + "\n")
-            sys.stdout.flush()
+            recorder.finalize()         # its counters go to the bag's metadata (``STATS_KEY``)
         for n in nodes + ([recorder] if recorder is not None else []):
             try:
                 n.destroy_node()
@@ -303,165 +324,76 @@ def main(argv: Sequence[str] | None = None) -> int:
 
 
 # ---------------------------------------------------------------------- supervisor side
-def launch_composed(opt: Any) -> Any:
-    """``launch`` for ``opt.composed``: the one composed process (and the ground console on ``--script``, a
-    process of its own); progress, signals and the result as ``supervisor.launch``."""
-    from ...core.params import default_config_path, load_params
-    from .supervisor import LaunchResult, _Child, _describe_exit, default_domain, graph_env, node_command
+def _supervisor_base() -> Any:
+    from .supervisor import Supervisor
 
-    out = opt.stream or sys.stderr
-    check_composable(bool(opt.restart), opt.faults)
-    config = str(Path(opt.config).resolve()) if opt.config else str(default_config_path())
-    params = load_params(config)
-    if not 0.0 < float(opt.days) <= 400.0:
-        raise MagsatError(f"--days: {opt.days!r} is out of range (0, 400]")
-    if not opt.lockstep and not 0.0 < float(opt.rate) <= 1.0e6:
-        raise MagsatError(f"--rate: {opt.rate!r} is out of range (0, 1e6] (real-time factor)")
-    if opt.script and not Path(opt.script).is_file():
-        raise MagsatError(f"--script: {opt.script} is not a file")
-    if opt.record and Path(opt.record).exists():
-        from ...bag.errors import BagExistsError
+    return Supervisor
 
-        raise BagExistsError(f"{opt.record} exists already, not overwriting")
-    domain = default_domain() if opt.domain is None else int(opt.domain)
-    if not 0 <= domain <= 232:
-        raise MagsatError(f"--domain: {domain} is out of range [0, 232]")
-    env = graph_env(domain)
-    dt = float(params["control_period_s"])
-    n_steps = int(round(float(opt.days) * 86400.0 / dt))
 
-    common: dict[str, Any] = dict(opt.ros_params)
-    if opt.faults:
-        common["faults_file"] = str(Path(opt.faults).resolve())
-    plant_p: dict[str, Any] = dict(lockstep=bool(opt.lockstep), real_time_factor=float(opt.rate),
-                                   days=float(opt.days), wait_for_recorder=bool(opt.record))
-    if opt.script:
-        plant_p["start_paused"] = True
-    cmd = node_command("plant", config, common)
-    cmd[2] = "magsat_ros.ros.supervisor.composed"
-    ros_at = cmd.index("--ros-args")
-    extra = ["--config", config] + (["--record", str(Path(opt.record).resolve())] if opt.record else [])
-    if getattr(opt, "profile", None):
-        extra += ["--profile", str(Path(opt.profile).resolve())]
-    cmd = cmd[:ros_at] + extra + cmd[ros_at:]
-    for k, v in plant_p.items():
-        cmd += ["-p", f"plant:{k}:={'true' if v is True else 'false' if v is False else v}"]
+class ComposedSupervisor(_supervisor_base()):  # type: ignore[misc]
+    """``launch`` with ``opt.composed``: the one composed process (named ``plant``: its exit ends the run, as
+    the plant's does) and the ground console on ``--script`` (a process of its own); statistics, progress,
+    signals and the summary as ``Supervisor``'s; the recorder's counters from the finalized bag."""
 
-    stats: dict[str, dict[str, Any]] = {}
-    rec_stats: dict[str, Any] = {}
-    import threading
+    def __init__(self, opt: Any) -> None:
+        check_composable(bool(opt.restart), opt.faults)
+        if opt.record and Path(opt.record).exists():
+            from ...bag.errors import BagExistsError
 
-    lock = threading.Lock()
+            raise BagExistsError(f"{opt.record} exists already, not overwriting")
+        super().__init__(opt)
+        self.batch = False                  # one process: no wake-up preemption between nodes to avoid
 
-    def on_stat(rec: dict[str, Any]) -> None:
-        with lock:
-            stats[str(rec.get("node"))] = rec
+    def spawn(self) -> None:
+        from .supervisor import node_command
 
-    class _ComposedChild(_Child):
-        def _read_out(self, on_stat: Any, echo: Any) -> None:   # + the recorder's final counters
-            assert self.proc.stdout is not None
-            for line in self.proc.stdout:
-                if line.startswith(RECORDER_PREFIX):
-                    try:
-                        rec_stats.update(json.loads(line[len(RECORDER_PREFIX):]))
-                    except json.JSONDecodeError:
-                        pass
-                elif line.startswith("MAGSAT_STAT "):
-                    try:
-                        on_stat(json.loads(line[len("MAGSAT_STAT "):]))
-                    except json.JSONDecodeError:
-                        pass
-                elif line.strip():
-                    echo.write(f"[composed] {line}")
-
-    stop = {"signal": 0}
-
-    def on_signal(signum: int, _frame: Any) -> None:
-        stop["signal"] = signum
-
-    old = {s: signal.signal(s, on_signal) for s in (signal.SIGINT, signal.SIGTERM)}
-    t0 = time.monotonic()
-    children: dict[str, Any] = {}
-    result = LaunchResult(code=0, message="")
-    run_start: dict[str, float] = {}
-    try:
-        children["composed"] = _ComposedChild("plant", cmd, env, on_stat, out)
+        opt = self.opt
+        common: dict[str, Any] = dict(opt.ros_params)
+        if opt.faults:
+            common["faults_file"] = str(Path(opt.faults).resolve())
+        plant_p: dict[str, Any] = dict(lockstep=bool(opt.lockstep), real_time_factor=float(opt.rate),
+                                       days=float(opt.days), wait_for_recorder=bool(opt.record))
+        if opt.script:
+            plant_p["start_paused"] = True
+        cmd = node_command("plant", self.config, common)
+        cmd[2] = "magsat_ros.ros.supervisor.composed"
+        at = cmd.index("--ros-args")
+        extra = ["--config", self.config] + (["--record", str(Path(opt.record).resolve())] if opt.record else [])
+        if getattr(opt, "profile", None):
+            extra += ["--profile", str(Path(opt.profile).resolve())]
+        cmd = cmd[:at] + extra + cmd[at:]
+        for k, v in plant_p.items():        # node:key:=value sets the plant's parameter only
+            cmd += ["-p", f"plant:{k}:={'true' if v is True else 'false' if v is False else v}"]
+        self.node_params["plant"] = plant_p
+        self.start("plant", cmd)
         if opt.script:
             gcmd = [sys.executable, "-m", "magsat_ros.ros.nodes.ground", "--script", opt.script,
-                    "--lockstep" if opt.lockstep else "--free-running", "--ros-args", "--params-file", config]
-            children["ground"] = _Child("ground", gcmd, env, on_stat, out)
-        out.write(f"magsat launch: composed (plant, ir_scanner, gyro, fsw{', recorder' if opt.record else ''} in "
-                  f"one process) ROS_DOMAIN_ID={domain} ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST "
-                  f"({'lockstep' if opt.lockstep else f'{opt.rate:g} x real time'}, {opt.days:g} d = "
-                  f"{n_steps} steps); console: ROS_DOMAIN_ID={domain} magsat-ground\n")
-        out.flush()
-        next_progress = time.monotonic() + 1.0
-        while True:
-            time.sleep(0.05)
-            now = time.monotonic()
-            with lock:
-                ps = dict(stats.get("plant", {}))
-            if ps.get("step", 0) > 0 and "t" not in run_start:
-                run_start["t"] = now
-            if stop["signal"]:
-                result = LaunchResult(code=130 if stop["signal"] == signal.SIGINT else 143,
-                                      message=f"stopped by {signal.Signals(stop['signal']).name}")
-                break
-            code = children["composed"].proc.poll()
-            if code is not None:
-                if code == 0 and "ground" in children:
-                    try:
-                        if children["ground"].proc.wait(timeout=5.0) == 3:
-                            run_start["ground_note"] = 1.0
-                    except Exception:  # noqa: BLE001 - a console still running is stopped below
-                        pass
-                if code == 0:
-                    result = LaunchResult(code=0, message=f"done: {n_steps} steps (composed)" + (
-                        "; ground script: some commands were refused or unacknowledged"
-                        if "ground_note" in run_start else ""))
-                else:
-                    children["composed"].join(2.0)
-                    tail = [ln for ln in children["composed"].stderr_tail if ln.strip()]
-                    why = tail[-1] if tail else _describe_exit(code)
-                    result = LaunchResult(code=2 if code == 2 else 1,
-                                          message=f"composed graph stopped ({_describe_exit(code)}): {why}",
-                                          failed_node="composed")
-                break
-            g = children.get("ground")
-            if g is not None and g.proc.poll() not in (None, 0, 3):
-                result = LaunchResult(code=1, message=f"node 'ground' died ({_describe_exit(g.proc.returncode)})",
-                                      failed_node="ground")
-                break
-            if opt.progress and now >= next_progress:
-                next_progress = now + 5.0
-                t_s = float(ps.get("t_s", 0.0))
-                wall = now - run_start.get("t", now)
-                out.write(f"t = {t_s:,.0f} s ({t_s / 86400:.3f} d, {100.0 * ps.get('step', 0) / max(n_steps, 1):.1f}"
-                          f" %)  real-time factor {t_s / wall if wall > 0 else 0.0:,.0f}x  steps "
-                          f"{ps.get('step', 0):,}\n")
-                out.flush()
-        result.run_wall_s = time.monotonic() - run_start["t"] if "t" in run_start else 0.0
-    finally:
-        from .supervisor import _stop_all
+                    "--lockstep" if opt.lockstep else "--free-running", "--ros-args", "--params-file", self.config]
+            self.start("ground", gcmd)
+        self.out.write(f"magsat launch: composed (plant, ir_scanner, gyro, fsw{', recorder' if opt.record else ''}"
+                       f" in one process) ROS_DOMAIN_ID={self.domain} ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST "
+                       f"({'lockstep' if opt.lockstep else f'{opt.rate:g} x real time'}, {opt.days:g} d = "
+                       f"{self.n_steps} steps); console: ROS_DOMAIN_ID={self.domain} magsat-ground\n")
+        self.out.flush()
 
+    def run(self) -> Any:
         # the composed process finalizes its bag after SIGINT: give it the recorder's time
-        _stop_all(children, max(float(opt.stop_timeout_s), 30.0 if opt.record else 0.0))
-        for s, h in old.items():
-            signal.signal(s, h)
-    with lock:
-        result.stats = {k: dict(v) for k, v in stats.items()}
-    ps = result.stats.get("plant", {})
-    result.steps = int(ps.get("step", 0))
-    result.sim_time_s = float(ps.get("t_s", 0.0))
-    result.wall_s = time.monotonic() - t0
-    result.messages = sum(int(s.get("pub", 0)) for s in result.stats.values())
-    result.recorder = dict(rec_stats) if opt.record else None
-    if opt.record and not rec_stats and result.code == 0:
-        result.code = 1
-        result.message += "; the recorder's counters did not arrive (`magsat bag repair` recovers the bag)"
-    out.write(f"magsat launch: {result.message}\n")
-    out.flush()
-    return result
+        if self.opt.record:
+            self.opt.stop_timeout_s = max(float(self.opt.stop_timeout_s), 30.0)
+        return super().run()
+
+    def summary(self, result: Any, rec_stats: dict[str, Any] | None) -> Any:
+        if self.opt.record:
+            from ...bag.reader import BagReader
+            from ..nodes.recorder import STATS_KEY
+
+            try:
+                rec_stats = json.loads(BagReader(self.opt.record).custom_data()[STATS_KEY])
+            except Exception:  # noqa: BLE001 - a bag not finalized (killed): say so, it is repairable
+                rec_stats = None
+                result.code = result.code or 1
+                result.message += "; the bag was not finalized (`magsat bag repair` recovers it)"
+        return super().summary(result, rec_stats)
 
 
 if __name__ == "__main__":

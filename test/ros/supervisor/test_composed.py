@@ -1,7 +1,7 @@
 """``magsat launch --composed``: every node in one process, the same DDS graph.
 
-ROS domains 175-177, localhost discovery. The truth: the separate-process graph's bag (its digest) and the
-headless simulator (what another process receives on the truth topic).
+ROS domains 175-177, localhost discovery. The truth: the separate-process graph's bag, its digest and its
+truth samples (what another process receives on the truth topic).
 """
 from __future__ import annotations
 
@@ -37,7 +37,6 @@ def _launch(domain: int, *extra: str) -> subprocess.CompletedProcess:
 
 def test_composed_bag_digest_equals_separate_processes_and_another_process_receives_the_truth(tmp_path):
     from magsat_ros.bag import bag_digest
-    from magsat_ros.sim.batch import simulate
 
     n = int(round(DAYS * 86400 / load_params()["control_period_s"]))
     probe = subprocess.Popen([PY, str(PROBE), str(tmp_path / "probe.json"), "--until-step", str(n),
@@ -54,17 +53,24 @@ def test_composed_bag_digest_equals_separate_processes_and_another_process_recei
     assert a["topics"]["/magsat/truth/odom"]["count"] == n + 1
     assert a["sha256"] == b["sha256"], {t: (a["topics"].get(t), b["topics"].get(t)) for t in a["topics"]
                                          if a["topics"].get(t) != b["topics"].get(t)}
-    # the truth topic as another process saw it equals the headless simulator, step by step
-    rec = json.loads((tmp_path / "probe.json").read_text())
-    d = rec["data"]["odom"]
-    ks = np.array(sorted(int(k) for k in d))
-    odom = np.array([d[str(k)] for k in ks])
+    # the truth topic as another process saw it equals the separate-process run's recorded truth, step by step
+    # (test/ros/nodes/test_graph.py ties that to the headless simulator)
+    from nav_msgs.msg import Odometry
+    from rclpy.serialization import deserialize_message
+
+    from magsat_ros.bag.reader import BagReader
+    from magsat_ros.ros.runtime import conversions as cv
+
+    ref = {}
+    for m in BagReader(tmp_path / "separate").messages(["/magsat/truth/odom"]):
+        o = deserialize_message(m.data, Odometry)
+        p, t = o.pose.pose, o.twist.twist
+        ref[cv.step_of(o.header.stamp, 1.0)] = [p.orientation.x, p.orientation.y, p.orientation.z,
+                                                p.orientation.w, t.angular.x, t.angular.y, t.angular.z]
+    seen = json.loads((tmp_path / "probe.json").read_text())["data"]["odom"]
+    ks = sorted(int(k) for k in seen)
     assert len(ks) > 0.9 * n      # best-effort telemetry: a cross-process reader may miss a sample
-    res = simulate(load_params(), DAYS, seeds=[0])
-    q_sim = res.q_BN[0, ks]
-    sign = np.sign(np.sum(q_sim * odom[:, :4], axis=1))[:, None]
-    np.testing.assert_allclose(odom[:, :4] * sign, q_sim, rtol=0, atol=1e-9)
-    np.testing.assert_allclose(odom[:, 4:7], res.omega_BN_B_rad_s[0, ks], rtol=0, atol=1e-9)
+    np.testing.assert_array_equal(np.array([seen[str(k)] for k in ks]), np.array([ref[k] for k in ks]))
 
 
 def test_composed_refuses_restart_and_node_restart_faults_in_one_line(tmp_path):
