@@ -30,7 +30,8 @@ __all__ = ["bench_ros", "measure_lockstep"]
 def measure_lockstep(days: float, record: bool, domain: int, ros_params: dict[str, Any] | None = None,
                      sched_batch: bool | None = None, composed: bool = False,
                      profile: str | None = None) -> dict[str, Any]:
-    from ..ros.supervisor.supervisor import LaunchOptions, launch
+    from ..ros.supervisor.composed import launch
+    from ..ros.supervisor.supervisor import LaunchOptions
 
     with tempfile.TemporaryDirectory(prefix="magsat_bench_ros_") as tmp:
         bag = str(Path(tmp) / "bench_bag") if record else None

@@ -10,7 +10,8 @@ __all__ = ["register", "run"]
 
 
 def run(args: argparse.Namespace) -> int:
-    from ..ros.supervisor.supervisor import LaunchOptions, launch
+    from ..ros.supervisor.composed import launch
+    from ..ros.supervisor.supervisor import LaunchOptions
 
     opt = LaunchOptions(days=args.days, lockstep=args.rate is None, rate=args.rate or 1.0, record=args.record,
                         config=args.config, domain=args.domain, script=args.script, progress=not args.json,

@@ -37,8 +37,9 @@ from pathlib import Path
 from typing import Any, Sequence
 
 from ...core.errors import MagsatError
+from .supervisor import Supervisor, node_command
 
-__all__ = ["ComposedLoop", "ComposedSupervisor", "main", "COMPOSED_NODES", "check_composable"]
+__all__ = ["ComposedLoop", "ComposedSupervisor", "launch", "main", "COMPOSED_NODES", "check_composable"]
 
 COMPOSED_NODES = ("ir_scanner", "gyro", "fsw", "plant")    # construction order (the plant last, as launched)
 
@@ -324,13 +325,12 @@ def main(argv: Sequence[str] | None = None) -> int:
 
 
 # ---------------------------------------------------------------------- supervisor side
-def _supervisor_base() -> Any:
-    from .supervisor import Supervisor
+def launch(opt: Any) -> Any:
+    """``magsat launch``: the composed graph for ``opt.composed``, else the separate-process one."""
+    return (ComposedSupervisor if opt.composed else Supervisor)(opt).run()
 
-    return Supervisor
 
-
-class ComposedSupervisor(_supervisor_base()):  # type: ignore[misc]
+class ComposedSupervisor(Supervisor):
     """``launch`` with ``opt.composed``: the one composed process (named ``plant``: its exit ends the run, as
     the plant's does) and the ground console on ``--script`` (a process of its own); statistics, progress,
     signals and the summary as ``Supervisor``'s; the recorder's counters from the finalized bag."""
@@ -345,8 +345,6 @@ class ComposedSupervisor(_supervisor_base()):  # type: ignore[misc]
         self.batch = False                  # one process: no wake-up preemption between nodes to avoid
 
     def spawn(self) -> None:
-        from .supervisor import node_command
-
         opt = self.opt
         common: dict[str, Any] = dict(opt.ros_params)
         if opt.faults:

@@ -189,10 +189,8 @@ def _describe_exit(code: int) -> str:
 
 def launch(opt: LaunchOptions) -> LaunchResult:
     """Run the graph (see module docstring); returns when it has stopped; never leaves a child running."""
-    if opt.composed:
-        from .composed import ComposedSupervisor
-
-        return ComposedSupervisor(opt).run()
+    if opt.composed:            # composed.launch runs both kinds
+        raise ValueError("LaunchOptions.composed: use magsat_ros.ros.supervisor.composed.launch")
     return Supervisor(opt).run()
 
 
