@@ -74,6 +74,8 @@ class LaunchOptions:
     stop_timeout_s: float = 10.0
     stream: TextIO | None = None
     sched_batch: bool | None = None         # lockstep under SCHED_BATCH; None = the config's lockstep_sched_batch
+    composed: bool = False                  # every node (and the recorder) in one process (composed.py)
+    profile: str | None = None              # composed: cProfile the process's loop into this file (bench ros --profile)
 
 
 @dataclass
@@ -187,6 +189,8 @@ def _describe_exit(code: int) -> str:
 
 def launch(opt: LaunchOptions) -> LaunchResult:
     """Run the graph (see module docstring); returns when it has stopped; never leaves a child running."""
+    if opt.composed:            # composed.launch runs both kinds
+        raise ValueError("LaunchOptions.composed: use magsat_ros.ros.supervisor.composed.launch")
     return Supervisor(opt).run()
 
 
