@@ -34,7 +34,39 @@ from .plant import CHUNK_STEPS, SPECIAL_OVERRIDES, EnvironmentChunks, initial_st
 from .results import SimResult, derive_records
 from .thermal_boom import ThermalBoomBend
 
-__all__ = ["simulate", "member_params_list"]
+__all__ = ["simulate", "member_params_list", "KERNELS", "use_kernel"]
+
+# which batch kernel ``simulate`` steps the members with: "soa" (structure of arrays, members in SIMD lanes,
+# sim/soa.py), "scalar" (``_run_segment``: member after member through ``plant.member_step``) or "auto"
+# (soa from SOA_MIN_MEMBERS members on); both give the same numbers (test/sim/test_soa.py)
+KERNELS = ("auto", "soa", "scalar")
+SOA_MIN_MEMBERS = 2
+_kernel = {"name": "auto"}
+
+
+class use_kernel:
+    """``with use_kernel("scalar"): simulate(...)`` runs the enclosed simulations with that batch kernel."""
+
+    def __init__(self, name: str) -> None:
+        if name not in KERNELS:
+            raise ParameterError(f"kernel: {name!r} is not one of {', '.join(KERNELS)}")
+        self.name = name
+        self._prev = None
+
+    def __enter__(self) -> "use_kernel":
+        self._prev = _kernel["name"]
+        _kernel["name"] = self.name
+        return self
+
+    def __exit__(self, *exc: Any) -> None:
+        _kernel["name"] = self._prev
+
+
+def _kernel_for(n: int) -> str:
+    name = _kernel["name"]
+    if name == "auto":
+        return "soa" if n >= SOA_MIN_MEMBERS else "scalar"
+    return name
 
 # in-kernel accumulators per member
 A_STEPS, A_DUMP_STARTS, A_DUMP_STEPS, A_CX, A_CY, A_CZ, A_RPM_MIN, A_RPM_MAX = range(8)
@@ -210,6 +242,12 @@ def simulate(params: Any, days: float, seeds: Sequence[int] = (0,), member_overr
     n_chunks = (n_steps + CHUNK_STEPS - 1) // CHUNK_STEPS
     r2 = 2 * substeps
     timing = {"environment_s": 0.0, "noise_s": 0.0, "kernel_s": 0.0}
+    kernel = _kernel_for(n)
+    if kernel == "soa":
+        from . import soa
+        from numba import get_num_threads
+
+        lanes = soa.lanes_for(n, get_num_threads())
     t_start = time.perf_counter()
     for c in range(n_chunks):
         t0 = time.perf_counter()
@@ -226,6 +264,8 @@ def simulate(params: Any, days: float, seeds: Sequence[int] = (0,), member_overr
             jb_end = min(j_end, jb + NOISE_BLOCK)
             t1 = time.perf_counter()
             noise = np.ascontiguousarray(np.stack([s.next_rows(jb_end - jb) for s in noise_streams]))
+            if kernel == "soa":
+                noise = np.ascontiguousarray(noise.transpose(2, 1, 0))
             timing["noise_s"] += time.perf_counter() - t1
             n0 = k_base + jb
             j = jb
@@ -250,8 +290,13 @@ def simulate(params: Any, days: float, seeds: Sequence[int] = (0,), member_overr
                 if bend is not None and bend.next_step < math.inf:
                     j_stop = min(j_stop, max(j + 1, int(bend.next_step) - k_base))
                 t3 = time.perf_counter()
-                _run_segment(envc, j, j_stop, k_base, x, pv, mats, geom, sp, noise, n0, hold, fl.state, fl.fp, dt,
-                             substeps, record_every, rec_x, rec_meas, rec_act, rec_flags, acc)
+                if kernel == "soa":
+                    soa.step_segment(envc, j, j_stop, k_base, x, pv, mats, geom, sp, noise, n0, hold, fl.state,
+                                     fl.fp, dt, substeps, record_every, rec_x, rec_meas, rec_act, rec_flags, acc,
+                                     lanes)
+                else:
+                    _run_segment(envc, j, j_stop, k_base, x, pv, mats, geom, sp, noise, n0, hold, fl.state,
+                                 fl.fp, dt, substeps, record_every, rec_x, rec_meas, rec_act, rec_flags, acc)
                 timing["kernel_s"] += time.perf_counter() - t3
                 j = j_stop
             if progress is not None:
@@ -267,6 +312,7 @@ def simulate(params: Any, days: float, seeds: Sequence[int] = (0,), member_overr
         verdicts=verdicts, final_x=x.copy(), fsw_state=fl.state.copy(), dt=dt, n_steps=n_steps,
         record_every=record_every)
     res.meta["timing"] = timing
+    res.meta["kernel"] = kernel
     res.meta["fault_events"] = [] if vf is None else list(vf.log)
     if lost:
         res.command_verdicts.sort(key=lambda v: v["t_s"])
