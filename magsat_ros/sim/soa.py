@@ -76,17 +76,20 @@ W_IRDO, W_GDO, W_WASD = 20, 21, 22
 W_C = 23                      # the nine elements of dcm_BN at the stage state
 W_TX, W_TY, W_TZ = 32, 33, 34  # external torque sum
 W_PHI, W_THE, W_PSI = 35, 36, 37  # 3-1-2 angles of B vs O at the stage state
-NW = 38
+W_AX, W_AY, W_AZ = 38, 39, 40  # aero torque (coefficient model)
+W_CR, W_SR, W_CP, W_SP = 41, 42, 43, 44  # cos, sin of the held IR roll and pitch
+W_HD = 45                     # wheel momentum rate
+NW = 46
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, inline="always", error_model="numpy")
 def _dcm9(x, yy, z, w):
     return (w * w + x * x - yy * yy - z * z, 2.0 * (x * yy + w * z), 2.0 * (x * z - w * yy),
             2.0 * (x * yy - w * z), w * w - x * x + yy * yy - z * z, 2.0 * (yy * z + w * x),
             2.0 * (x * z + w * yy), 2.0 * (yy * z - w * x), w * w - x * x - yy * yy + z * z)
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _deriv_block(n, y, env, r, o, uni, th_u, ps_u, pv, mt, geom, ws, flags, out):
     """out (NX, n) = x' at the stage states y (NX, n) with environment row r (dynamics.deriv_into).
 
@@ -171,7 +174,20 @@ def _deriv_block(n, y, env, r, o, uni, th_u, ps_u, pv, mt, geom, ws, flags, out)
                        + mt[22, i] * a1 + mt[23, i] * a2)
             az = pd * (pv[P_N0 + 2, i] + pv[P_NLLIN + 2, i] * lb + pv[P_NL + 2, i] * lb * lb + mt[24, i] * a0
                        + mt[25, i] * a1 + mt[26, i] * a2)
-            if f_com:
+            ws[W_AX, i] = ax
+            ws[W_AY, i] = ay
+            ws[W_AZ, i] = az
+        if f_com:
+            for i in range(n):
+                c00, c01, c02 = ws[W_C + 0, i], ws[W_C + 1, i], ws[W_C + 2, i]
+                c10, c11, c12 = ws[W_C + 3, i], ws[W_C + 4, i], ws[W_C + 5, i]
+                c20, c21, c22 = ws[W_C + 6, i], ws[W_C + 7, i], ws[W_C + 8, i]
+                rho = erho * pv[P_DENS, i]
+                lam = 1.0 + pv[P_SUPER, i] * (elam - 1.0)
+                wx = vx - lam * qx
+                wy = vy - lam * qy
+                wz = vz - lam * qz
+                pd = 0.5 * rho * (wx * wx + wy * wy + wz * wz)
                 v0 = c00 * wx + c01 * wy + c02 * wz
                 v1 = c10 * wx + c11 * wy + c12 * wz
                 v2 = c20 * wx + c21 * wy + c22 * wz
@@ -183,13 +199,14 @@ def _deriv_block(n, y, env, r, o, uni, th_u, ps_u, pv, mt, geom, ws, flags, out)
                 fx1 = kk * v1
                 fx2 = kk * v2
                 com = cda > 0.0 and (d0 != 0.0 or d1 != 0.0 or d2 != 0.0)
-                ax = ax + -(d1 * fx2 - d2 * fx1) if com else ax
-                ay = ay + -(d2 * fx0 - d0 * fx2) if com else ay
-                az = az + -(d0 * fx1 - d1 * fx0) if com else az
+                ws[W_AX, i] = ws[W_AX, i] + -(d1 * fx2 - d2 * fx1) if com else ws[W_AX, i]
+                ws[W_AY, i] = ws[W_AY, i] + -(d2 * fx0 - d0 * fx2) if com else ws[W_AY, i]
+                ws[W_AZ, i] = ws[W_AZ, i] + -(d0 * fx1 - d1 * fx0) if com else ws[W_AZ, i]
+        for i in range(n):
             on = pv[P_AERO, i] > 0.0 and pv[P_AERO, i] <= 1.5
-            ws[W_TX, i] += ax if on else 0.0
-            ws[W_TY, i] += ay if on else 0.0
-            ws[W_TZ, i] += az if on else 0.0
+            ws[W_TX, i] += ws[W_AX, i] if on else 0.0
+            ws[W_TY, i] += ws[W_AY, i] if on else 0.0
+            ws[W_TZ, i] += ws[W_AZ, i] if on else 0.0
     if f_pa:
         # panel model (seed Eq. 3): scalar per lane, not the vectorized path
         for i in range(n):
@@ -236,10 +253,10 @@ def _deriv_block(n, y, env, r, o, uni, th_u, ps_u, pv, mt, geom, ws, flags, out)
             ws[W_TX, i] += dy * fz - dz * fy if on else 0.0
             ws[W_TY, i] += dz * fx - dx * fz if on else 0.0
             ws[W_TZ, i] += dx * fy - dy * fx if on else 0.0
+    # gyrostat with the wheel (dynamics.deriv_into, dynamics._wheel_rate), in three loops: few stores per
+    # loop keep LLVM's runtime alias checks within its limits (a loop with more is left scalar)
     for i in range(n):
-        # gyrostat with the wheel (dynamics.deriv_into, dynamics._wheel_rate)
         tx, ty, tz = ws[W_TX, i], ws[W_TY, i], ws[W_TZ, i]
-        q0, q1, q2, q3 = y[0, i], y[1, i], y[2, i], y[3, i]
         wx, wy, wz = y[4, i], y[5, i], y[6, i]
         h = y[7, i]
         jw = pv[P_JW, i]
@@ -251,28 +268,33 @@ def _deriv_block(n, y, env, r, o, uni, th_u, ps_u, pv, mt, geom, ws, flags, out)
         tf = -pv[P_FVISC, i] * omega_rel
         fc = pv[P_FCOUL, i]
         tf = tf - fc if omega_rel > 0.0 else (tf + fc if omega_rel < 0.0 else tf)
-        stuck = pv[P_STUCK, i] > 0.5 if f_stk else False
+        stuck = pv[P_STUCK, i] > 0.5
         hdot = 0.0 if stuck else tm + tf
         hbx = mt[0, i] * wx + mt[1, i] * wy + mt[2, i] * wz
         hby = mt[3, i] * wx + mt[4, i] * wy + mt[5, i] * wz - h
         hbz = mt[6, i] * wx + mt[7, i] * wy + mt[8, i] * wz
-        rrx = tx - (wy * hbz - wz * hby)
-        rry = ty - (wz * hbx - wx * hbz) + hdot
-        rrz = tz - (wx * hby - wy * hbx)
+        ws[W_TX, i] = tx - (wy * hbz - wz * hby)
+        ws[W_TY, i] = ty - (wz * hbx - wx * hbz) + hdot
+        ws[W_TZ, i] = tz - (wx * hby - wy * hbx)
+        ws[W_HD, i] = hdot
+    for i in range(n):
+        rrx, rry, rrz = ws[W_TX, i], ws[W_TY, i], ws[W_TZ, i]
         o1 = mt[12, i] * rrx + mt[13, i] * rry + mt[14, i] * rrz
         out[4, i] = mt[9, i] * rrx + mt[10, i] * rry + mt[11, i] * rrz
         out[5, i] = o1
         out[6, i] = mt[15, i] * rrx + mt[16, i] * rry + mt[17, i] * rrz
-        hdot = -jw * o1 if stuck else hdot
+        out[7, i] = -pv[P_JW, i] * o1 if pv[P_STUCK, i] > 0.5 else ws[W_HD, i]
+    for i in range(n):
+        q0, q1, q2, q3 = y[0, i], y[1, i], y[2, i], y[3, i]
+        wx, wy, wz = y[4, i], y[5, i], y[6, i]
         out[0, i] = 0.5 * (q3 * wx + q1 * wz - q2 * wy)
         out[1, i] = 0.5 * (q3 * wy + q2 * wx - q0 * wz)
         out[2, i] = 0.5 * (q3 * wz + q0 * wy - q1 * wx)
         out[3, i] = -0.5 * (q0 * wx + q1 * wy + q2 * wz)
-        out[7, i] = hdot
         out[8, i] = 0.0
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _wind_block(n, env, r, o, pv, ws, uni):
     """theta*, psi* of the relative wind at row r: one pair for the block (uni) or one per lane."""
     o00, o01, o02, o10, o11, o12, o20, o21, o22 = o
@@ -295,12 +317,12 @@ def _wind_block(n, env, r, o, pv, ws, uni):
     return th, ps
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, inline="always", error_model="numpy")
 def _quantize(v, step):
     return v if step <= 0.0 else step * math.floor(v / step + 0.5)
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _sense_logic(n, b0, k, x, env, r, nz, jn, sp, fp, fh, fglob, hold, act, ws, any_spike):
     """Sensors (sensors._measure_core), ephemeris and flight logic (flight_logic.fsw_step_member) of step k
     for the block's lanes: hold (NM, n), act (NA, n) and the fsw state fh (NFH, n) / ring in fglob updated."""
@@ -395,6 +417,11 @@ def _sense_logic(n, b0, k, x, env, r, nz, jn, sp, fp, fh, fglob, hold, act, ws, 
             fh[F_RSUM, i] += roll
             fh[F_RIDX, i] = float((idx + 1) % n_avg)
     for i in range(n):
+        ws[W_CR, i] = math.cos(ws[W_ROLL, i])
+        ws[W_SR, i] = math.sin(ws[W_ROLL, i])
+        ws[W_CP, i] = math.cos(ws[W_PITCH, i])
+        ws[W_SP, i] = math.sin(ws[W_PITCH, i])
+    for i in range(n):
         ir_ok = ws[W_IROK, i] > 0.5
         roll, pitch, gyro, tach = ws[W_ROLL, i], ws[W_PITCH, i], ws[W_GYRO, i], ws[W_TACH, i]
         rcount = fh[F_RCOUNT, i]
@@ -403,10 +430,10 @@ def _sense_logic(n, b0, k, x, env, r, nz, jn, sp, fp, fh, fglob, hold, act, ws, 
         mode = fh[F_MODE, i]
         standby = mode == 2.0
         wn, zeta = fp[FP_WN, i], fp[FP_ZETA, i]
-        cr, sr = math.cos(roll), math.sin(roll)
+        cr, sr = ws[W_CR, i], ws[W_SR, i]
         rate = gyro + w0 * cr
         a0 = fp[FP_IYY, i] * (-wn * wn * (pitch - fh[F_BIAS, i]) - 2.0 * zeta * wn * rate)
-        cp, sp_ = math.cos(pitch), math.sin(pitch)
+        cp, sp_ = ws[W_CP, i], ws[W_SP, i]
         t1 = cr * bo1 + sr * bo2
         t2 = -sr * bo1 + cr * bo2
         bx = cp * bo0 - sp_ * t2
@@ -463,7 +490,7 @@ def _sense_logic(n, b0, k, x, env, r, nz, jn, sp, fp, fh, fglob, hold, act, ws, 
         fh[F_RYERR, i] = err if (on and ry) else 0.0
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _rk4_block(n, x, env, r0, act, pv, mt, geom, dt, substeps, ws, yt, s, kk, flags, uni):
     """rk4_into for the block's lanes (dynamics.rk4_into, the same operations in the same order)."""
     for i in range(n):
@@ -531,7 +558,7 @@ def _rk4_block(n, x, env, r0, act, pv, mt, geom, dt, substeps, ws, yt, s, kk, fl
             x[8, i] = ws[W_LE, i]
 
 
-@njit(parallel=True, cache=True)
+@njit(parallel=True, cache=True, error_model="numpy")
 def run_segment_soa(envc, j0, j1, k_base, X, PV, MT, geom, SP, NZ, n0, HOLD, FST, FP, dt, substeps, rec_every,
                     rec_x, rec_meas, rec_act, rec_flags, ACC, lanes):
     """Steps j0 <= j < j1 of the current environment chunk (global step k = k_base + j) for every member, in
@@ -682,3 +709,61 @@ def step_segment(envc: np.ndarray, j0: int, j1: int, k_base: int, x: np.ndarray,
     hold[:] = HOLD.T
     fst[:] = FST.T
     acc[:] = ACC.T
+
+
+# floating-point operations per member and control step (dynamics_substeps = 1; gravity gradient, coefficient
+# aero and magnetic torques on, the default configuration), counted by hand from this module's source after
+# common-subexpression elimination (each +, -, *, /, sqrt one operation; compares, selects, min/max and sign
+# flips not counted; the libm calls counted apart, in TRANSCENDENTALS_PER_MEMBER_STEP); docs/SIMULATOR.md has
+# the table. Per derivative evaluation: dcm_BN 31, gravity gradient 55, coefficient aero (body angles 25, torque
+# 59) 84, magnetic 27, gyrostat and wheel 73 -> 270; RK4 (4 evaluations 1080, stage updates and sums 117,
+# boom ramp 7, delivered dipole 9, quaternion norm 12) 1225; sensors 70; flight logic 55.
+FLOPS_PER_EVALUATION = 270
+FLOPS_PER_MEMBER_STEP = 1225 + 70 + 55
+TRANSCENDENTALS_PER_MEMBER_STEP = 4 * 3 + 2 + 4      # body angles per evaluation, IR angles, fsw cos/sin
+
+
+def _signatures() -> dict[str, tuple]:
+    from numba import types as t
+
+    a2 = t.float64[:, ::1]
+    i8, f8, b1 = t.int64, t.float64, t.boolean
+    geom = t.Tuple((t.float64[::1], t.int64[::1]))
+    return {
+        "_deriv_block": (i8, a2, a2, i8, t.UniTuple(f8, 9), b1, f8, f8, a2, a2, geom, a2, t.boolean[::1], a2),
+        "_sense_logic": (i8, i8, i8, a2, a2, i8, t.float64[:, :, ::1], i8, a2, a2, a2, a2, a2, a2, a2, b1),
+        "_rk4_block": (i8, a2, a2, i8, a2, a2, a2, geom, f8, i8, a2, a2, a2, a2, t.boolean[::1], b1),
+    }
+
+
+def vector_width_report() -> dict[str, Any]:
+    """The vector width the compiler actually used in the kernel's stage functions, read from their machine code.
+
+    The cached kernel's code cannot be inspected, so each stage function is compiled once more (same source,
+    same options, no cache) and its assembly and LLVM IR are read: packed double arithmetic on ymm registers
+    (vaddpd/vsubpd/vmulpd/vdivpd/vsqrtpd/vfmadd*pd with %ymm) = 4 doubles per instruction, scalar *sd forms = 1;
+    ``<4 x double>`` counts the 4-wide vector values in the IR. Scalar forms remain for the loop remainders, the
+    libm calls and the loops that stay scalar (the ring buffer, the libm loops)."""
+    from numba import njit as _njit
+
+    out: dict[str, Any] = {}
+    packed_re = re.compile(r"\bv(?:add|sub|mul|div|sqrt|fn?m(?:add|sub)\d*)pd\b[^\n]*%ymm")
+    scalar_re = re.compile(r"\bv(?:add|sub|mul|div|sqrt|fn?m(?:add|sub)\d*)sd\b")
+    fma_re = re.compile(r"\bvfn?m(?:add|sub)\d*[ps]d\b")
+    tot_p = tot_s = 0
+    for name, sig in _signatures().items():
+        fn = globals()[name]
+        g = _njit(fn.py_func, error_model="numpy")
+        g.compile(sig)
+        asm = g.inspect_asm(sig)
+        ll = g.inspect_llvm(sig)
+        p, s_ = len(packed_re.findall(asm)), len(scalar_re.findall(asm))
+        tot_p += p
+        tot_s += s_
+        out[name] = {"packed_ymm_double_arith": p, "scalar_double_arith": s_, "fma": len(fma_re.findall(asm)),
+                     "llvm_4_x_double": ll.count("<4 x double>"), "llvm_8_x_double": ll.count("<8 x double>")}
+    width = 4 if tot_p > 0 else 1
+    # per static instruction: share of the double arithmetic done 4-wide, and the mean lanes per instruction
+    out["vector_width_doubles"] = width
+    out["packed_share_of_static_double_arith"] = tot_p / max(tot_p + tot_s, 1)
+    return out
