@@ -13,6 +13,8 @@ $(STAMP): requirements.txt requirements-bsk.txt setup.py
 	# Basilisk: an outside authority for tests and the core benchmark (--no-deps: see requirements-bsk.txt)
 	$(PY) -m pip install --quiet --no-deps -r requirements-bsk.txt
 	$(PY) -m pip install --quiet --no-deps --no-build-isolation --use-pep517 -e .
+	# compile the numba kernels into their on-disk caches now, not at a node's first start
+	$(PY) -m magsat_ros.sim.warm
 	touch $(STAMP)
 
 venv: $(STAMP)

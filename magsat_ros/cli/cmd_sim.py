@@ -28,8 +28,10 @@ def run_sim(days: float, seed: int, config: str | None, batch: int, out: str | N
         raise MagsatError(f"--out: {out!r} must name a .npz file")
     from ..core.params import load_params
     from ..sim import simulate
+    from ..sim.memory import check_batch
 
     params = load_params(config)
+    check_batch(batch, int(round(days * 86400.0 / float(params["control_period_s"]))) // record_every + 1, "--batch")
     schedule = None
     if faults is not None:
         from ..core.faults import load_faults

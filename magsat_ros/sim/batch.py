@@ -31,6 +31,7 @@ from ..core.faults import FaultSchedule, VectorFaults, filter_commands, parse_fa
 from ..core.flight_logic import F_BIAS, F_DUMP, F_FIREX, F_FIREY, F_FIREZ, FlightLogic
 from ..core.sensors import NM, NoiseStream, sensor_vector
 from .plant import CHUNK_STEPS, SPECIAL_OVERRIDES, EnvironmentChunks, initial_state, member_step
+from .memory import check_batch
 from .results import SimResult, derive_records
 from .thermal_boom import ThermalBoomBend
 
@@ -178,7 +179,9 @@ def simulate(params: Any, days: float, seeds: Sequence[int] = (0,), member_overr
     if not (isinstance(record_every, (int, np.integer)) and record_every >= 1):
         raise ParameterError(f"record_every: expected an integer >= 1, got {record_every!r}")
     ov_len = [np.size(v) for v in (member_overrides or {}).values() if np.ndim(v) > 0]
-    n = batch or max([len(seeds)] + ov_len)
+    n = max([len(seeds)] + ov_len) if batch is None else batch
+    n_rec_planned = int(round(float(days) * 86400.0 / float(params["control_period_s"]))) // int(record_every) + 1
+    n = check_batch(n, n_rec_planned)
     if len(seeds) not in (1, n):
         raise ParameterError(f"seeds: expected 1 or {n} seeds, got {len(seeds)}")
     seeds_n = [int(s) for s in (list(seeds) * n if len(seeds) == 1 else seeds)]

@@ -1,8 +1,14 @@
 """`magsat bench core`: closed-loop headless control steps per wall second (one day at a 1 s control period).
 
 Measured, each after a warm-up run so numba's compile time (reported separately) is excluded:
-- single scenario: one member, one day (``--quick``: 0.1 day);
-- batch: 256 members (distinct seeds and Ixz), one day (``--quick``: 0.02 day), in member-steps per second;
+- single scenario: one member, one day (``--quick``: 0.1 day), with the scalar kernel and the
+  structure-of-arrays kernel (sim/soa.py);
+- batch: 256 members (distinct seeds and Ixz), one day (``--quick``: 0.02 day), in member-steps per second,
+  with both batch kernels in the same run (the ratio soa / scalar is the kernel's gain), per core (process CPU
+  seconds) and as a fraction of the machine's peak double-precision rate (flops per member-step counted in
+  sim/soa.py, peak = cores x 4 doubles x 2 FMA units x 2 flops x clock);
+- the vector width the compiler used, read from the stage functions' assembly and LLVM IR;
+- the first start: a fresh process that imports the plant and steps it once (a node's physics start, caches warm);
 - Basilisk (when ``Basilisk`` from the ``bsk`` wheel imports): a comparable plant, spacecraft hub + gravity
   gradient effector, RK4 at 1 s, same duration, no flight software; the ratio ours / Basilisk is printed.
 Wall time includes building the environment table; the figures without it are reported beside.
@@ -17,7 +23,7 @@ from typing import Any
 import numpy as np
 
 from ..core.params import load_params
-from .batch import simulate
+from .batch import simulate, use_kernel
 
 __all__ = ["bench_core", "basilisk_steps_per_s"]
 
@@ -49,10 +55,12 @@ def basilisk_steps_per_s(params: Any, seconds: float) -> dict[str, Any] | None:
             "plant": "Basilisk spacecraft hub + GravityGradientEffector, RK4, 1 s, no flight software"}
 
 
-def _run(params: Any, days: float, seeds: list[int], overrides: dict[str, Any] | None) -> dict[str, Any]:
+def _run(params: Any, days: float, seeds: list[int], overrides: dict[str, Any] | None,
+         kernel: str = "auto") -> dict[str, Any]:
     t0 = time.perf_counter()
     c0 = time.process_time()
-    res = simulate(params, days, seeds=seeds, member_overrides=overrides, record_every=60)
+    with use_kernel(kernel):
+        res = simulate(params, days, seeds=seeds, member_overrides=overrides, record_every=60)
     wall = time.perf_counter() - t0
     cpu = time.process_time() - c0
     tm = res.meta["timing"]
@@ -61,7 +69,34 @@ def _run(params: Any, days: float, seeds: list[int], overrides: dict[str, Any] |
             "kernel_s": tm["kernel_s"], "member_steps_per_s": member_steps / wall,
             "member_steps_per_s_excluding_environment": member_steps / max(wall - tm["environment_s"], 1e-9),
             "member_steps_per_s_kernel_only": member_steps / max(tm["kernel_s"], 1e-9),
-            "process_cpu_s": cpu, "member_steps_per_cpu_s": member_steps / max(cpu, 1e-9)}
+            "process_cpu_s": cpu, "member_steps_per_cpu_s": member_steps / max(cpu, 1e-9),
+            "kernel": res.meta.get("kernel")}
+
+
+def _clock_ghz() -> float | None:
+    """The CPU clock (GHz) from /proc/cpuinfo (the largest 'cpu MHz'), None where it is not readable."""
+    try:
+        with open("/proc/cpuinfo", encoding="ascii", errors="replace") as f:
+            mhz = [float(line.split(":")[1]) for line in f if line.startswith("cpu MHz")]
+        return max(mhz) / 1000.0 if mhz else None
+    except (OSError, ValueError):
+        return None
+
+
+def first_step_s() -> dict[str, Any]:
+    """Wall seconds from starting a fresh Python process to the plant's first control step (caches as installed)."""
+    import subprocess
+    import sys
+
+    code = ("import time, numpy as np; from magsat_ros.core.params import load_params; "
+            "from magsat_ros.sim.plant import Plant; pl = Plant(load_params()); pl.measure(); "
+            "pl.step(np.zeros(5)); print(time.time())")
+    t0 = time.time()
+    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=600)
+    if r.returncode != 0:
+        return {"first_step_s": None, "error": r.stderr.strip().splitlines()[-1:]}
+    return {"first_step_s": float(r.stdout.strip().splitlines()[-1]) - t0,
+            "what": "fresh process: import, config, environment chunk, plant measure + one step (no ROS graph)"}
 
 
 def bench_core(args: Any) -> tuple[dict[str, Any], str]:
@@ -85,14 +120,24 @@ def bench_core(args: Any) -> tuple[dict[str, Any], str]:
     warm = time.perf_counter() - t0
     compile_s = max(first - warm, 0.0)
 
-    single = _run(params, days_single, [0], None)
-    batch = _run(params, days_batch, seeds, overrides)
+    with use_kernel("soa"):
+        simulate(params, 64 / 86400.0, seeds=[0, 1], record_every=60)      # warm the other kernel's cache
+    with use_kernel("scalar"):
+        simulate(params, 64 / 86400.0, seeds=[0, 1], record_every=60)
+    single = _run(params, days_single, [0], None, "scalar")
+    single_soa = _run(params, days_single, [0], None, "soa")
+    batch = _run(params, days_batch, seeds, overrides, "soa")
+    batch_scalar = _run(params, days_batch, seeds, overrides, "scalar")
     bsk = basilisk_steps_per_s(params, days_single * 86400.0)
+    from . import soa
+
+    vec = soa.vector_width_report()
+    start = first_step_s()
     report: dict[str, Any] = {
         "control_period_s": 1.0, "days_single": days_single, "days_batch": days_batch, "quick": quick,
         "numba_compile_s": compile_s, "threads": int(os.environ.get("NUMBA_NUM_THREADS", 0)) or _threads(),
         "cpu_count": os.cpu_count(), "load_average_1min": _load(),
-        "single": single, "batch": batch,
+        "single": single, "single_soa": single_soa, "batch": batch, "batch_scalar_kernel": batch_scalar,
         "single_steps_per_s": single["member_steps_per_s"],
         "batch_member_steps_per_s": batch["member_steps_per_s"],
         "target_single_steps_per_s": TARGET_SINGLE, "target_batch_member_steps_per_s": TARGET_BATCH,
@@ -116,10 +161,54 @@ def bench_core(args: Any) -> tuple[dict[str, Any], str]:
         f"  target > {TARGET_BATCH:,.0f}: {'yes' if report['batch_meets_target'] else 'NO'}",
     ]
     n_cpu = os.cpu_count() or 1
+    cores = min(n_cpu, report["threads"])
+    ghz = _clock_ghz()
+    peak = None if ghz is None else n_cpu * 4 * 2 * 2 * ghz * 1e9
+    flops = soa.FLOPS_PER_MEMBER_STEP
+    ratio_kernel = batch["member_steps_per_s_kernel_only"] / max(batch_scalar["member_steps_per_s_kernel_only"], 1e-9)
+    ratio_cpu = batch["member_steps_per_cpu_s"] / max(batch_scalar["member_steps_per_cpu_s"], 1e-9)
+    report["soa"] = {
+        "batch_kernel_only_soa_over_scalar": ratio_kernel,
+        "batch_per_cpu_second_soa_over_scalar": ratio_cpu,
+        "batch_wall_soa_over_scalar": batch["member_steps_per_s"] / max(batch_scalar["member_steps_per_s"], 1e-9),
+        "single_kernel_only_soa_over_scalar": single_soa["member_steps_per_s_kernel_only"] / max(
+            single["member_steps_per_s_kernel_only"], 1e-9),
+        "target_batch_ratio": 4.0,
+        "member_steps_per_s_per_core": {"soa": batch["member_steps_per_cpu_s"],
+                                        "scalar": batch_scalar["member_steps_per_cpu_s"],
+                                        "basilisk": bsk["steps_per_s"] if bsk else None},
+        "flops_per_member_step": flops,
+        "transcendental_calls_per_member_step": soa.TRANSCENDENTALS_PER_MEMBER_STEP,
+        "flop_count_method": "counted by hand from sim/soa.py's source after common-subexpression elimination "
+                             "(+ - * / sqrt one each; compares, selects, min/max, sign flips and libm calls not "
+                             "counted); default configuration, dynamics_substeps 1 (docs/SIMULATOR.md)",
+        "clock_ghz": ghz, "peak_flops_per_s": peak,
+        "peak_method": "cpu_count x 4 doubles per AVX2 register x 2 FMA units x 2 flops per FMA x clock",
+        "fraction_of_peak": {k: (None if peak is None else v * flops / peak) for k, v in (
+            ("soa", batch["member_steps_per_s_kernel_only"]), ("scalar", batch_scalar["member_steps_per_s_kernel_only"]))},
+        "vector": vec,
+        "first_start": start,
+    }
+    lines.append(f"  batch, scalar kernel: {batch_scalar['member_steps_per_s']:>12,.0f} member-steps/s (kernel only "
+                 f"{batch_scalar['member_steps_per_s_kernel_only']:,.0f}); soa / scalar: kernel only "
+                 f"{ratio_kernel:.2f}x, per CPU-second {ratio_cpu:.2f}x (target 4.0x)")
+    lines.append(f"  single, soa kernel  : {single_soa['member_steps_per_s']:>12,.0f} steps/s (kernel only "
+                 f"{single_soa['member_steps_per_s_kernel_only']:,.0f}; scalar kernel only "
+                 f"{single['member_steps_per_s_kernel_only']:,.0f})")
+    if peak:
+        lines.append(f"  {flops} flops per member-step (hand count, sim/soa.py): soa "
+                     f"{100 * report['soa']['fraction_of_peak']['soa']:.2f} %, scalar "
+                     f"{100 * report['soa']['fraction_of_peak']['scalar']:.2f} % of the peak {peak / 1e9:.0f} GFLOP/s "
+                     f"({n_cpu} cores at {ghz:.2f} GHz)")
+    lines.append(f"  vector width used: {vec['vector_width_doubles']} doubles (packed share of the stage functions' "
+                 f"static double arithmetic {100 * vec['packed_share_of_static_double_arith']:.0f} %)")
+    if start.get("first_step_s") is not None:
+        lines.append(f"  first start (fresh process to the plant's first step): {start['first_step_s']:.1f} s "
+                     f"(target <= 10 s)")
     report["batch_member_steps_per_s_projected_idle_machine"] = batch["member_steps_per_cpu_s"] * min(
         n_cpu, report["threads"])
     lines.append(f"  per CPU-second (this process): single {single['member_steps_per_cpu_s']:,.0f}, batch "
-                 f"{batch['member_steps_per_cpu_s']:,.0f} member-steps; on {min(n_cpu, report['threads'])} idle CPUs "
+                 f"{batch['member_steps_per_cpu_s']:,.0f} member-steps; on {cores} idle CPUs "
                  f"the batch would run ~{report['batch_member_steps_per_s_projected_idle_machine']:,.0f}/s")
     if bsk:
         lines.append(f"  Basilisk hub + gravity gradient, RK4 1 s: {bsk['steps_per_s']:,.0f} steps/s; "
