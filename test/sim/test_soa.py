@@ -85,7 +85,7 @@ def test_soa_bit_identical_to_scalar_kernel_every_branch(pair) -> None:
     act = old.act
     assert np.any(act[:, :, 2] != 0.0) and np.any(act[:, :, 1] != 0.0)
     assert np.isnan(old.meas[:, :, 0]).any() and np.isnan(old.meas[:, :, 2]).any() and np.isnan(old.meas[:, :, 3]).any()
-    assert np.all(act[9, :-1, :4] == 0.0)          # standby: no torque, no dipole
+    assert np.all(act[9, :4500, :4] == 0.0)         # standby until the mode command at 4500 s: idle
 
 
 def test_member_alone_equals_member_in_mixed_batch(pair) -> None:
