@@ -31,11 +31,44 @@ from ..core.errors import ParameterError
 from ..core.faults import FaultSchedule, VectorFaults, filter_commands, parse_faults
 from ..core.flight_logic import F_BIAS, F_DUMP, F_FIREX, F_FIREY, F_FIREZ, FlightLogic
 from ..core.sensors import NM, NoiseStream, sensor_vector
+from .memory import check_batch
 from .plant import CHUNK_STEPS, SPECIAL_OVERRIDES, EnvironmentChunks, initial_state, member_step, run_length
 from .results import SimResult, derive_records
 from .thermal_boom import ThermalBoomBend
 
-__all__ = ["simulate", "member_params_list"]
+__all__ = ["simulate", "member_params_list", "KERNELS", "use_kernel"]
+
+# which batch kernel ``simulate`` steps the members with: "soa" (structure of arrays, members in SIMD lanes,
+# sim/soa.py), "scalar" (``_run_segment``: member after member through ``plant.member_step``) or "auto"
+# (soa from SOA_MIN_MEMBERS members on); both give the same numbers (test/sim/test_soa.py)
+KERNELS = ("auto", "soa", "scalar")
+SOA_MIN_MEMBERS = 2
+_kernel = {"name": "auto"}
+
+
+class use_kernel:
+    """``with use_kernel("scalar"): simulate(...)`` runs the enclosed simulations with that batch kernel."""
+
+    def __init__(self, name: str) -> None:
+        if name not in KERNELS:
+            raise ParameterError(f"kernel: {name!r} is not one of {', '.join(KERNELS)}")
+        self.name = name
+        self._prev = None
+
+    def __enter__(self) -> "use_kernel":
+        self._prev = _kernel["name"]
+        _kernel["name"] = self.name
+        return self
+
+    def __exit__(self, *exc: Any) -> None:
+        _kernel["name"] = self._prev
+
+
+def _kernel_for(n: int) -> str:
+    name = _kernel["name"]
+    if name == "auto":
+        return "soa" if n >= SOA_MIN_MEMBERS else "scalar"
+    return name
 
 # in-kernel accumulators per member
 A_STEPS, A_DUMP_STARTS, A_DUMP_STEPS, A_CX, A_CY, A_CZ, A_RPM_MIN, A_RPM_MAX = range(8)
@@ -177,6 +210,7 @@ def simulate(params: Any, days: float, seeds: Sequence[int] = (0,), member_overr
         verdicts=verdicts, final_x=x.copy(), fsw_state=fl.state.copy(), dt=dt, n_steps=n_steps,
         record_every=record_every)
     res.meta["timing"] = timing
+    res.meta["kernel"] = _kernel_for(n)
     res.meta["reentry"] = None if reentry is None else {"t_s": reentry.t_s, "utc": f"{reentry.utc:%Y-%m-%dT%H:%M:%SZ}",
                                                         "altitude_km": reentry.altitude_km, "line": reentry.line()}
     res.meta["fault_events"] = [] if vf is None else list(vf.log)
@@ -193,7 +227,9 @@ def _check_members(params: Any, days: float, seeds: Sequence[int], member_overri
     if not (isinstance(record_every, (int, np.integer)) and record_every >= 1):
         raise ParameterError(f"record_every: expected an integer >= 1, got {record_every!r}")
     ov_len = [np.size(v) for v in (member_overrides or {}).values() if np.ndim(v) > 0]
-    n = batch or max([len(seeds)] + ov_len)
+    n = max([len(seeds)] + ov_len) if batch is None else batch
+    n_rec_planned = int(round(float(days) * 86400.0 / float(params["control_period_s"]))) // int(record_every) + 1
+    n = check_batch(n, n_rec_planned)
     if len(seeds) not in (1, n):
         raise ParameterError(f"seeds: expected 1 or {n} seeds, got {len(seeds)}")
     seeds_n = [int(s) for s in (list(seeds) * n if len(seeds) == 1 else seeds)]
@@ -283,6 +319,12 @@ def _step_all(run: _Run, vf: VectorFaults | None, bend: ThermalBoomBend | None, 
     n_chunks = (n_steps + CHUNK_STEPS - 1) // CHUNK_STEPS
     r2 = 2 * substeps
     timing = {"environment_s": 0.0, "noise_s": 0.0, "kernel_s": 0.0}
+    kernel = _kernel_for(x.shape[0])
+    if kernel == "soa":
+        from . import soa
+        from numba import get_num_threads
+
+        lanes = soa.lanes_for(x.shape[0], get_num_threads())
     t_start = time.perf_counter()
     for c in range(n_chunks):
         t0 = time.perf_counter()
@@ -299,6 +341,8 @@ def _step_all(run: _Run, vf: VectorFaults | None, bend: ThermalBoomBend | None, 
             jb_end = min(j_end, jb + NOISE_BLOCK)
             t1 = time.perf_counter()
             noise = np.ascontiguousarray(np.stack([s.next_rows(jb_end - jb) for s in noise_streams]))
+            if kernel == "soa":
+                noise = np.ascontiguousarray(noise.transpose(2, 1, 0))
             timing["noise_s"] += time.perf_counter() - t1
             n0 = k_base + jb
             j = jb
@@ -323,8 +367,13 @@ def _step_all(run: _Run, vf: VectorFaults | None, bend: ThermalBoomBend | None, 
                 if bend is not None and bend.next_step < math.inf:
                     j_stop = min(j_stop, max(j + 1, int(bend.next_step) - k_base))
                 t3 = time.perf_counter()
-                _run_segment(envc, j, j_stop, k_base, x, pv, mats, geom, sp, noise, n0, hold, fl.state, fl.fp, dt,
-                             substeps, record_every, rec_x, rec_meas, rec_act, rec_flags, acc)
+                if kernel == "soa":
+                    soa.step_segment(envc, j, j_stop, k_base, x, pv, mats, geom, sp, noise, n0, hold, fl.state,
+                                     fl.fp, dt, substeps, record_every, rec_x, rec_meas, rec_act, rec_flags, acc,
+                                     lanes)
+                else:
+                    _run_segment(envc, j, j_stop, k_base, x, pv, mats, geom, sp, noise, n0, hold, fl.state,
+                                 fl.fp, dt, substeps, record_every, rec_x, rec_meas, rec_act, rec_flags, acc)
                 timing["kernel_s"] += time.perf_counter() - t3
                 j = j_stop
             if progress is not None:
