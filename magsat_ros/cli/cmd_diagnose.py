@@ -1,4 +1,5 @@
-"""`magsat diagnose BAG [--model CONFIG] [--train DAYS] [--holdout DAYS] [--json] [--figures DIR]`."""
+"""`magsat diagnose BAG [--model CONFIG] [--train DAYS] [--holdout DAYS] [--json] [--figures DIR]
+[--propose-experiment [--experiment-out FILE] [--experiment-days D]] [--experiment-check FILE]`."""
 from __future__ import annotations
 
 import argparse
@@ -10,7 +11,9 @@ from .main import emit
 def run(args: argparse.Namespace) -> int:
     from ..diagnosis.api import progress_printer, run_diagnose
     rep, text = run_diagnose(args.bag, args.model, args.train, args.holdout, args.figures, args.effects,
-                             progress_printer(not args.json))
+                             progress_printer(not args.json), propose_experiment=args.propose_experiment,
+                             experiment_out=args.experiment_out, experiment_days=args.experiment_days,
+                             experiment_check=args.experiment_check)
     if not args.json and sys.stderr.isatty():
         sys.stderr.write("\n")
     emit(rep, args.json, text)
@@ -29,5 +32,17 @@ def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
     p.add_argument("--holdout", type=float, default=None, metavar="DAYS", help="held-out days after the training span")
     p.add_argument("--effects", default=None, metavar="NAME,...", help="restrict the library to these effects")
     p.add_argument("--figures", default=None, metavar="DIR", help="write the figures (PNG) into DIR")
+    p.add_argument("--propose-experiment", action="store_true",
+                   help="when the verdict is 'ambiguous between X and Y': the ground-command plan that separates "
+                        "them (console script format, times in s from the start of the new flight)")
+    p.add_argument("--experiment-out", default=None, metavar="FILE",
+                   help="write the proposed plan to FILE (runnable by magsat-ground --script FILE and "
+                        "magsat flight --commands-script FILE)")
+    p.add_argument("--experiment-days", type=float, default=None, metavar="D",
+                   help="span of the new flight the plan is designed for (default: this flight's, within "
+                        "config/experiment.yaml default_days)")
+    p.add_argument("--experiment-check", default=None, metavar="FILE",
+                   help="a plan written by --experiment-out: the realized separation of its two hypotheses on BAG "
+                        "beside the predicted one")
     p.add_argument("--json", action="store_true", help="print the report as JSON")
     p.set_defaults(func=run)

@@ -9,7 +9,7 @@ from .main import emit
 def run(args: argparse.Namespace) -> int:
     from ..diagnosis.api import progress_printer, run_flight
     rep = run_flight(args.effects, args.days, args.epoch, args.seed, args.output, args.manifest, args.model,
-                     args.csv, progress_printer(not args.json), args.commands)
+                     args.csv, progress_printer(not args.json), args.commands, args.commands_script)
     text = (f"wrote {rep['output']} ({rep['definitive_samples']} definitive-attitude samples, {rep['gaps']} gaps, "
             f"epoch {rep['epoch_utc']}); labels in {rep['manifest']}")
     emit(rep, args.json, text)
@@ -28,6 +28,10 @@ def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
     p.add_argument("--commands", default=None, metavar="T:NAME=VALUE,...",
                    help="ground commands at T s (e.g. 0:boom_length_m=4.7,43200:boom_length_m=5.7); default: boom at "
                         "the model's trim length and the roll-yaw bound of config/effects.yaml at t = 0")
+    p.add_argument("--commands-script", default=None, metavar="FILE",
+                   help="ground commands from a ground-console script ('at <t_s> <command>' lines, as run by "
+                        "magsat-ground --script; e.g. the plan of magsat diagnose --propose-experiment); times in s "
+                        "from the start of this flight; commands at t = 0 replace the defaults")
     p.add_argument("--seed", type=int, default=0, help="random seed (sensors, telemetry noise, gaps)")
     p.add_argument("-o", "--output", required=True, metavar="BAG", help="output bag directory (or .csv)")
     p.add_argument("--manifest", default=None, help="label file (default: BAG.manifest.json)")

@@ -15,7 +15,8 @@ from .pipeline import DiagnosisConfig, diagnose
 from .report import format_report, write_figures
 from .trim import zero_bias_boom_length_m
 
-__all__ = ["run_flight", "run_diagnose", "progress_printer", "add_trim_lengths", "parse_commands_arg"]
+__all__ = ["run_flight", "run_diagnose", "progress_printer", "add_trim_lengths", "parse_commands_arg",
+           "read_commands_script"]
 
 
 def progress_printer(enabled: bool = True) -> Any:
@@ -59,9 +60,21 @@ def parse_commands_arg(text: str | None) -> list[tuple[float, str, Any]]:
     return sorted(out, key=lambda c: c[0])
 
 
+def read_commands_script(path: str, params: Params) -> list[tuple[float, str, Any]]:
+    """A ground-console script file ('at <t_s> <command>' lines, times in s from the flight's start) -> ground
+    commands, parsed and range-checked by the console's own parser."""
+    from .experiment import script_commands
+    try:
+        text = Path(path).read_text(encoding="utf-8")
+    except (OSError, UnicodeDecodeError) as exc:
+        raise MagsatError(f"--commands-script: cannot read {path}: {getattr(exc, 'strerror', None) or exc}") from None
+    return script_commands(text, params, f"--commands-script {path}")
+
+
 def run_flight(effects: str | None, days: float, epoch: str | None, seed: int, out: str,
                manifest: str | None = None, model: str | None = None, csv: bool = False,
-               progress: Any = None, commands: str | None = None) -> dict[str, Any]:
+               progress: Any = None, commands: str | None = None,
+               commands_script: str | None = None) -> dict[str, Any]:
     """`magsat flight`: truth -> telemetry -> bag (or CSV); the labels go to the manifest file only."""
     from .flight import default_commands, flight_settings
     lib = load_effects()
@@ -71,6 +84,8 @@ def run_flight(effects: str | None, days: float, epoch: str | None, seed: int, o
     if out_p.exists():
         raise MagsatError(f"{out_p} exists already, not overwriting")
     user = parse_commands_arg(commands)
+    if commands_script:
+        user = sorted(user + read_commands_script(commands_script, base), key=lambda c: c[0])
     cmds = None
     if user:
         b = base.replace(epoch_utc=epoch) if epoch else base
@@ -112,10 +127,24 @@ def add_trim_lengths(rep: dict[str, Any], model: Params) -> None:
 
 def run_diagnose(bag: str, model: str | None = None, train_days: float | None = None,
                  holdout_days: float | None = None, figures: str | None = None, effects: str | None = None,
-                 progress: Any = None, oracle: Mapping[str, Any] | None = None) -> tuple[dict[str, Any], str]:
-    """`magsat diagnose`: returns (report, text)."""
+                 progress: Any = None, oracle: Mapping[str, Any] | None = None,
+                 propose_experiment: bool = False, experiment_out: str | None = None,
+                 experiment_days: float | None = None, experiment_check: str | None = None
+                 ) -> tuple[dict[str, Any], str]:
+    """`magsat diagnose`: returns (report, text). ``propose_experiment``: when the verdict is "ambiguous between
+    X and Y", the ground-command plan that separates them (diagnosis/experiment.py), also written to
+    ``experiment_out``; ``experiment_check``: the realized separation of the hypotheses of such a plan file."""
     lib = load_effects()
     m = nominal_params(model) if model else nominal_params()
+    if experiment_out is not None and not Path(experiment_out).resolve().parent.is_dir():
+        raise MagsatError(f"--experiment-out: the directory of {experiment_out} does not exist")
+    check_text = None
+    if experiment_check is not None:
+        try:
+            check_text = Path(experiment_check).read_text(encoding="utf-8")
+        except (OSError, UnicodeDecodeError) as exc:
+            raise MagsatError(f"--experiment-check: cannot read {experiment_check}: "
+                              f"{getattr(exc, 'strerror', None) or exc}") from None
     fd = read_flight(bag, m["epoch_utc"])
     names = tuple(s.strip() for s in effects.split(",") if s.strip()) if effects else None
     for v, label in ((train_days, "--train"), (holdout_days, "--holdout")):
@@ -131,4 +160,38 @@ def run_diagnose(bag: str, model: str | None = None, train_days: float | None = 
     if figures is not None:
         rep["figures"] = write_figures(rep, figures)
     rep.pop("_traces", None)
-    return rep, format_report(rep)
+    text = format_report(rep)
+    if check_text is not None:
+        from .experiment import format_check, read_script_header, realized_separation
+        hyps, pred = read_script_header(check_text, lib)
+        chk = realized_separation(fd, m, lib, cfg, hyps[0], hyps[1], progress=progress)
+        chk["predicted"] = pred
+        rep["experiment_check"] = chk
+        text += "\n" + format_check(chk, hyps)
+    if propose_experiment:
+        exp, etext = _propose(rep, fd, m, lib, cfg, experiment_days, experiment_out, progress)
+        rep["experiment"] = exp
+        text += "\n" + etext
+    return rep, text
+
+
+def _propose(rep: dict[str, Any], fd: Any, m: Params, lib: Mapping[str, Any], cfg: DiagnosisConfig,
+             days: float | None, out: str | None, progress: Any) -> tuple[dict[str, Any], str]:
+    from .experiment import design_experiment, design_json, format_design, format_script, hypotheses_from_report, \
+        load_experiment_settings, script_header
+    from .flight import default_commands, flight_settings
+    v = rep["verdict"]
+    if v.get("kind") != "ambiguous":
+        return ({"needed": False, "reason": f"verdict {v['verdict']!r} is not ambiguous"},
+                f"\nno experiment needed: the verdict ({v['verdict']}) is not ambiguous")
+    hx, hy = hypotheses_from_report(rep, lib)
+    st = load_experiment_settings()
+    defaults = {n: val for _, n, val in default_commands(m, flight_settings())}
+    des = design_experiment(fd, m, lib, cfg, hx, hy, days, defaults, st, progress=progress)
+    js = design_json(des)
+    text = format_design(des, int(st.get("runners_up", 3)))
+    if out is not None:
+        Path(out).write_text(format_script(des["plans"][0], script_header(des)), encoding="utf-8")
+        js["written_to"] = str(out)
+        text += f"\n  written to {out}"
+    return js, text

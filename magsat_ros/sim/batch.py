@@ -124,7 +124,8 @@ def simulate(params: Any, days: float, seeds: Sequence[int] = (0,), member_overr
              record_every: int = 1, commands: Iterable[tuple[float, str, Any]] = (),
              progress: Callable[[float], None] | None = None, batch: int | None = None,
              faults: FaultSchedule | Sequence[Any] | None = None,
-             initial_x: np.ndarray | None = None, environment: EnvironmentChunks | None = None) -> SimResult:
+             initial_x: np.ndarray | None = None, environment: EnvironmentChunks | None = None,
+             member_commands: Sequence[Iterable[tuple[float, str, Any]]] | None = None) -> SimResult:
     """Run the closed loop for ``days`` days at ``control_period_s``; see module docstring.
 
     ``seeds``: one per member (a single seed is broadcast to ``batch`` members or the overrides' length).
@@ -140,6 +141,9 @@ def simulate(params: Any, days: float, seeds: Sequence[int] = (0,), member_overr
     across calls; chunks before the current one are dropped as usual); it must have been built from params equal
     to the first member's in every environment key (epoch, orbit, atmosphere, magnetic and Sun models). None
     (default) builds it from the first member's params.
+    ``member_commands``: one command list per member (B lists of (t_s, name, value)), each applied to its member
+    only (``FlightLogic.apply_command(..., member=b)``), after the shared ``commands`` due at the same step; their
+    verdicts carry ``member``. Lets one batched call fly different command sequences side by side.
     """
     if not (isinstance(days, (int, float)) and 0.0 < float(days) <= 400.0):
         raise ParameterError(f"days: {days!r} is out of range (0, 400]")
@@ -203,8 +207,17 @@ def simulate(params: Any, days: float, seeds: Sequence[int] = (0,), member_overr
         vf = VectorFaults(fsched, pv, sp, mats, dt)
     # truth-only thermal bend of the trim boom (sim/thermal_boom.py; off unless boom_thermal_bend_cp_shift_m != 0)
     bend = ThermalBoomBend(p0, pv, dt, n_steps) if ThermalBoomBend.enabled(p0) else None
-    sched = sorted(((max(0, int(math.ceil(t / dt - 1e-9))), name, value) for t, name, value in commands),
-                   key=lambda c: c[0])
+    if member_commands is not None and len(member_commands) != n:
+        raise ParameterError(f"member_commands: expected {n} command lists (one per member), got {len(member_commands)}")
+    per_member: list[tuple[int, list[tuple[float, str, Any]]]] = []
+    for b, mc in enumerate(member_commands or ()):
+        mc_kept, mc_lost = filter_commands(mc, fsched, dt) if fsched else (list(mc), [])
+        lost += [{**v, "member": b} for v in mc_lost]
+        per_member.append((b, mc_kept))
+    sched = sorted([(max(0, int(math.ceil(t / dt - 1e-9))), 0, name, value, None) for t, name, value in commands]
+                   + [(max(0, int(math.ceil(t / dt - 1e-9))), 1, name, value, b)
+                      for b, mc in per_member for t, name, value in mc],
+                   key=lambda c: (c[0], c[1]))
     verdicts: list[dict[str, Any]] = list(lost)
     ci = 0
     n_chunks = (n_steps + CHUNK_STEPS - 1) // CHUNK_STEPS
@@ -237,10 +250,10 @@ def simulate(params: Any, days: float, seeds: Sequence[int] = (0,), member_overr
                 if bend is not None and bend.next_step <= k_base + j:
                     bend.apply(k_base + j, pv)
                 while ci < len(sched) and sched[ci][0] <= k_base + j:
-                    _, name, value = sched[ci]
-                    ok, reason = fl.apply_command(name, value)
+                    _, _, name, value, mb = sched[ci]
+                    ok, reason = fl.apply_command(name, value, member=mb)
                     verdicts.append({"t_s": (k_base + j) * dt, "name": name, "value": value, "accepted": ok,
-                                     "reason": reason})
+                                     "reason": reason, **({} if mb is None else {"member": mb})})
                     ci += 1
                 j_stop = jb_end
                 if ci < len(sched):
