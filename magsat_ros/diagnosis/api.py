@@ -190,7 +190,9 @@ def _propose(rep: dict[str, Any], fd: Any, m: Params, lib: Mapping[str, Any], cf
     des = design_experiment(fd, m, lib, cfg, hx, hy, days, defaults, st, progress=progress)
     js = design_json(des)
     text = format_design(des, int(st.get("runners_up", 3)))
-    if out is not None:
+    if out is not None and not js["resolvable"]:
+        text += f"\n  nothing written to {out}"
+    elif out is not None:
         Path(out).write_text(format_script(des["plans"][0], script_header(des)), encoding="utf-8")
         js["written_to"] = str(out)
         text += f"\n  written to {out}"

@@ -27,7 +27,11 @@ a difference is real but fragile: noise moves the firing times).
 Realized separation (``realized_separation``): on the new flight's data, both hypotheses are simulated on the
 diagnoser's training arcs, each refitted linearly in its own parameters with the nuisance per arc, and the
 whitened costs compared: sign(LR) sqrt(|LR|), LR = cost_Y - cost_X in the same noise metric (AR models fitted on
-the new flight's residual at the better hypothesis).
+the new flight's residual at the better hypothesis, after the per-arc nuisance fit).
+
+Admissible plans only: a plan must not make the spacecraft fire its coils where holding every setting does not
+(coil decisions cannot be predicted to the bin under noise: an arc whose firings differ diverges for any model),
+and the predicted roll and yaw of both hypotheses must stay within ``excursion_max_deg``.
 """
 from __future__ import annotations
 
@@ -412,15 +416,17 @@ def _distance(arcs: Sequence[Any], ar: Sequence[Any]) -> float:
 def noise_model(flight: FlightData, model: Params, library: Mapping[str, Effect], cfg: Any, h: Hypothesis,
                 simulate: Callable[..., Any] | None = None, progress: Callable[[str], None] | None = None
                 ) -> tuple[Any, list[Any]]:
-    """The diagnoser (pipeline.Diagnoser) on a flight and its AR noise models, fitted as the diagnoser fits them
-    (general residual: every band and phase column) on the residual at hypothesis h."""
+    """The diagnoser (pipeline.Diagnoser) on a flight and the AR noise models of its residual at hypothesis h,
+    after the per-arc nuisance fit (``linear.fit_noise_models`` on ``general_residuals``). Not the band and phase
+    columns of the diagnoser's structure tests: on a few arcs their joint fit leaves the power-on transient of the
+    first arc in the AR innovation variance (15-65 times the noise in RA and Dec on a 0.4-day flight)."""
     from .linear import fit_noise_models, general_residuals
     from dataclasses import replace
 
     from .pipeline import Diagnoser, Theta
     d = Diagnoser(flight, model, library, replace(cfg, effects=None), simulate, progress)
     runs = d.run_all(d.train, _theta(h, library, Theta), [], "noise model")
-    arcs, _, _, _ = d.make_arcs(d.train, runs, d.fit_idx, [], struct=True)
+    arcs, _, _, _ = d.make_arcs(d.train, runs, d.fit_idx, [], struct=False)
     return d, fit_noise_models(general_residuals(arcs))
 
 
@@ -476,7 +482,8 @@ def design_experiment(flight: FlightData, model: Params, library: Mapping[str, E
     if len(arcs) > cfg.max_fit_arcs:
         counted = set(np.unique(np.round(np.linspace(0, len(arcs) - 1, cfg.max_fit_arcs)).astype(int)).tolist())
     settle = int(math.ceil(cfg.settle_s / cfg.bin_s - 1e-9))
-    per_plan: list[dict[str, list[Any]]] = [{"XY": [], "YX": [], "differ": []} for _ in plans]
+    per_plan: list[dict[str, list[Any]]] = [{"XY": [], "YX": [], "differ": [], "fires": [], "exc": []}
+                                            for _ in plans]
     calls = steps = 0
     ci = CH["coil_duty"]
     for k, (t0, t1) in enumerate(arcs):
@@ -487,20 +494,34 @@ def design_experiment(flight: FlightData, model: Params, library: Mapping[str, E
             progress(f"experiment design: arc {k + 1}/{len(arcs)} ({len(plans)} plans x {len(specs)} members)")
         if k not in counted:
             continue
+        c_hold = np.nan_to_num(ch[0, 0, :, ci]) > 0          # plans[0]: hold every setting
         for i in range(len(plans)):
             cx = np.nan_to_num(ch[i, 0, :, ci]) > 0
             cy = np.nan_to_num(ch[i, 1, :, ci]) > 0
+            ry = ch[i, :2, :, [CH["roll_deg"], CH["yaw_deg"]]]
+            per_plan[i]["exc"].append(float(np.nanmax(np.abs(ry))))
+            if np.any((cx | cy) & ~c_hold):
+                per_plan[i]["fires"].append(k)
             if np.any(cx != cy):
                 per_plan[i]["differ"].append(k)
                 continue
             per_plan[i]["XY"].append(_arcs_for(ch[i], specs, "X", "Y", "dY", d.scale, d.fit_idx, settle))
             per_plan[i]["YX"].append(_arcs_for(ch[i], specs, "Y", "X", "dX", d.scale, d.fit_idx, settle))
+    exc_max = float(st.get("excursion_max_deg", 5.0))
     for i, pl in enumerate(plans):
         dxy = _distance(per_plan[i]["XY"], ar)
         dyx = _distance(per_plan[i]["YX"], ar)
+        exc = max(per_plan[i]["exc"]) if per_plan[i]["exc"] else 0.0
+        why = []
+        if per_plan[i]["fires"]:
+            why.append(f"coil firings the hold has not (arcs {', '.join(str(k + 1) for k in per_plan[i]['fires'])})")
+        if exc > exc_max:
+            why.append(f"roll/yaw up to {exc:.2g} deg > {exc_max:g} deg")
         pl.separation = {"truth_" + hx.name: dxy, "truth_" + hy.name: dyx, "min": min(dxy, dyx),
-                         "arcs_counted": len(per_plan[i]["XY"]), "arcs_coil_decisions_differ": per_plan[i]["differ"]}
-    order = sorted(range(len(plans)), key=lambda i: -plans[i].separation["min"])
+                         "arcs_counted": len(per_plan[i]["XY"]), "arcs_coil_decisions_differ": per_plan[i]["differ"],
+                         "max_roll_yaw_deg": exc, "admissible": not why, "not_admissible_because": "; ".join(why)}
+    order = sorted(range(len(plans)), key=lambda i: (not plans[i].separation["admissible"],
+                                                     -plans[i].separation["min"]))
     hold = plans[0]
     lr = float(cfg.settings.ambiguity_lr)
     return {"hypotheses": [hx, hy], "plans": [plans[i] for i in order], "hold": hold, "days": days,
@@ -516,7 +537,8 @@ def design_json(des: Mapping[str, Any]) -> dict[str, Any]:
         return {"name": p.name, "commands": [[t, n, v] for t, n, v in p.commands], "separation": p.separation,
                 "script": format_script(p)}
     hx, hy = des["hypotheses"]
-    return {"needed": True, "hypotheses": [{"effect": h.name, "values": dict(h.values), "on": h.on} for h in (hx, hy)],
+    w = des["plans"][0].separation
+    return {"needed": True, "resolvable": bool(w["admissible"] and w["min"] > des["resolves_above"]), "hypotheses": [{"effect": h.name, "values": dict(h.values), "on": h.on} for h in (hx, hy)],
             "winner": plan(des["plans"][0]), "runners_up": [plan(p) for p in des["plans"][1:]],
             "hold": plan(des["hold"]),
             **{k: des[k] for k in ("days", "epoch_utc", "arc_s", "arcs", "train_days", "segment_starts_s",
@@ -546,6 +568,12 @@ def _hyp_text(h: Hypothesis) -> str:
 def format_design(des: Mapping[str, Any], n_runners: int = 3) -> str:
     hx, hy = des["hypotheses"]
     w = des["plans"][0]
+    ok = w.separation["admissible"] and w.separation["min"] > des["resolves_above"]
+    if not ok:
+        return "\n".join(["", f"EXPERIMENT separating {hx.name} from {hy.name}: no admissible plan of "
+                               f"config/experiment.yaml separates them (best admissible: "
+                               f"{w.name if w.separation['admissible'] else 'none'}, predicted separation "
+                               f"{w.separation['min']:.3g}, needed {des['resolves_above']:.3g})"])
     lines = ["", f"EXPERIMENT separating {hx.name} from {hy.name}: {w.name}",
              f"  a {des['days']:g}-day flight from {des['epoch_utc']}; plan times in s from its start "
              f"(segments start at {', '.join(f'{t:g}' for t in des['segment_starts_s'])} s; "
@@ -560,6 +588,10 @@ def format_design(des: Mapping[str, Any], n_runners: int = 3) -> str:
         lines.append("  runners-up (predicted separation, the smaller of the two truths):")
         for p in des["plans"][1:1 + n_runners]:
             lines.append(f"    {p.separation['min']:8.3g}  {p.name}")
+        bad = [p for p in des["plans"] if not p.separation["admissible"]]
+        if bad:
+            lines.append(f"  not admissible ({len(bad)}): " + "; ".join(
+                f"{p.name} ({p.separation['not_admissible_because']})" for p in bad[:4]))
     c = des["cost"]
     lines.append(f"  design cost: {c['wall_s']:.1f} s wall, {c['simulator_calls']} batched simulator calls, "
                  f"{c['member_steps'] / 1e6:.1f} M member-steps")
@@ -584,11 +616,10 @@ def realized_separation(flight: FlightData, model: Params, library: Mapping[str,
         runs[h.name] = d.run_all(d.train, _theta(h, lib, Theta), pids[h.name], f"realized separation: {h.name}")
     ars, raw = {}, {}
     for h in (hx, hy):
-        a, _, _, _ = d.make_arcs(d.train, runs[h.name], d.fit_idx, [], struct=True)
-        gr = general_residuals(a)
-        ars[h.name] = fit_noise_models(gr)
         plain, _, _, _ = d.make_arcs(d.train, runs[h.name], d.fit_idx, [], struct=False)
-        raw[h.name] = sum(float(np.nansum(x.resid[x.use] ** 2)) for x in plain)
+        gr = general_residuals(plain)
+        ars[h.name] = fit_noise_models(gr)
+        raw[h.name] = sum(float(np.nansum(np.concatenate(g) ** 2)) for g in gr)
     best = min(raw, key=raw.get)
     ar = ars[best]
     cost = {}
