@@ -228,12 +228,8 @@ def format_script(plan: Plan, header: Sequence[str] = ()) -> str:
     """The plan as the ground console's timed script (``magsat-ground --script FILE``: 'at <t_s> <command>')."""
     lines = [f"# {h}" for h in header]
     for t, name, value in sorted(plan.commands, key=lambda c: c[0]):
-        lines.append(f"at {t:g} {_console_value_word(name)} {_console_value(name, value)}")
+        lines.append(f"at {t:g} {_CONSOLE_WORD[name]} {_console_value(name, value)}")
     return "\n".join(lines) + "\n"
-
-
-def _console_value_word(name: str) -> str:
-    return _CONSOLE_WORD[name]
 
 
 def script_commands(text: str, params: Params, source: str = "--commands-script") -> list[tuple[float, str, Any]]:
@@ -440,7 +436,7 @@ def _theta(h: Hypothesis, library: Mapping[str, Effect], Theta: Any) -> Any:
 
 
 def design_experiment(flight: FlightData, model: Params, library: Mapping[str, Effect], cfg: Any,
-                      hx: Hypothesis, hy: Hypothesis, days: float | None = None, start_defaults: Mapping[str, Any] = {},
+                      hx: Hypothesis, hy: Hypothesis, days: float | None = None, start_defaults: Mapping[str, Any] | None = None,
                       settings: Mapping[str, Any] | None = None, simulate: Callable[..., Any] | None = None,
                       progress: Callable[[str], None] | None = None, plans: Sequence[Plan] | None = None
                       ) -> dict[str, Any]:
@@ -462,8 +458,9 @@ def design_experiment(flight: FlightData, model: Params, library: Mapping[str, E
     epoch = (d.model.epoch + timedelta(seconds=float(flight.t_end_s))).strftime("%Y-%m-%dT%H:%M:%S")
     new_model = baseline_params(model.replace(epoch_utc=epoch))
     span_s = days * 86400.0
-    train_s = span_s * (1.0 - float(cfg.holdout_fraction)) if cfg.train_days is None else \
-        min(span_s, float(cfg.train_days) * 86400.0)
+    # the new flight's training span: --train where it is shorter than the new flight, else the default share
+    train_s = float(cfg.train_days) * 86400.0 if cfg.train_days is not None and cfg.train_days * 86400.0 < span_s \
+        else span_s * (1.0 - float(cfg.holdout_fraction))
     arcs, arc_s = _arc_grid(new_model, cfg, span_s, train_s)
     if len(arcs) < 2:
         raise MagsatError(f"--experiment-days: {days:g} d gives {len(arcs)} training arc(s) of {arc_s / 3600:.2f} h; "
@@ -471,7 +468,7 @@ def design_experiment(flight: FlightData, model: Params, library: Mapping[str, E
     nseg = max(1, min(int(st.get("segments", 3)), len(arcs)))
     seg_idx = np.unique(np.round(np.linspace(0, len(arcs), nseg + 1)).astype(int))[:-1]
     seg_t = [arcs[i][0] for i in seg_idx]
-    start = final_settings(flight, model, start_defaults)
+    start = final_settings(flight, model, start_defaults or {})
     plans = list(plans) if plans is not None else candidate_plans(start, seg_t, model, st)
     specs = _member_specs(hx, hy, lib)
     from ..sim.plant import initial_state

@@ -8,7 +8,6 @@ through the diagnoser's own arcs: the realized separation must agree with the pr
 """
 from __future__ import annotations
 
-import math
 
 import numpy as np
 import pytest
