@@ -11,7 +11,7 @@ from .main import emit
 def run(args: argparse.Namespace) -> int:
     from ..diagnosis.api import progress_printer, run_diagnose
     rep, text = run_diagnose(args.bag, args.model, args.train, args.holdout, args.figures, args.effects,
-                             progress_printer(not args.json), propose_experiment=args.propose_experiment,
+                             progress_printer(not args.json), propose_experiment=args.propose_experiment or args.experiment_out is not None,
                              experiment_out=args.experiment_out, experiment_days=args.experiment_days,
                              experiment_check=args.experiment_check)
     if not args.json and sys.stderr.isatty():
@@ -36,7 +36,7 @@ def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
                    help="when the verdict is 'ambiguous between X and Y': the ground-command plan that separates "
                         "them (console script format, times in s from the start of the new flight)")
     p.add_argument("--experiment-out", default=None, metavar="FILE",
-                   help="write the proposed plan to FILE (runnable by magsat-ground --script FILE and "
+                   help="write the proposed plan to FILE (implies --propose-experiment; runnable by magsat-ground --script FILE and "
                         "magsat flight --commands-script FILE)")
     p.add_argument("--experiment-days", type=float, default=None, metavar="D",
                    help="span of the new flight the plan is designed for (default: this flight's, within "

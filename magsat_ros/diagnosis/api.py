@@ -138,13 +138,17 @@ def run_diagnose(bag: str, model: str | None = None, train_days: float | None = 
     m = nominal_params(model) if model else nominal_params()
     if experiment_out is not None and not Path(experiment_out).resolve().parent.is_dir():
         raise MagsatError(f"--experiment-out: the directory of {experiment_out} does not exist")
-    check_text = None
+    if experiment_days is not None and not (0.1 <= experiment_days <= 10.0):
+        raise MagsatError(f"--experiment-days: {experiment_days!r} is out of range [0.1, 10]")
+    check = None
     if experiment_check is not None:
+        from .experiment import read_script_header
         try:
             check_text = Path(experiment_check).read_text(encoding="utf-8")
         except (OSError, UnicodeDecodeError) as exc:
             raise MagsatError(f"--experiment-check: cannot read {experiment_check}: "
                               f"{getattr(exc, 'strerror', None) or exc}") from None
+        check = read_script_header(check_text, lib)
     fd = read_flight(bag, m["epoch_utc"])
     names = tuple(s.strip() for s in effects.split(",") if s.strip()) if effects else None
     for v, label in ((train_days, "--train"), (holdout_days, "--holdout")):
@@ -161,9 +165,9 @@ def run_diagnose(bag: str, model: str | None = None, train_days: float | None = 
         rep["figures"] = write_figures(rep, figures)
     rep.pop("_traces", None)
     text = format_report(rep)
-    if check_text is not None:
-        from .experiment import format_check, read_script_header, realized_separation
-        hyps, pred = read_script_header(check_text, lib)
+    if check is not None:
+        from .experiment import format_check, realized_separation
+        hyps, pred = check
         chk = realized_separation(fd, m, lib, cfg, hyps[0], hyps[1], progress=progress)
         chk["predicted"] = pred
         rep["experiment_check"] = chk

@@ -113,6 +113,8 @@ def test_bad_commands_script_is_one_line_exit_2(script, needle, capsys, tmp_path
     (["diagnose", "no_such_bag", "--propose-experiment"], "no such bag"),
     (["flight", "--commands-script", "missing.txt", "-o", "x"], "cannot read"),
     (["diagnose", "no_such_bag", "--propose-experiment", "--experiment-out", "nodir/plan.txt"], "does not exist"),
+    (["diagnose", "no_such_bag", "--propose-experiment", "--experiment-days", "50"], "--experiment-days"),
+    (["diagnose", "no_such_bag", "--experiment-check", "missing.txt"], "cannot read"),
 ])
 def test_unreadable_inputs_are_one_line_exit_2(argv, needle, capsys, tmp_path, monkeypatch):
     monkeypatch.chdir(tmp_path)
