@@ -158,7 +158,8 @@ def simulate(params: Any, days: float, seeds: Sequence[int] = (0,), member_overr
              record_every: int = 1, commands: Iterable[tuple[float, str, Any]] = (),
              progress: Callable[[float], None] | None = None, batch: int | None = None,
              faults: FaultSchedule | Sequence[Any] | None = None,
-             initial_x: np.ndarray | None = None, environment: EnvironmentChunks | None = None) -> SimResult:
+             initial_x: np.ndarray | None = None, environment: EnvironmentChunks | None = None,
+             member_commands: Sequence[Iterable[tuple[float, str, Any]]] | None = None) -> SimResult:
     """Run the closed loop for ``days`` days at ``control_period_s``; see module docstring.
 
     ``seeds``: one per member (a single seed is broadcast to ``batch`` members or the overrides' length).
@@ -174,6 +175,9 @@ def simulate(params: Any, days: float, seeds: Sequence[int] = (0,), member_overr
     across calls; chunks before the current one are dropped as usual); it must have been built from params equal
     to the first member's in every environment key (epoch, orbit, atmosphere, magnetic and Sun models). None
     (default) builds it from the first member's params.
+    ``member_commands``: one command list per member (B lists of (t_s, name, value)), each applied to its member
+    only (``FlightLogic.apply_command(..., member=b)``), after the shared ``commands`` due at the same step; their
+    verdicts carry ``member``. Lets one batched call fly different command sequences side by side.
     """
     n, seeds_n, plist, special = _check_members(params, days, seeds, member_overrides, record_every, batch)
     p0 = plist[0]
@@ -194,8 +198,7 @@ def simulate(params: Any, days: float, seeds: Sequence[int] = (0,), member_overr
         vf = VectorFaults(fsched, run.pv, run.sp, run.mats, dt)
     # truth-only thermal bend of the trim boom (sim/thermal_boom.py; off unless boom_thermal_bend_cp_shift_m != 0)
     bend = ThermalBoomBend(p0, run.pv, dt, n_steps) if ThermalBoomBend.enabled(p0) else None
-    sched = sorted(((max(0, int(math.ceil(t / dt - 1e-9))), name, value) for t, name, value in commands),
-                   key=lambda c: c[0])
+    sched, lost = _schedule(commands, member_commands, fsched, lost, n, dt)
     verdicts: list[dict[str, Any]] = list(lost)
     timing = _step_all(run, vf, bend, sched, verdicts, n_steps, record_every, n_rec, dt, substeps, progress)
     pv, rec_x, rec_meas, rec_act, rec_flags = run.pv, run.rec_x, run.rec_meas, run.rec_act, run.rec_flags
@@ -217,6 +220,26 @@ def simulate(params: Any, days: float, seeds: Sequence[int] = (0,), member_overr
     if lost:
         res.command_verdicts.sort(key=lambda v: v["t_s"])
     return res
+
+
+def _schedule(commands: Iterable[tuple[float, str, Any]],
+              member_commands: Sequence[Iterable[tuple[float, str, Any]]] | None, fsched: FaultSchedule | None,
+              lost: list[dict[str, Any]], n: int, dt: float) -> tuple[list[tuple[int, int, str, Any, int | None]],
+                                                                      list[dict[str, Any]]]:
+    """Ground commands by step: (step, 0 = shared / 1 = one member's, name, value, member or None), the shared ones
+    first at a step; plus the verdicts of the commands lost in the uplink (faults), the per-member ones named."""
+    if member_commands is not None and len(member_commands) != n:
+        raise ParameterError(f"member_commands: expected {n} command lists (one per member), got {len(member_commands)}")
+    per_member: list[tuple[int, list[tuple[float, str, Any]]]] = []
+    for b, mc in enumerate(member_commands or ()):
+        mc_kept, mc_lost = filter_commands(mc, fsched, dt) if fsched else (list(mc), [])
+        lost = lost + [{**v, "member": b} for v in mc_lost]
+        per_member.append((b, mc_kept))
+    sched = sorted([(max(0, int(math.ceil(t / dt - 1e-9))), 0, name, value, None) for t, name, value in commands]
+                   + [(max(0, int(math.ceil(t / dt - 1e-9))), 1, name, value, b)
+                      for b, mc in per_member for t, name, value in mc],
+                   key=lambda c: (c[0], c[1]))
+    return sched, lost
 
 
 def _check_members(params: Any, days: float, seeds: Sequence[int], member_overrides: Mapping[str, Any] | None,
@@ -307,7 +330,8 @@ def _setup(plist: list[Any], special: dict[str, Any], seeds_n: list[int], n_rec:
                 rec_env)
 
 
-def _step_all(run: _Run, vf: VectorFaults | None, bend: ThermalBoomBend | None, sched: list[tuple[int, str, Any]],
+def _step_all(run: _Run, vf: VectorFaults | None, bend: ThermalBoomBend | None,
+              sched: list[tuple[int, int, str, Any, int | None]],
               verdicts: list[dict[str, Any]], n_steps: int, record_every: int, n_rec: int, dt: float,
               substeps: int, progress: Callable[[float], None] | None) -> dict[str, float]:
     """Every control step, chunk by chunk: faults, boom bend and ground commands at their steps, the kernel in
@@ -354,10 +378,10 @@ def _step_all(run: _Run, vf: VectorFaults | None, bend: ThermalBoomBend | None, 
                 if bend is not None and bend.next_step <= k_base + j:
                     bend.apply(k_base + j, pv)
                 while ci < len(sched) and sched[ci][0] <= k_base + j:
-                    _, name, value = sched[ci]
-                    ok, reason = fl.apply_command(name, value)
+                    _, _, name, value, mb = sched[ci]
+                    ok, reason = fl.apply_command(name, value, member=mb)
                     verdicts.append({"t_s": (k_base + j) * dt, "name": name, "value": value, "accepted": ok,
-                                     "reason": reason})
+                                     "reason": reason, **({} if mb is None else {"member": mb})})
                     ci += 1
                 j_stop = jb_end
                 if ci < len(sched):
