@@ -136,13 +136,18 @@ diagnosis:
   record_every: 10         # simulator output every 10 control steps (the flight's definitive attitude is 0.1 Hz)
   alpha: 0.01              # family-wise level of each decision (Holm within the family)
   max_effects: 2           # at most "effects X and Y"
-  ambiguity_lr: 10.8       # chi2(1) at p = 0.001: a smaller likelihood-ratio gap between X and Y is "ambiguous"
+  ambiguity_lr: 10.8       # chi2(1) at p = 0.001: a smaller gap of penalized cost (BIC) between X and Y is "ambiguous"
   min_library_share: 0.7   # below this share of the structured residual explained, "not explained by the library"
   pair_collinearity: 0.98  # signatures this collinear (canonical correlation) on the data: "ambiguous between X and Y"
   min_second_share: 0.05   # a second effect must explain >= 5% of the whitened residual left by the refitted first
   misfit_max: 1.5          # the corrected model must fit its training arcs to <= 1.5 x the noise floor (RMS) in every fit
                            # channel (arcs with the flight's coil decisions), else "not explained by the library"
-  prior_margin: 1.0        # fitted values more than one prior width outside the prior are not credible
+  prior_margin: 1.5        # linear screening: values more than 1.5 prior widths outside the prior are not credible
+                           # (the widened bound of prior_widen 4, centred on the prior)
+  select_candidates: 4     # the screening's leading effects refitted alone, nonlinearly, and compared (BIC)
+  select_max_arcs: 8       # training arcs (evenly spaced) of that comparison (run time)
+  select_max_iter: 5       # Levenberg-Marquardt iterations per stage (within the prior; widened)
+  prior_widen: 4.0         # a fit on its prior bound is refitted within this many prior widths (centred on it)
   refit_max_nfev: 8        # scipy least_squares evaluations in the nonlinear refit (each one batched simulator pass)
   holdout_fraction: 0.4    # default share of the span held out when --train/--holdout are not given
   max_fit_arcs: 16         # at most this many training arcs, evenly spaced, enter the batched passes (run time)

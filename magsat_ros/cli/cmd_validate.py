@@ -1,4 +1,5 @@
-"""`magsat validate-diagnosis --cases N --seed S [--json]`: blind cases with withheld effects, scored."""
+"""`magsat validate-diagnosis --cases N --seed S [--span-days LO HI | --days D] [--jobs J] [--out F.jsonl] [--json]`:
+blind cases with withheld effects, scored; `--score F.jsonl` scores the results written so far."""
 from __future__ import annotations
 
 import argparse
@@ -16,16 +17,18 @@ def _pct(x: float) -> str:
 def format_validation(rep: dict) -> str:
     lines = [f"magsat validate-diagnosis: {rep['cases']} blind cases of {rep['days_per_case']} d, seed {rep['seed']} "
              f"({rep['counts']}), {rep['wall_s']:.0f} s"]
-    lines.append(f"  top-1 accuracy at SNR >= 2: {_pct(rep['top1_at_snr_ge_2'])} (target >= 90%)")
+    lines.append(f"  top-1 accuracy at SNR >= 2: {_pct(rep['top1_at_snr_ge_2'])} (target >= 95%)")
+    lines.append(f"  confidently wrong (a named effect not in the truth, no ambiguity flag): "
+                 f"{_pct(rep['confidently_wrong'])} of all cases (target <= 2%)")
     lines.append(f"  truth named or in an 'ambiguous between' pair at SNR >= 2: "
                  f"{_pct(rep.get('named_or_ambiguous_at_snr_ge_2', float('nan')))}")
     lines.append(f"  false-positive rate on nulls: {_pct(rep['false_positive_rate'])} (target <= 5%)")
-    lines.append(f"  out-of-library flagged 'not explained': {_pct(rep['out_of_library_flagged'])} (target >= 80%)")
+    lines.append(f"  out-of-library flagged 'not explained': {_pct(rep['out_of_library_flagged'])} (target >= 90%)")
     lines.append(f"  held-out shrinkage / oracle's (median): {_pct(rep['shrinkage_over_oracle_median'])} "
                  "(target >= 80%)")
-    lines.append(f"  pairs with both effects found: {_pct(rep['pairs_both_found'])}")
+    lines.append(f"  pairs with both effects found: {_pct(rep['pairs_both_found'])} (target >= 50%)")
     lines.append(f"  parameter error / prior width (median |.|): {rep['param_error_over_prior_width_median']:.3g}; "
-                 f"90% interval coverage {_pct(rep['interval_coverage_90'])}")
+                 f"90% interval coverage {_pct(rep['interval_coverage_90'])} (target 85-95%)")
     lines.append("  top-1 by SNR:")
     for b in rep["top1_by_snr"]:
         lines.append(f"    SNR [{b['snr_range'][0]}, {b['snr_range'][1]}): {b['top1_correct']}/{b['cases']} "
@@ -46,28 +49,52 @@ def format_validation(rep: dict) -> str:
 
 
 def run(args: argparse.Namespace) -> int:
-    from ..diagnosis.validation import validate
+    from ..diagnosis.effects import load_effects
+    from ..diagnosis.validation import read_results, score, validate
+    if args.score is not None:
+        res = read_results(args.score)
+        if not res:
+            raise MagsatError(f"--score: {args.score} holds no case results")
+        rep = score(res, load_effects())
+        rep.update(days_per_case="per case", seed="(from file)", wall_s=sum(r.get("wall_s", 0.0) for r in res),
+                   results=res)
+        emit(rep, args.json, format_validation(rep))
+        return 0
     if args.cases < 1 or args.cases > 500:
         raise MagsatError(f"--cases: {args.cases} is out of range [1, 500]")
-    if not (0.3 <= args.days <= 10.0):
+    if args.days is not None and not (0.3 <= args.days <= 10.0):
         raise MagsatError(f"--days: {args.days} is out of range [0.3, 10]")
+    lo, hi = args.span_days
+    if not (0.3 <= lo <= hi <= 10.0):
+        raise MagsatError(f"--span-days: {lo} {hi} must satisfy 0.3 <= LO <= HI <= 10")
+    if not (1 <= args.jobs <= 64):
+        raise MagsatError(f"--jobs: {args.jobs} is out of range [1, 64]")
     prog = None
-    if not args.json and sys.stderr.isatty():
+    if not args.json or args.out is not None:
         def prog(msg: str) -> None:
             sys.stderr.write(f"  {msg}\n")
-    rep = validate(args.cases, args.seed, args.days, progress=prog)
+            sys.stderr.flush()
+    rep = validate(args.cases, args.seed, args.days, progress=prog, span_days=(lo, hi), jobs=args.jobs, out=args.out)
     emit(rep, args.json, format_validation(rep))
     return 0
 
 
 def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
     p = sub.add_parser("validate-diagnosis", help="score the diagnoser on blind flights with withheld effects",
-                       description="Generates N flights (>= 25%% nulls, every library effect at several amplitudes, "
-                                   "pairs, out-of-library effects), diagnoses each blind, prints the confusion "
-                                   "matrix, top-1 accuracy by SNR, false-positive rate, parameter error and "
-                                   "coverage, and the held-out shrinkage relative to an oracle.")
+                       description="Generates N flights (about 20%% nulls, 15%% out-of-library effects, 10%% pairs, "
+                                   "the rest single library effects at magnitudes log-uniform up to 1.5x the prior "
+                                   "edge; epochs over the mission, spans of 1-5 days), diagnoses each blind, prints "
+                                   "the confusion matrix, top-1 accuracy by SNR, false-positive and confidently-wrong "
+                                   "rates, parameter error and coverage, and the held-out shrinkage relative to an "
+                                   "oracle. See docs/DIAGNOSIS.md (development and held-out seeds).")
     p.add_argument("--cases", type=int, default=24, help="number of cases (default 24)")
     p.add_argument("--seed", type=int, default=0, help="random seed of the case list and the flights")
-    p.add_argument("--days", type=float, default=0.75, help="flight span per case in days (default 0.75)")
+    p.add_argument("--days", type=float, default=None, help="fix every case's span to D days (default: drawn)")
+    p.add_argument("--span-days", type=float, nargs=2, default=(1.0, 5.0), metavar=("LO", "HI"),
+                   help="each case's span is drawn uniformly in [LO, HI] days (default 1 5)")
+    p.add_argument("--jobs", type=int, default=1, help="cases run in parallel processes (default 1)")
+    p.add_argument("--out", default=None, metavar="FILE.jsonl",
+                   help="append each case's result as it completes; cases already in FILE are not run again")
+    p.add_argument("--score", default=None, metavar="FILE.jsonl", help="score the results in FILE and exit")
     p.add_argument("--json", action="store_true", help="print the report as JSON")
     p.set_defaults(func=run)

@@ -53,8 +53,13 @@ def default_commands(model: Params, settings: Mapping[str, Any]) -> list[tuple[f
 def generate_flight(effects: Mapping[str, Any], days: float, epoch_utc: str | None = None, seed: int = 0,
                     model: Params | None = None, commands: list[tuple[float, str, Any]] | None = None,
                     settings: Mapping[str, Any] | None = None, simulate: Any = None,
-                    progress: Any = None) -> tuple[FlightData, dict[str, Any]]:
-    """Simulate the truth and make its telemetry. Returns (flight data, manifest dict)."""
+                    progress: Any = None, faults: list[dict[str, Any]] | None = None
+                    ) -> tuple[FlightData, dict[str, Any]]:
+    """Simulate the truth and make its telemetry. Returns (flight data, manifest dict).
+
+    ``faults``: truth-only scheduled faults (``core.faults`` entries), e.g. a time-varying sensor bias; they go to
+    the manifest, never into the telemetry.
+    """
     if simulate is None:
         from ..sim import simulate as _sim
         simulate = _sim
@@ -78,7 +83,7 @@ def generate_flight(effects: Mapping[str, Any], days: float, epoch_utc: str | No
     truth = truth.replace(dynamics_substeps=int(st.get("dynamics_substeps", 4)),
                           magnetic_table_step_s=float(st.get("magnetic_table_step_s", truth["magnetic_table_step_s"])))
     rec = int(st.get("record_every", 10))
-    faults = sun_interference_faults(truth, float(days))
+    faults = sun_interference_faults(truth, float(days)) + [dict(f) for f in (faults or [])]
     res = simulate(truth, float(days), seeds=[int(seed)], record_every=rec, commands=cmds, progress=progress,
                    **({"faults": faults} if faults else {}))
     rng = np.random.default_rng([int(seed), 0x6D61_6773])   # telemetry noise stream, separate from the sensors'
@@ -108,6 +113,7 @@ def generate_flight(effects: Mapping[str, Any], days: float, epoch_utc: str | No
                 "days": float(days), "epoch_utc": base["epoch_utc"], "seed": int(seed), "commands": cmds,
                 "truth_resolution": {"dynamics_substeps": truth["dynamics_substeps"],
                                      "magnetic_table_step_s": truth["magnetic_table_step_s"]},
+                "faults": [dict(f) for f in faults],
                 "gaps": int(np.count_nonzero(np.diff(keep.astype(int)) == -1)),
                 "model": str(base.source)}
     return fd, manifest

@@ -33,6 +33,8 @@ from .channels import (CHANNELS, FIT_CHANNELS, SENSOR_CHANNELS, attitude_channel
                        bin_edges, sensor_minus_attitude)
 from .effects import Effect
 from .flightdata import FlightData
+from .priors import beyond_prior_verdict
+from .selection import SelectionSettings, candidate_bounds, nonlinear_selection
 from .linear import (BANDS, N_PHASE_BINS, Arc, build_system, band_columns, fit_noise_models, general_residuals,
                      phase_columns)
 
@@ -59,6 +61,7 @@ class DiagnosisConfig:
     train_days: float | None = None
     holdout_days: float | None = None
     settings: Settings = Settings()
+    selection: SelectionSettings = SelectionSettings()
     effects: tuple[str, ...] | None = None     # restrict the library (None = all)
 
     @classmethod
@@ -69,7 +72,7 @@ class DiagnosisConfig:
             if k in fields:
                 fields[k] = int(fields[k])
         fields.update(kw)
-        return cls(settings=Settings.from_mapping(m), **fields)
+        return cls(settings=Settings.from_mapping(m), selection=SelectionSettings.from_mapping(m), **fields)
 
 
 @dataclass
@@ -464,10 +467,14 @@ def diagnose(flight: FlightData, model: Params, library: Mapping[str, Effect], c
     arF = ar
     second_test: dict[str, Any] = {}
     sigma_df: dict[str, np.ndarray] = {}
-    if att0.selected:
-        sel = list(att0.selected[:1])
-        theta = _theta_after(d, theta0, sel, att0.beta)
-        theta, refit, runs_fit = nonlinear_refit(d, theta, sel, ar)
+    nl_sel: dict[str, Any] = {}
+    if any(r.p_holm < st.alpha for r in att0.ranking):
+        # the screening's leading candidates refitted alone, nonlinearly; the verdict comes from this comparison
+        nl_sel = nonlinear_selection(d, att0.ranking, ar, st, cfg.selection, runs0)
+    if nl_sel.get("best"):
+        sel = [nl_sel["best"]]
+        theta = nl_sel["_thetas"][sel[0]].copy()
+        theta, refit, runs_fit = nonlinear_refit(d, theta, sel, ar, bounds=_key_bounds(d, sel, nl_sel))
         sysF, arF = _system_at(d, runs_fit, runs0, pids)
         # a second effect: tested on the residual at the refitted point, given the first (signatures of the others
         # from the nominal pass: first order in the fitted parameters)
@@ -483,7 +490,7 @@ def diagnose(flight: FlightData, model: Params, library: Mapping[str, Effect], c
                 one = (theta, refit, runs_fit, sysF, arF)
                 sel2 = sel + extra[:1]
                 theta2 = _theta_after(d, theta, extra[:1], attF.beta)
-                theta2, refit2, runs2 = nonlinear_refit(d, theta2, sel2, arF)
+                theta2, refit2, runs2 = nonlinear_refit(d, theta2, sel2, arF, bounds=_key_bounds(d, sel2, nl_sel))
                 sysF2, arF2 = _system_at(d, runs2, runs0, pids)
                 second_test = _confirm_second(d, sel2, theta2, refit2, runs_fit, arF, sysF2, eff_idx, all_eff, st)
                 if second_test["kept"]:
@@ -491,7 +498,8 @@ def diagnose(flight: FlightData, model: Params, library: Mapping[str, Effect], c
                 else:
                     theta, refit, runs_fit, sysF, arF = one
         sysFe = _subsystem(sysF, all_eff)
-        att = Attribution(att0.ranking, sel, {}, {}, {}, list(att0.ambiguous_with), att0.collinearity)
+        rivals = [nl_sel["rival"]] if nl_sel.get("rival") and len(sel) == 1 else []
+        att = Attribution(att0.ranking, sel, {}, {}, {}, rivals, att0.collinearity)
         if len(sel) == 2:
             # two effects whose signatures are (nearly) collinear on these data: their split is not determined
             rho = canonical_correlation(sysFe, eff_idx[sel[0]], eff_idx[sel[1]])
@@ -521,9 +529,12 @@ def diagnose(flight: FlightData, model: Params, library: Mapping[str, Effect], c
     if v["kind"] == "ambiguous":
         # each hypothesis alone, refitted from the nominal: the data fit either; the report gives both
         for n in v["effects"]:
-            r0 = next(r for r in att0.ranking if r.name == n)
-            t_alone = _theta_after(d, theta0, [n], {n: r0.beta})
-            t_alone, rf, runs_alone = nonlinear_refit(d, t_alone, [n], ar)
+            if n in nl_sel.get("_thetas", {}):
+                t_alone = nl_sel["_thetas"][n].copy()
+            else:
+                r0 = next(r for r in att0.ranking if r.name == n)
+                t_alone = _theta_after(d, theta0, [n], {n: r0.beta})
+            t_alone, rf, runs_alone = nonlinear_refit(d, t_alone, [n], ar, bounds=_key_bounds(d, [n], nl_sel))
             sys_a, _ = _system_at(d, runs_alone, runs0, pids)
             sys_ae = _subsystem(sys_a, all_eff)
             f_a = sys_ae.fit(eff_idx[n])
@@ -543,6 +554,7 @@ def diagnose(flight: FlightData, model: Params, library: Mapping[str, Effect], c
     misfit_train = _misfit(d, d.train, d.run_all(d.train, theta, [], "training corrected"), floor_t) \
         if v.get("kind") in ("single", "pair", "ambiguous") else None
     v = _lack_of_fit_check(v, misfit_train, st)
+    v = beyond_prior_verdict(v, alternatives or {n: _fit_entry(d, n, theta, None) for n in att.selected}, d.library)
     oracle_shrink = None
     if oracle is not None and d.holdout:
         oracle_shrink = holdout_shrinkage(d, _oracle_theta(d, oracle), arF)
@@ -564,6 +576,7 @@ def diagnose(flight: FlightData, model: Params, library: Mapping[str, Effect], c
             "refit": refit,
             "collinearity_with_best": att.collinearity,
             "second_effect_test": second_test,
+            "nonlinear_selection": {k: v_ for k, v_ in nl_sel.items() if not k.startswith("_")},
             "misfit_training": misfit_train,
             "library_share": library_share,
             "remaining_structure": [x for x in remaining if x["significant"]][:8],
@@ -636,9 +649,13 @@ def _confirm_second(d: "Diagnoser", sel2: Sequence[str], theta2: Theta, refit2: 
     nominal = np.array([k.nominal for k in e.keys]) if e.kind == "parameter" else np.zeros(1)
     z = np.abs(cur - nominal) / np.maximum(sig, 1e-300)
     z_crit = float(sst.norm.ppf(1.0 - st.alpha / (2.0 * k2)))
-    kept = bool(lr > lr_crit and float(np.max(z)) > z_crit)
+    lo, hi = (np.array(x) for x in zip(*[b for k, b in _key_bounds(d, [name], {}).items()])) \
+        if e.kind == "parameter" else (np.array([-np.inf]), np.array([np.inf]))
+    w = np.array([b - a for a, b in e.priors])
+    on_edge = bool(np.any(np.abs(cur - lo) < 1e-3 * w) or np.any(np.abs(cur - hi) < 1e-3 * w))
+    kept = bool(lr > lr_crit and float(np.max(z)) > z_crit and not on_edge)
     return {"effect": name, "cost_single": cost1, "cost_pair": cost2, "lr": lr, "lr_crit": lr_crit,
-            "z_max": float(np.max(z)), "z_crit": z_crit, "kept": kept}
+            "z_max": float(np.max(z)), "z_crit": z_crit, "on_widened_bound": on_edge, "kept": kept}
 
 
 def _system_at(d: "Diagnoser", runs_fit: Sequence["ArcRun"], runs0: Sequence["ArcRun"], pids: Sequence[str]
@@ -730,8 +747,22 @@ def _oracle_theta(d: Diagnoser, truth: Mapping[str, Any]) -> Theta:
 
 
 # ---------------------------------------------------------------------------------------------- nonlinear refit
-def nonlinear_refit(d: Diagnoser, theta: Theta, selected: Sequence[str],
-                    ar: Sequence[stats.ArModel]) -> tuple[Theta, dict[str, Any], list[ArcRun]]:
+def _key_bounds(d: Diagnoser, names: Sequence[str], nl_sel: Mapping[str, Any]) -> dict[str, tuple[float, float]]:
+    """Bounds per key for a refit: those the nonlinear selection ended with (the prior, or widened), else the
+    widened prior (a second effect: credible range only)."""
+    out: dict[str, tuple[float, float]] = {}
+    for n in names:
+        e = d.library[n]
+        if e.kind != "parameter":
+            continue
+        lo, hi = nl_sel.get("_bounds", {}).get(n) or candidate_bounds(d, n, d.cfg.selection.prior_widen)
+        out.update({k.key: (float(a), float(b)) for k, a, b in zip(e.keys, lo, hi)})
+    return out
+
+
+def nonlinear_refit(d: Diagnoser, theta: Theta, selected: Sequence[str], ar: Sequence[stats.ArModel],
+                    bounds: Mapping[str, tuple[float, float]] | None = None
+                    ) -> tuple[Theta, dict[str, Any], list[ArcRun]]:
     """scipy least_squares on the selected parameter effects; model-form amplitudes stay linear.
 
     Each residual evaluation simulates every training arc once, with the Jacobian's finite-difference members in
@@ -748,8 +779,9 @@ def nonlinear_refit(d: Diagnoser, theta: Theta, selected: Sequence[str],
         arcs, _, _, _ = d.make_arcs(d.train, runs, d.fit_idx, [], struct=False)
         r, _ = _whitened_vector(arcs, ar)
         return theta, {"method": "linear (model-form amplitude)", "nfev": 0, "cost_end": float(0.5 * r @ r)}, runs
-    lo = np.array([_limits(k)[0] for k in keys])
-    hi = np.array([_limits(k)[1] for k in keys])
+    bounds = bounds or {}
+    lo = np.array([bounds.get(k, _limits(k))[0] for k in keys])
+    hi = np.array([bounds.get(k, _limits(k))[1] for k in keys])
     x0 = np.clip(np.array([theta.values.get(k, 0.0) for k in keys]), lo, hi)
     cache: dict[bytes, tuple[np.ndarray, np.ndarray, list[ArcRun]]] = {}
 

@@ -32,6 +32,8 @@ def format_report(rep: Mapping[str, Any]) -> str:
         lines.append("  structured residual left in: " + ", ".join(v["where"]))
     if v.get("detail"):
         lines.append(f"  {v['detail']}")
+    if v.get("prior_detail"):
+        lines.append(f"  beyond the prior: {v['prior_detail']}")
     lines += ["", "WHERE (nominal model vs flight, initial state re-estimated per arc; Holm-adjusted p):"]
     for s in rep["where"]["summary"] or ["  no channel shows structure above the noise"]:
         lines.append(f"  {s}")
@@ -57,6 +59,14 @@ def format_report(rep: Mapping[str, Any]) -> str:
         if "zero_bias_boom_length_m" in f:
             lines.append(f"    zero-bias trim boom length: nominal {_f(f['nominal_zero_bias_boom_length_m'], '.3f')} m"
                          f" -> fitted {_f(f['zero_bias_boom_length_m'], '.3f')} m")
+    ns = w.get("nonlinear_selection") or {}
+    if ns.get("candidates"):
+        lines.append(f"  nonlinear comparison ({ns['arcs']} training arcs; {ns['criterion']}):")
+        for c in sorted(ns["candidates"], key=lambda c: c["penalized_cost"]):
+            flags = [f for f, on in (("beyond its prior", c["beyond_prior"]), ("not credible", not c["credible"]),
+                                     ("not significant", not c["significant"])) if on]
+            lines.append(f"    {c['effect']:<22} penalized cost {c['penalized_cost']:.1f} (k {c['k']}), value "
+                         + ", ".join(_f(x, '.4g') for x in c["value"]) + (f" [{'; '.join(flags)}]" if flags else ""))
     if w.get("refit"):
         r = w["refit"]
         lines.append(f"  nonlinear refit: {r.get('method')}, {r.get('nfev')} evaluations")

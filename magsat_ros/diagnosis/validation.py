@@ -1,11 +1,19 @@
 """Blind validation of the diagnoser on flights whose effect is withheld (`magsat validate-diagnosis`).
 
-Cases (``make_cases``): at least 25% nulls; every library effect at several amplitudes (fractions of its prior
-half-width; model-form effects switched fully on); pairs; and effects outside the library, made from physics the
-core has but the library does not name (a thermal bend of the trim boom, an IR scanner Sun interference once per
-orbit, products of inertia Iyz and Ixy, a 3% error of the yaw moment of inertia). Each case: ``flight.generate_flight`` -> bag ->
-``bagio.read_flight_bag`` -> ``diagnose`` blind; the manifest is read only afterwards, for scoring and for the
-oracle (the same held-out arcs simulated with the true effect).
+Cases (``make_cases``, all drawn from one seed): nulls (>= 1/6 of the cases), single library effects, pairs of
+library effects, and effects outside the library. Every case draws its own epoch (uniform over the mission,
+``MISSION_EPOCHS``) and span (uniform in ``span_days``, default 1-5 days). A single effect's magnitude is drawn
+log-uniformly between ``AMPLITUDE_RANGE`` fractions of its prior half-width from the nominal (SNR scales with the
+magnitude, so this is log-uniform in SNR), up to 1.5 times the prior's edge (beyond the prior: the diagnoser must
+say so); model-form effects are switched fully on. Pairs draw each magnitude log-uniformly in ``PAIR_RANGE``.
+Out-of-library effects (``OUT_OF_LIBRARY``) are physics the core has but the library does not name: a thermal
+bend of the trim boom, an IR scanner Sun interference once per orbit, products of inertia Iyz and Ixy, errors of
+the moments of inertia Izz, Iyy and Ixx, a solar-pressure centre-of-pressure offset across the boom axis instead
+of along z, and time-varying effects realized as scheduled faults (``core.faults``): a pitch-gyro bias drifting
+linearly, an IR pitch bias appearing part-way through the training days, a wheel bearing friction appearing
+part-way through. Each case: ``flight.generate_flight`` -> bag -> ``bagio.read_flight_bag`` -> ``diagnose``
+blind; the manifest is read only afterwards, for scoring and for the oracle (the same held-out arcs simulated
+with the true effect).
 
 SNR of a case (per 60 s bin, noise units, fit channels together): sqrt(b^2 - o^2) with b the held-out RMS of
 flight - nominal and o that of flight - oracle, both in units of the noise floor; for an out-of-library effect
@@ -13,10 +21,13 @@ flight - nominal and o that of flight - oracle, both in units of the noise floor
 """
 from __future__ import annotations
 
+import json
 import math
+import os
 import shutil
 import tempfile
 import time
+from datetime import datetime, timedelta
 from pathlib import Path
 from typing import Any, Callable, Mapping, Sequence
 
@@ -27,22 +38,40 @@ from .effects import Effect, load_effects, load_settings, nominal_params
 from .flight import generate_flight
 from .pipeline import DiagnosisConfig, diagnose
 
-__all__ = ["make_cases", "run_case", "score", "validate", "OUT_OF_LIBRARY", "AMPLITUDES", "SMOKE_CASES"]
+__all__ = ["make_cases", "run_case", "score", "validate", "OUT_OF_LIBRARY", "SMOKE_CASES", "DEV_SEED",
+           "HELD_OUT_SEED", "read_results"]
 
-#: fractions of an effect's prior half-width (from its nominal) used for single-effect cases
-AMPLITUDES = (0.05, 0.25, 1.0)
-#: out-of-library effects: label -> truth overrides (keys of config/magsat.yaml the library does not fit): the
-#: issue's thermal boom bend and IR Sun interference, and mass-property errors the library has no switch for
-#: (products of inertia other than Ixz, a 3% yaw moment error)
+#: the seed every rule was tuned on, and the seed of the held-out sweep whose figures are reported
+DEV_SEED = 2
+HELD_OUT_SEED = 9001
+#: single-effect magnitude: log-uniform between these fractions of the prior half-width (1.5 = beyond the prior)
+AMPLITUDE_RANGE = (0.02, 1.5)
+#: each effect of a pair: log-uniform in these fractions of its prior half-width
+PAIR_RANGE = (0.2, 1.0)
+#: epochs are drawn uniformly in this window (Magsat's mission: November 1979 to May 1980)
+MISSION_EPOCHS = ("1979-11-02T00:00:00", "1980-05-31T00:00:00")
+#: out-of-library effects: label -> truth overrides (keys of config/magsat.yaml the library does not fit) and
+#: optional "faults" (core.faults entries; times as fractions of the case's span, resolved in ``_ool_truth``)
 OUT_OF_LIBRARY: dict[str, dict[str, Any]] = {
-    # the issue's examples, truth-only physics the library has no switch for: a thermal bend of the trim boom
-    # (sim/thermal_boom.py: centre-of-pressure shift 0.2 m per unit across-boom Sun, lag 600 s) and a Sun spike
-    # in the IR scanner's roll/pitch once per orbit (flight.sun_interference_faults: 0.5 / 1 deg, 120 s)
+    # a thermal bend of the trim boom (sim/thermal_boom.py: centre-of-pressure shift 0.2 m per unit across-boom
+    # Sun, lag 600 s) and a Sun spike in the IR scanner's roll/pitch once per orbit (0.5 / 1 deg, 120 s)
     "ool_thermal_boom_bend": {"boom_thermal_bend_cp_shift_m": 0.2},
     "ool_ir_sun_interference": {"ir_sun_interference_roll_deg": 0.5, "ir_sun_interference_pitch_deg": 1.0},
     "ool_inertia_Iyz": {"inertia_Iyz_kg_m2": 1.5},
     "ool_inertia_Izz": {"inertia_Izz_kg_m2": 309.0},
     "ool_inertia_Ixy": {"inertia_Ixy_kg_m2": 1.5},
+    # moments of inertia other than Izz (mass properties that are not products of inertia): Iyy +5%, Ixx +15%
+    "ool_inertia_Iyy": {"inertia_Iyy_kg_m2": 318.6},
+    "ool_inertia_Ixx": {"inertia_Ixx_kg_m2": 23.0},
+    # solar pressure with its centre of pressure offset along the boom axis x instead of z (the library's srp
+    # switch has the z offset of config/magsat.yaml)
+    "ool_srp_cp_offset_x": {"srp_enabled": True, "srp_cp_offset_x_m": 0.15, "srp_cp_offset_z_m": 0.0},
+    # time-varying effects: a gyro bias ramp from 0 to 0.004 deg/s over the span, an IR pitch bias of 0.15 deg
+    # from 30% of the span on, a Coulomb wheel friction of 1.5e-4 N m from 30% of the span on
+    "ool_gyro_bias_drift": {"faults": [{"fault": "gyro_drift", "at_fraction": 0.0, "total_deg_s": 0.004}]},
+    "ool_ir_pitch_bias_step": {"faults": [{"fault": "ir_bias", "at_fraction": 0.3, "pitch_deg": 0.15}]},
+    "ool_wheel_friction_step": {"faults": [{"fault": "wheel_friction_rise", "at_fraction": 0.3,
+                                            "coulomb_Nm": 1.5e-4}]},
 }
 #: the fixed subset the test suite runs (label, truth overrides, seed)
 SMOKE_CASES: tuple[tuple[str, dict[str, Any], int], ...] = (
@@ -56,64 +85,100 @@ SMOKE_CASES: tuple[tuple[str, dict[str, Any], int], ...] = (
 )
 
 
+def _log_uniform(rng: np.random.Generator, lo: float, hi: float) -> float:
+    return float(math.exp(rng.uniform(math.log(lo), math.log(hi))))
+
+
 def _single(eff: Effect, frac: float, rng: np.random.Generator) -> dict[str, Any]:
+    """The effect at ``frac`` of its prior half-width from the nominal (random key and side), within the limits."""
     if eff.kind == "model_form":
         return dict(eff.switch)
+    from .pipeline import _limits
     k = eff.keys[int(rng.integers(len(eff.keys)))]
     lo, hi = k.prior
     up = hi - k.nominal
     down = k.nominal - lo
-    sign = 1.0 if (up >= down or rng.random() < 0.5) and up > 0 else -1.0
+    sign = 1.0 if (down <= 0 or (up > 0 and rng.random() < 0.5)) else -1.0
     span = up if sign > 0 else down
-    return {k.key: float(k.nominal + sign * frac * span)}
+    lim = _limits(k.key)
+    return {k.key: float(np.clip(k.nominal + sign * frac * span, lim[0], lim[1]))}
 
 
-def make_cases(n: int, seed: int, library: Mapping[str, Effect]) -> list[dict[str, Any]]:
-    """n cases: >= 25% nulls, singles over the library x amplitudes, pairs, >= 2 out-of-library (if n >= 8)."""
+def _ool_truth(label: str, days: float) -> tuple[dict[str, Any], list[dict[str, Any]]]:
+    """Truth overrides and fault schedule of an out-of-library case over a span of ``days``."""
+    spec = dict(OUT_OF_LIBRARY[label])
+    faults = []
+    for f in spec.pop("faults", []):
+        f = dict(f)
+        at = float(f.pop("at_fraction")) * days * 86400.0
+        if "total_deg_s" in f:                      # a ramp reaching total_deg_s at the end of the span
+            f["rate_deg_s_per_s"] = float(f.pop("total_deg_s")) / max(days * 86400.0 - at, 1.0)
+        faults.append({**f, "at": round(at, 3)})
+    return spec, faults
+
+
+def make_cases(n: int, seed: int, library: Mapping[str, Effect],
+               span_days: tuple[float, float] = (1.0, 5.0)) -> list[dict[str, Any]]:
+    """n cases: about 20% nulls, 15% out of library, 10% pairs, the rest single effects (see the module doc)."""
     rng = np.random.default_rng(seed)
-    n_null = max(1, math.ceil(0.25 * n)) + (1 if n >= 12 else 0)
-    n_ool = 0 if n < 6 else max(2, round(0.12 * n))
-    n_pair = 0 if n < 10 else max(1, round(0.1 * n))
+    n_null = max(1, round(0.2 * n))
+    n_ool = 0 if n < 5 else max(1, round(0.15 * n))
+    n_pair = 0 if n < 8 else max(1, round(0.1 * n))
     n_single = max(n - n_null - n_ool - n_pair, 0)
     cases: list[dict[str, Any]] = []
     names = list(library)
-    # every effect once (amplitudes interleaved so that a short run still spans the SNR range), then again
-    order = [(e, AMPLITUDES[::-1][(i + r) % len(AMPLITUDES)]) for r in range(len(AMPLITUDES))
-             for i, e in enumerate(names)]
+    order = list(rng.permutation(names))
     for i in range(n_single):
-        e, a = order[i % len(order)]
+        e = str(order[i % len(order)])
+        if i % len(order) == len(order) - 1:
+            order = list(rng.permutation(names))
+        a = _log_uniform(rng, *AMPLITUDE_RANGE) if library[e].kind == "parameter" else 1.0
         cases.append({"label": e, "truth": _single(library[e], a, rng), "effects": [e],
-                      "kind": "single", "amplitude_fraction": a if library[e].kind == "parameter" else 1.0})
+                      "kind": "single", "amplitude_fraction": a})
     for i in range(n_pair):
-        a, b = rng.choice(names, size=2, replace=False)
-        t = {**_single(library[a], 0.6, rng), **_single(library[b], 0.6, rng)}
-        cases.append({"label": f"{a}+{b}", "truth": t, "effects": [str(a), str(b)], "kind": "pair",
-                      "amplitude_fraction": 0.6})
-    ool = list(OUT_OF_LIBRARY)
+        a, b = (str(x) for x in rng.choice(names, size=2, replace=False))
+        fa, fb = _log_uniform(rng, *PAIR_RANGE), _log_uniform(rng, *PAIR_RANGE)
+        t = {**_single(library[a], fa, rng), **_single(library[b], fb, rng)}
+        cases.append({"label": f"{a}+{b}", "truth": t, "effects": [a, b], "kind": "pair",
+                      "amplitude_fraction": [fa, fb]})
+    ool = list(rng.permutation(list(OUT_OF_LIBRARY)))
     for i in range(n_ool):
-        lab = ool[i % len(ool)]
-        cases.append({"label": lab, "truth": dict(OUT_OF_LIBRARY[lab]), "effects": [], "kind": "out_of_library"})
+        cases.append({"label": str(ool[i % len(ool)]), "effects": [], "kind": "out_of_library"})
     for i in range(n_null):
         cases.append({"label": "none", "truth": {}, "effects": [], "kind": "null"})
     perm = rng.permutation(len(cases))
     out = [cases[i] for i in perm][:n]
+    e0, e1 = (datetime.fromisoformat(x) for x in MISSION_EPOCHS)
     for i, c in enumerate(out):
         c["seed"] = int(seed * 1000 + i)
+        c["days"] = round(float(rng.uniform(*span_days)), 3)
+        ep = e0 + timedelta(seconds=float(rng.uniform(0.0, (e1 - e0).total_seconds())))
+        c["epoch_utc"] = ep.replace(microsecond=0).isoformat()
+        if c["kind"] == "out_of_library":
+            c["truth"], c["faults"] = _ool_truth(c["label"], c["days"])
     return out
 
 
 def run_case(case: Mapping[str, Any], days: float, cfg: DiagnosisConfig, library: Mapping[str, Effect],
              workdir: Path) -> dict[str, Any]:
-    """Generate the flight, write and re-read it as a bag, diagnose blind, then score against the truth."""
+    """Generate the flight, write and re-read it as a bag, diagnose blind, then score against the truth.
+
+    The case's own ``days`` and ``epoch_utc`` (``make_cases``) take precedence over ``days`` and the model's epoch.
+    """
     t0 = time.perf_counter()
-    fd, man = generate_flight(case["truth"], days, seed=int(case["seed"]))
+    days = float(case.get("days", days))
+    fd, man = generate_flight(case["truth"], days, epoch_utc=case.get("epoch_utc"), seed=int(case["seed"]),
+                              faults=case.get("faults"))
     bag = workdir / f"case_{case['seed']}"
     if bag.exists():
         shutil.rmtree(bag)
     write_flight_bag(fd, bag)
     blind = read_flight_bag(bag)
     oracle = case["truth"] if case["kind"] in ("single", "pair") else None
-    rep = diagnose(blind, nominal_params(), library, cfg, oracle=oracle)
+    model = nominal_params()
+    if case.get("epoch_utc"):
+        model = model.replace(epoch_utc=case["epoch_utc"])
+    rep = diagnose(blind, model, library, cfg, oracle=oracle)
     shutil.rmtree(bag, ignore_errors=True)
     v = rep["verdict"]
     sel = rep["which"]["selected"]
@@ -130,7 +195,9 @@ def run_case(case: Mapping[str, Any], days: float, cfg: DiagnosisConfig, library
     snr = math.sqrt(max(b * b - o * o, 0.0)) if math.isfinite(b) and math.isfinite(o) else float("nan")
     res: dict[str, Any] = {
         "label": case["label"], "kind": case["kind"], "truth": case["truth"], "seed": case["seed"],
-        "verdict": v["verdict"], "predicted": pred, "selected": sel, "snr": snr,
+        "days": days, "epoch_utc": case.get("epoch_utc"), "amplitude_fraction": case.get("amplitude_fraction"),
+        "verdict": v["verdict"], "verdict_kind": v["kind"], "named": list(v.get("effects", [])),
+        "beyond_prior": sorted((v.get("beyond_prior") or {})), "predicted": pred, "selected": sel, "snr": snr,
         "shrinkage": sh.get("all", {}).get("gap_closed_share", float("nan")),
         "oracle_shrinkage": osh.get("all", {}).get("gap_closed_share", float("nan")) if osh else float("nan"),
         "rms_after_noise_units": sh.get("all", {}).get("rms_after_noise_units", float("nan")),
@@ -208,27 +275,101 @@ def score(results: Sequence[Mapping[str, Any]], library: Mapping[str, Effect],
         if perrs else float("nan"),
         "interval_coverage_90": (sum(1 for e in perrs if e["covered"]) / len(perrs)) if perrs else float("nan"),
         "shrinkage_over_oracle_median": float(np.median(ratios)) if ratios else float("nan"),
+        "confidently_wrong": (sum(1 for r in results if _confidently_wrong(r)) / len(results)) if results else
+        float("nan"),
+        "confidently_wrong_cases": sum(1 for r in results if _confidently_wrong(r)),
+        "beyond_prior_verdicts": sum(1 for r in results if r.get("beyond_prior")),
         "counts": {"null": len(nulls), "single": len(singles), "pair": len(pairs), "out_of_library": len(ool)},
     }
 
 
-def validate(n_cases: int, seed: int, days: float = 0.75, cases: Sequence[Mapping[str, Any]] | None = None,
-             progress: Callable[[str], None] | None = None) -> dict[str, Any]:
-    lib = load_effects()
-    st = load_settings()
-    cfg = DiagnosisConfig.from_mapping(st)
-    todo = list(cases) if cases is not None else make_cases(n_cases, seed, lib)
-    results = []
-    t0 = time.perf_counter()
-    with tempfile.TemporaryDirectory(prefix="magsat_validate_") as tmp:
-        for i, c in enumerate(todo):
-            results.append(run_case(c, days, cfg, lib, Path(tmp)))
-            if progress:
-                r = results[-1]
-                progress(f"case {i + 1}/{len(todo)} {r['label']}: {r['verdict']} (SNR {r['snr']:.2g})")
-    out = score(results, lib)
-    out["days_per_case"] = days
-    out["seed"] = seed
-    out["wall_s"] = time.perf_counter() - t0
-    out["results"] = results
+def _confidently_wrong(r: Mapping[str, Any]) -> bool:
+    """A named effect ("effect X" / "effects X and Y", no ambiguity flag) that is not in the truth."""
+    if r.get("verdict_kind") not in ("single", "pair"):
+        return False
+    truth = set(r["label"].split("+")) if r["kind"] in ("single", "pair") else set()
+    return any(n not in truth for n in r.get("named", []))
+
+
+def read_results(path: str | Path) -> list[dict[str, Any]]:
+    """The per-case results written so far (one JSON object a line); a truncated last line is skipped."""
+    out = []
+    p = Path(path)
+    if not p.exists():
+        return out
+    for line in p.read_text(encoding="utf-8").splitlines():
+        try:
+            out.append(json.loads(line))
+        except json.JSONDecodeError:
+            continue
     return out
+
+
+def _run_one(case: Mapping[str, Any], days: float) -> dict[str, Any]:
+    """One case in a fresh temporary directory (a worker process' entry point)."""
+    lib = load_effects()
+    cfg = DiagnosisConfig.from_mapping(load_settings())
+    with tempfile.TemporaryDirectory(prefix="magsat_validate_") as tmp:
+        return run_case(case, days, cfg, lib, Path(tmp))
+
+
+def _json_line(r: Mapping[str, Any]) -> str:
+    def conv(o: Any) -> Any:
+        if isinstance(o, np.generic):
+            return o.item()
+        if isinstance(o, np.ndarray):
+            return o.tolist()
+        return str(o)
+    return json.dumps(r, default=conv)
+
+
+def validate(n_cases: int, seed: int, days: float | None = None, cases: Sequence[Mapping[str, Any]] | None = None,
+             progress: Callable[[str], None] | None = None, span_days: tuple[float, float] = (1.0, 5.0),
+             jobs: int = 1, out: str | Path | None = None) -> dict[str, Any]:
+    """Run the cases (``days`` fixes every span; else each case's own from ``span_days``), ``jobs`` in parallel.
+
+    With ``out``, each result is appended to that JSON-lines file as it completes, and cases already in it (same
+    seed) are not run again: an interrupted sweep resumes, and its partial results are usable (``read_results``).
+    """
+    lib = load_effects()
+    todo = list(cases) if cases is not None else make_cases(n_cases, seed, lib, span_days)
+    if days is not None:
+        for c in todo:
+            c["days"] = float(days)
+    done = {int(r["seed"]): r for r in read_results(out)} if out is not None else {}
+    results = [done[int(c["seed"])] for c in todo if int(c["seed"]) in done]
+    pending = [c for c in todo if int(c["seed"]) not in done]
+    t0 = time.perf_counter()
+    fh = open(out, "a", encoding="utf-8") if out is not None else None
+
+    def finish(r: dict[str, Any]) -> None:
+        results.append(r)
+        if fh is not None:
+            fh.write(_json_line(r) + "\n")
+            fh.flush()
+            os.fsync(fh.fileno())
+        if progress:
+            progress(f"case {len(results)}/{len(todo)} {r['label']} ({r['days']:.2f} d): {r['verdict']} "
+                     f"(SNR {r['snr']:.2g}, {r['wall_s']:.0f} s)")
+    try:
+        if jobs <= 1 or len(pending) <= 1:
+            for c in pending:
+                finish(_run_one(c, float(c.get("days", 0.75))))
+        else:
+            import multiprocessing as mp
+            from concurrent.futures import ProcessPoolExecutor, as_completed
+            with ProcessPoolExecutor(max_workers=jobs, mp_context=mp.get_context("spawn")) as ex:
+                futs = [ex.submit(_run_one, c, float(c.get("days", 0.75))) for c in pending]
+                for f in as_completed(futs):
+                    finish(f.result())
+    finally:
+        if fh is not None:
+            fh.close()
+    order = {int(c["seed"]): i for i, c in enumerate(todo)}
+    results.sort(key=lambda r: order.get(int(r["seed"]), 0))
+    rep = score(results, lib)
+    rep["days_per_case"] = float(days) if days is not None else list(span_days)
+    rep["seed"] = seed
+    rep["wall_s"] = time.perf_counter() - t0
+    rep["results"] = results
+    return rep
