@@ -459,9 +459,10 @@ def diagnose(flight: FlightData, model: Params, library: Mapping[str, Effect], c
     sys0e = _subsystem(sys0, all_eff)
     att0 = select_effects(sys0e, {n: list(range(len(g))) if False else g for n, g in eff_idx.items()}, d.library,
                           {}, st)
-    theta = _theta_after(d, theta0, att0.selected, att0.beta)
+    theta = theta0.copy()
     refit: dict[str, Any] = {}
-    att = att0
+    # no effect unless the nonlinear comparison selects one (the screening's own pick is only its ranking)
+    att = Attribution(att0.ranking, [], {}, {}, {}, [], att0.collinearity)
     sysF = sys0
     runsF = runs0
     arF = ar

@@ -36,7 +36,7 @@ from .baseline import NUISANCE_KEYS, ArcPlan, run_arc_members
 if TYPE_CHECKING:
     from .pipeline import ArcRun, Diagnoser, Theta
 
-__all__ = ["Candidate", "SelectionSettings", "candidate_bounds", "nonlinear_selection"]
+__all__ = ["Candidate", "SelectionSettings", "candidate_bounds", "choose", "nonlinear_selection"]
 
 
 @dataclass(frozen=True)
@@ -64,6 +64,8 @@ class Candidate:
     prior_hi: np.ndarray
     lo: np.ndarray
     hi: np.ndarray
+    hard_lo: np.ndarray
+    hard_hi: np.ndarray
     cost: float = math.inf
     r: np.ndarray | None = None
     J: np.ndarray | None = None
@@ -80,9 +82,13 @@ class Candidate:
         return np.array([self.theta.values[k] for k in self.keys])
 
     def at_bound(self, tol: float = 1e-3) -> bool:
+        """On a bound of the current fit that is not a valid-range limit of the key (config/limits.yaml: a fit at
+        the edge of the physically valid range is constrained by it, not by the prior)."""
         w = np.maximum(self.prior_hi - self.prior_lo, 1e-300)
         x = self.x
-        return bool(np.any(np.abs(x - self.lo) < tol * w) or np.any(np.abs(x - self.hi) < tol * w))
+        lo_hit = (np.abs(x - self.lo) < tol * w) & (self.lo > self.hard_lo)
+        hi_hit = (np.abs(x - self.hi) < tol * w) & (self.hi < self.hard_hi)
+        return bool(np.any(lo_hit) or np.any(hi_hit))
 
     @property
     def beyond_prior(self) -> bool:
@@ -221,6 +227,21 @@ def _iterate(d: "Diagnoser", plans: Sequence[ArcPlan], ar: Sequence[stats.ArMode
                     c.done = True
 
 
+def choose(table: Sequence[Mapping[str, Any]], ambiguity_lr: float
+           ) -> tuple[Mapping[str, Any] | None, Mapping[str, Any] | None]:
+    """The best candidate and its rival from the comparison table (rows with penalized_cost, credible,
+    significant, beyond_prior): best = the lowest penalized cost among the credible, significant ones; rival = the
+    next such one within ``ambiguity_lr`` of it, within its prior unless the best is beyond its own too."""
+    ok = sorted([t for t in table if t["credible"] and t["significant"]], key=lambda t: t["penalized_cost"])
+    if not ok:
+        return None, None
+    best = ok[0]
+    for t in ok[1:]:
+        if t["penalized_cost"] - best["penalized_cost"] < ambiguity_lr and (not t["beyond_prior"] or best["beyond_prior"]):
+            return best, t
+    return best, None
+
+
 def nonlinear_selection(d: "Diagnoser", ranking: Sequence[Any], ar: Sequence[stats.ArModel], st: Any,
                         sel_st: SelectionSettings, runs0: Sequence["ArcRun"]) -> dict[str, Any]:
     """Refit the screening's leading ``sel_st.candidates`` effects alone; compare; return best and rival.
@@ -249,8 +270,11 @@ def nonlinear_selection(d: "Diagnoser", ranking: Sequence[Any], ar: Sequence[sta
         else:
             t = Theta(switches={r.name})
             keys, lo, hi = [], np.zeros(0), np.zeros(0)
-        plo, phi = (lo.copy(), hi.copy())
-        cands.append(Candidate(r.name, keys, e.n_params, t, plo, phi, lo, hi))
+        from .pipeline import _limits
+        hard = np.array([_limits(k) for k in keys]).reshape(-1, 2)
+        plo = np.array([k.prior[0] for k in e.keys]) if keys else np.zeros(0)
+        phi = np.array([k.prior[1] for k in e.keys]) if keys else np.zeros(0)
+        cands.append(Candidate(r.name, keys, e.n_params, t, plo, phi, lo, hi, hard[:, 0], hard[:, 1]))
     for c, (r, J) in zip(cands, _evaluate(d, plans, ar, [(c.theta, c.keys) for c in cands])):
         c.r, c.J, c.cost, c.nfev = r, J, float(0.5 * r @ r), 1
         c.history.append(c.cost)
@@ -274,15 +298,7 @@ def nonlinear_selection(d: "Diagnoser", ranking: Sequence[Any], ar: Sequence[sta
                       "cost": c.cost, "lr_vs_nominal": lr, "lr_crit": crit, "significant": bool(lr > crit),
                       "penalized_cost": score, "widened": c.widened, "beyond_prior": c.beyond_prior,
                       "credible": c.credible, "nfev": c.nfev, "_cand": c})
-    ok = sorted([t for t in table if t["credible"] and t["significant"]], key=lambda t: t["penalized_cost"])
-    best = ok[0] if ok else None
-    rival = None
-    if best is not None:
-        for t in ok[1:]:
-            if t["penalized_cost"] - best["penalized_cost"] < st.ambiguity_lr and \
-                    (not t["beyond_prior"] or best["beyond_prior"]):
-                rival = t
-                break
+    best, rival = choose(table, st.ambiguity_lr)
     out = {"criterion": "BIC: 2 cost + k ln n (+ ambiguity_lr beyond the prior); significant: 2 (cost_nominal - "
                         "cost) > chi2(k) at 1 - alpha / m", "n_residuals": n, "arcs": len(plans),
            "cost_nominal": cost0, "candidates_refitted": names,

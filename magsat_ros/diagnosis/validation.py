@@ -8,7 +8,7 @@ magnitude, so this is log-uniform in SNR), up to 1.5 times the prior's edge (bey
 say so); model-form effects are switched fully on. Pairs draw each magnitude log-uniformly in ``PAIR_RANGE``.
 Out-of-library effects (``OUT_OF_LIBRARY``) are physics the core has but the library does not name: a thermal
 bend of the trim boom, an IR scanner Sun interference once per orbit, products of inertia Iyz and Ixy, errors of
-the moments of inertia Izz, Iyy and Ixx, a solar-pressure centre-of-pressure offset across the boom axis instead
+the moments of inertia Izz and Iyy, a solar-pressure centre-of-pressure offset across the boom axis instead
 of along z, and time-varying effects realized as scheduled faults (``core.faults``): a pitch-gyro bias drifting
 linearly, an IR pitch bias appearing part-way through the training days, a wheel bearing friction appearing
 part-way through. Each case: ``flight.generate_flight`` -> bag -> ``bagio.read_flight_bag`` -> ``diagnose``
@@ -60,9 +60,9 @@ OUT_OF_LIBRARY: dict[str, dict[str, Any]] = {
     "ool_inertia_Iyz": {"inertia_Iyz_kg_m2": 1.5},
     "ool_inertia_Izz": {"inertia_Izz_kg_m2": 309.0},
     "ool_inertia_Ixy": {"inertia_Ixy_kg_m2": 1.5},
-    # moments of inertia other than Izz (mass properties that are not products of inertia): Iyy +5%, Ixx +15%
+    # a moment of inertia other than Izz (a mass property that is not a product of inertia): Iyy +5% (an Ixx
+    # error of +15% was tried and is invisible in these data, SNR 0.16: the roll-yaw nutation is averaged out)
     "ool_inertia_Iyy": {"inertia_Iyy_kg_m2": 318.6},
-    "ool_inertia_Ixx": {"inertia_Ixx_kg_m2": 23.0},
     # solar pressure with its centre of pressure offset along the boom axis x instead of z (the library's srp
     # switch has the z offset of config/magsat.yaml)
     "ool_srp_cp_offset_x": {"srp_enabled": True, "srp_cp_offset_x_m": 0.15, "srp_cp_offset_z_m": 0.0},

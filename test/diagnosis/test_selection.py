@@ -1,0 +1,95 @@
+"""The nonlinear rival comparison and the prior rules on constructed flights with a known truth.
+
+Each flight is made with one named effect (``generate_flight``); the diagnosis, blind to it, must name it as the
+rule says. Truths: the effect and value the flight was made with; for the ambiguous case the collinearity of a
+linear and a root-offset boom law at one boom length (docs/DIAGNOSIS.md section 5: both move the yaw bias torque
+by a constant there); for the comparison rule itself a constructed table whose answer follows from the rule's text.
+"""
+from __future__ import annotations
+
+import pytest
+
+from magsat_ros.diagnosis.effects import load_effects, load_settings, nominal_params
+from magsat_ros.diagnosis.flight import generate_flight
+from magsat_ros.diagnosis.pipeline import DiagnosisConfig, diagnose
+from magsat_ros.diagnosis.selection import choose
+
+LIB = load_effects()
+
+
+def _diagnose(truth, days, seed, effects, commands=None, **kw):
+    fd, _ = generate_flight(truth, days, seed=seed, commands=commands)
+    cfg = DiagnosisConfig.from_mapping(load_settings(), effects=effects, n_boot=50, max_fit_arcs=4, **kw)
+    return diagnose(fd, nominal_params(), LIB, cfg)
+
+
+def _row(name, pen, credible=True, significant=True, beyond=False):
+    return {"effect": name, "penalized_cost": pen, "credible": credible, "significant": significant,
+            "beyond_prior": beyond}
+
+
+def test_choose_follows_the_rule():
+    """Lowest penalized cost wins; a rival must be within the gap, credible, significant and within its prior."""
+    t = [_row("a", 100.0), _row("b", 105.0, beyond=True), _row("c", 108.0)]
+    best, rival = choose(t, 10.8)
+    assert best["effect"] == "a" and rival["effect"] == "c"           # b is beyond its prior: not a rival
+    best, rival = choose([_row("a", 100.0), _row("c", 112.0)], 10.8)
+    assert rival is None                                              # outside the gap: the data prefer a
+    best, rival = choose([_row("a", 90.0, credible=False), _row("c", 100.0)], 10.8)
+    assert best["effect"] == "c" and rival is None                    # a fit on its widened bound drops out
+    best, rival = choose([_row("a", 90.0, significant=False)], 10.8)
+    assert best is None
+
+
+def test_strong_effect_whose_linear_signature_misleads():
+    """A 2.5 m boom root offset: the linear screening ranks another effect first; the nonlinear comparison names
+    the root offset, at its value."""
+    rep = _diagnose({"aero_boom_root_offset_m": 2.5}, 0.7, 12,
+                    ("panel_aero", "aero_boom_root_offset", "com_offset", "nrlmsis"))
+    assert rep["which"]["ranking"][0]["effect"] != "aero_boom_root_offset"
+    assert rep["verdict"]["verdict"] == "effect aero_boom_root_offset"
+    assert abs(rep["which"]["fit"]["aero_boom_root_offset"]["value"][0] - 2.5) < 0.15
+
+
+def test_effect_beyond_its_prior_is_reported_as_such():
+    """Super-rotation scale 2.8 (prior 0..2): fitted beyond the prior, named with its value and prior."""
+    rep = _diagnose({"atmosphere_superrotation_scale": 2.8}, 0.7, 13,
+                    ("superrotation", "density_scale", "panel_aero", "com_offset"))
+    v = rep["verdict"]
+    assert v["verdict"] == "effect superrotation, beyond its prior"
+    b = v["beyond_prior"]["superrotation"]["atmosphere_superrotation_scale"]
+    assert b["prior"] == [0.0, 2.0] and abs(b["value"] - 2.8) < 0.15
+
+
+def test_rival_outside_its_prior_is_no_rival():
+    """Flown at 4.7 m with a 1.5 m root offset: a com_offset along the boom fits the same constant yaw torque as
+    well (cost within 1), but only at ~0.1 m, three times its prior's edge: it is not a rival, the verdict names
+    the root offset alone."""
+    rep = _diagnose({"aero_boom_root_offset_m": 1.5}, 0.7, 14,
+                    ("aero_boom_root_offset", "aero_boom_linear", "com_offset"),
+                    commands=[(0.0, "boom_length_m", 4.7), (0.0, "rollyaw_error_bound_deg", 10.0)])
+    assert rep["verdict"]["verdict"] == "effect aero_boom_root_offset"
+    c = {r["effect"]: r for r in rep["which"]["nonlinear_selection"]["candidates"]}
+    assert c["com_offset"]["beyond_prior"] and abs(c["com_offset"]["value"][1]) > 0.03
+    assert abs(c["com_offset"]["cost"] - c["aero_boom_root_offset"]["cost"]) < 5.0
+    assert abs(rep["which"]["fit"]["aero_boom_root_offset"]["value"][0] - 1.5) < 0.05
+
+
+def test_ambiguous_pair():
+    """Without the IR / gyro telemetry an IR pitch bias b and a gyro bias b wn / (2 zeta) give the same true pitch
+    (superposition in the linear pitch loop, test_pipeline.py): "ambiguous between" the two, each credible."""
+    import dataclasses
+    import numpy as np
+    fd, _ = generate_flight({"ir_pitch_bias_deg": 0.075}, 0.7, seed=16)
+    fd = dataclasses.replace(fd, ir_t_s=np.zeros(0), ir_roll_pitch_rad=np.zeros((0, 2)), gyro_t_s=np.zeros(0),
+                             gyro_rate_rad_s=np.zeros(0))
+    cfg = DiagnosisConfig.from_mapping(load_settings(), effects=("gyro_bias", "ir_pitch_bias", "wheel_friction"),
+                                       n_boot=50, max_fit_arcs=4)
+    rep = diagnose(fd, nominal_params(), LIB, cfg)
+    v = rep["verdict"]
+    assert v["kind"] == "ambiguous" and "ir_pitch_bias" in v["effects"] and "gyro_bias" in v["effects"]
+    for n in ("gyro_bias", "ir_pitch_bias"):
+        f = rep["which"]["fit"][n]
+        (lo, hi), = f["prior"]
+        assert lo <= f["value"][0] <= hi
+    assert abs(rep["which"]["fit"]["ir_pitch_bias"]["value"][0] - 0.075) < 0.01
