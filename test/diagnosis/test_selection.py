@@ -77,17 +77,18 @@ def test_rival_outside_its_prior_is_no_rival():
 
 def test_ambiguous_pair():
     """Without the IR / gyro telemetry an IR pitch bias b and a gyro bias b wn / (2 zeta) give the same true pitch
-    (superposition in the linear pitch loop, test_pipeline.py): "ambiguous between" the two, each credible."""
+    (superposition in the linear pitch loop, test_pipeline.py): "ambiguous between" the two, each credible.
+    (A Coulomb wheel friction does the same, docs/DIAGNOSIS.md 6b; it is left out so that the pair is determined.)"""
     import dataclasses
     import numpy as np
     fd, _ = generate_flight({"ir_pitch_bias_deg": 0.075}, 0.7, seed=16)
     fd = dataclasses.replace(fd, ir_t_s=np.zeros(0), ir_roll_pitch_rad=np.zeros((0, 2)), gyro_t_s=np.zeros(0),
                              gyro_rate_rad_s=np.zeros(0))
-    cfg = DiagnosisConfig.from_mapping(load_settings(), effects=("gyro_bias", "ir_pitch_bias", "wheel_friction"),
+    cfg = DiagnosisConfig.from_mapping(load_settings(), effects=("gyro_bias", "ir_pitch_bias"),
                                        n_boot=50, max_fit_arcs=4)
     rep = diagnose(fd, nominal_params(), LIB, cfg)
     v = rep["verdict"]
-    assert v["kind"] == "ambiguous" and "ir_pitch_bias" in v["effects"] and "gyro_bias" in v["effects"]
+    assert v["kind"] == "ambiguous" and set(v["effects"]) == {"ir_pitch_bias", "gyro_bias"}
     for n in ("gyro_bias", "ir_pitch_bias"):
         f = rep["which"]["fit"][n]
         (lo, hi), = f["prior"]
