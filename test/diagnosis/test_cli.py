@@ -12,6 +12,9 @@ from magsat_ros.cli.main import main
     (["flight", "--days", "0", "-o", "x"], "--days"),
     (["diagnose", "no_such_bag"], "no such bag"),
     (["validate-diagnosis", "--cases", "0"], "--cases"),
+    (["validate-diagnosis", "--jobs", "0"], "--jobs"),
+    (["validate-diagnosis", "--span-days", "2", "1"], "--span-days"),
+    (["validate-diagnosis", "--score", "no_such.jsonl"], "--score"),
 ])
 def test_bad_arguments_give_one_line_and_exit_2(argv, needle, capsys, tmp_path, monkeypatch):
     monkeypatch.chdir(tmp_path)

@@ -1,0 +1,55 @@
+"""The blind validation's case generator and scoring, checked against the issue's specification (no simulation).
+
+Truths: the case mix the issue asks for (>= 20 nulls and >= 15 out-of-library cases in 120), epochs within the
+mission (November 1979 to May 1980), spans of 1-5 days, magnitudes up to 1.5 times the prior's edge; the
+definition of "confidently wrong" (a named effect not in the truth, no ambiguity flag).
+"""
+from __future__ import annotations
+
+import json
+
+from magsat_ros.diagnosis.effects import load_effects
+from magsat_ros.diagnosis.validation import OUT_OF_LIBRARY, _confidently_wrong, make_cases, read_results
+
+LIB = load_effects()
+
+
+def test_case_mix_epochs_spans_and_magnitudes():
+    cases = make_cases(120, 9001, LIB)
+    kinds = [c["kind"] for c in cases]
+    assert kinds.count("null") >= 20 and kinds.count("out_of_library") >= 15 and kinds.count("pair") >= 6
+    assert all("1979-11-01" <= c["epoch_utc"] <= "1980-05-31T23:59:59" for c in cases)
+    assert all(1.0 <= c["days"] <= 5.0 for c in cases)
+    beyond = 0
+    for c in cases:
+        if c["kind"] != "single" or LIB[c["label"]].kind != "parameter":
+            continue
+        assert 0.02 <= c["amplitude_fraction"] <= 1.5
+        (key, val), = c["truth"].items()
+        k = next(k for k in LIB[c["label"]].keys if k.key == key)
+        beyond += not (k.prior[0] <= val <= k.prior[1])
+    assert beyond >= 2                                   # some magnitudes lie beyond the prior
+    assert len({c["label"] for c in cases if c["kind"] == "out_of_library"}) >= 8
+    assert {"ool_inertia_Iyy", "ool_srp_cp_offset_x", "ool_gyro_bias_drift", "ool_ir_pitch_bias_step",
+            "ool_wheel_friction_step"} <= set(OUT_OF_LIBRARY)
+
+
+def test_time_varying_cases_carry_their_faults():
+    c = next(c for c in make_cases(120, 9001, LIB) if c["label"] == "ool_ir_pitch_bias_step")
+    (f,) = c["faults"]
+    assert f["fault"] == "ir_bias" and abs(f["at"] - 0.3 * c["days"] * 86400.0) < 1e-3
+
+
+def test_confidently_wrong_definition():
+    r = {"kind": "single", "label": "srp", "verdict_kind": "single", "named": ["com_offset"]}
+    assert _confidently_wrong(r)
+    assert not _confidently_wrong({**r, "verdict_kind": "ambiguous"})
+    assert not _confidently_wrong({**r, "named": ["srp"]})
+    assert _confidently_wrong({"kind": "null", "label": "none", "verdict_kind": "single", "named": ["srp"]})
+    assert not _confidently_wrong({"kind": "pair", "label": "srp+igrf", "verdict_kind": "single", "named": ["igrf"]})
+
+
+def test_results_file_survives_a_truncated_last_line(tmp_path):
+    p = tmp_path / "r.jsonl"
+    p.write_text(json.dumps({"seed": 1}) + "\n" + '{"seed": 2, "lab')
+    assert read_results(p) == [{"seed": 1}]
