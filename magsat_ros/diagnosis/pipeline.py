@@ -7,9 +7,11 @@ Steps (issue "Diagnose the sim-to-real gap", section 3):
    arc in one batched simulator call: nominal, nuisance (initial attitude) and one member per effect parameter.
 3. Where: per channel, the residual's structure by band (secular, 1/rev, 2/rev, multi-day) and by orbital phase
    (argument of latitude, true anomaly), each tested against AR-prewhitened noise and with arcs as clusters.
-4. Which: effects ranked by explained residual, selected with Holm control (``attribution``), refitted
-   nonlinearly with ``scipy.optimize.least_squares`` (each residual evaluation one batched pass over the arcs),
-   uncertainties from the whitened / cluster-robust covariance at the solution.
+4. Which: effects ranked by explained residual (``attribution``, the linear screening); its leading candidates
+   refitted alone nonlinearly and compared by penalized likelihood, priors widened for a fit on its bound
+   (``selection``, ``priors``: the verdict comes from this comparison); the chosen effect refitted with
+   ``scipy.optimize.least_squares`` (each residual evaluation one batched pass over the arcs), uncertainties from
+   the whitened / cluster-robust covariance at the solution.
 5. How far it shrinks: held-out arcs simulated nominal vs corrected; RMS per channel with arc-bootstrap intervals
    and the share of the gap closed relative to the noise floor.
 """
