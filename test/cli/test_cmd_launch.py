@@ -63,7 +63,7 @@ def test_a_syntactically_broken_yaml_file_is_one_line_exit_2(tmp_path: Path, ros
 
 def test_an_out_of_range_ros_parameter_is_one_line_exit_2(ros_domains) -> None:
     """``-p control_period_s:=-1.0`` on a node (as ``ros2 run magsat_ros gyro --ros-args ...``): the valid range
-    from config/limits.yaml is named."""
+    from config/schema.yaml is named."""
     d = ros_domains.new()
     r = subprocess.run([PY, "-m", "magsat_ros.ros.nodes.gyro", "--ros-args", "--params-file",
                         str(default_config_path()), "-p", "control_period_s:=-1.0"],
