@@ -1,6 +1,6 @@
 # `magsat diagnose BAG --propose-experiment`: the ground-command sequences tried when the verdict is "ambiguous
 # between X and Y". Every value is a ground command of the flight logic and is range-checked like one
-# (config/limits.yaml: boom [0, trim_boom_length_max_m], pitch_bias_deg [-20, 20], dump_band_rpm [10, 1000],
+# (config/schema.yaml: boom [0, trim_boom_length_max_m], pitch_bias_deg [-20, 20], dump_band_rpm [10, 1000],
 # rollyaw_error_bound_deg [0.1, 30]); the operating envelope below is narrower and *assumed*.
 experiment:
   segments: 3                  # the new flight's training span is cut into this many segments (whole diagnoser arcs);

@@ -148,7 +148,7 @@ class Plan:
 
 
 def _check_command(name: str, value: Any, model: Params) -> Any:
-    """Range-check one ground command like the flight logic (config/limits.yaml; boom up to its maximum)."""
+    """Range-check one ground command like the flight logic (config/schema.yaml; boom up to its maximum)."""
     v = validate_value(COMMAND_KEYS[name], value)
     if name == "boom_length_m" and float(v) > float(model["trim_boom_length_max_m"]):
         raise CommandError(f"boom_length_m: {v!r} m is out of range [0.0, {model['trim_boom_length_max_m']}]")

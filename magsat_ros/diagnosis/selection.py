@@ -82,7 +82,7 @@ class Candidate:
         return np.array([self.theta.values[k] for k in self.keys])
 
     def at_bound(self, tol: float = 1e-3) -> bool:
-        """On a bound of the current fit that is not a valid-range limit of the key (config/limits.yaml: a fit at
+        """On a bound of the current fit that is not a valid-range limit of the key (config/schema.yaml: a fit at
         the edge of the physically valid range is constrained by it, not by the prior)."""
         w = np.maximum(self.prior_hi - self.prior_lo, 1e-300)
         x = self.x
@@ -98,7 +98,7 @@ class Candidate:
 
 def candidate_bounds(d: "Diagnoser", name: str, widen: float | None = None) -> tuple[np.ndarray, np.ndarray]:
     """Bounds of a parameter effect's keys: its prior, or (``widen``) that many prior widths centred on it; both
-    within the keys' valid ranges (config/limits.yaml)."""
+    within the keys' valid ranges (config/schema.yaml)."""
     from .pipeline import _limits
     e = d.library[name]
     lo, hi = [], []
