@@ -1,4 +1,4 @@
-"""Bags: rosbag2-compatible MCAP recording, reading, repair, digest, export and ``load_bag`` (issue 4).
+"""Bags: rosbag2-compatible MCAP recording, reading, repair, digest, export and ``load_bag``.
 
 ROS-free except ``bench`` (which starts ROS processes): the reader, ``load_bag``, info, digest, export and
 repair need only ``mcap``, ``rosbags``, ``numpy`` and ``PyYAML``. The recorder and replay nodes live in

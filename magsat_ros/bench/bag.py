@@ -31,7 +31,7 @@ from ..bag.reader import BagReader
 
 __all__ = ["bench_bag", "run_trial"]
 
-BENCH_DOMAIN_ID = "68"   # bag engineer's range 40-69; tests use 40-67
+BENCH_DOMAIN_ID = "68"   # a domain of its own, apart from the tests' allocator
 TARGET_MSG_S = 20000.0
 DEPTH = 1000   # recorder queue depth in the benchmark: 4 topics x 1000 = at most ~0.15 s of buffering at 25k msg/s,
                # so the figure is a sustained rate, not a burst absorbed by a deep queue

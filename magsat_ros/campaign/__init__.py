@@ -1,4 +1,4 @@
-"""Monte Carlo campaigns (issue 6, section 2): seeded dispersions of batchable parameters, run in batches
+"""Monte Carlo campaigns: seeded dispersions of batchable parameters, run in batches
 through the headless simulator locally or on a Dask cluster, checked to really reach the simulation, stored
 in one Parquet file, summarized in a table and figures. See docs/CAMPAIGN.md."""
 from __future__ import annotations

@@ -26,7 +26,7 @@ def _with(**changes: object) -> dict:
 
 
 def test_default_spec_disperses_every_quantity_the_issue_names() -> None:
-    # issue 6: inertia, density, Lambda (superrotation), boom length, sensor noise, initial attitude
+    # the dispersions a campaign must offer: inertia, density, Lambda (superrotation), boom length, sensor noise, initial attitude
     spec = load_spec(DEFAULT_SPEC)
     keys = set(spec.keys)
     assert {"inertia_Ixx_kg_m2", "atmosphere_density_scale", "atmosphere_superrotation_scale",

@@ -8,7 +8,7 @@ from magsat_ros.core.params import load_params
 from magsat_ros.core.schema import load_schema
 from magsat_ros.diagnosis.effects import load_effects, nominal_params, parse_effects_arg
 
-# issue 5, section 1: the library must hold at least these
+# the library must hold at least these
 REQUIRED = {"superrotation", "inertia_Ixz", "density_scale", "nrlmsis", "aero_boom_linear", "aero_boom_root_offset",
             "com_offset", "residual_dipole", "coil_gain_error", "ir_roll_bias", "ir_pitch_bias", "gyro_bias",
             "wheel_friction", "srp", "panel_aero", "igrf"}

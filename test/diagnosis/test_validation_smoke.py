@@ -1,6 +1,6 @@
 """A small fixed subset of the blind validation: flight -> bag -> diagnose blind -> compare with the manifest.
 
-Truths: the labels the flights were made with (kept out of the bag), the verdict classes of issue 5, and for the
+Truths: the labels the flights were made with (kept out of the bag), the documented verdict classes, and for the
 super-rotation case the value it was made with (King-Hele scale 1, seed Eq. 1).
 """
 from __future__ import annotations

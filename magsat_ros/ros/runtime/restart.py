@@ -1,4 +1,4 @@
-"""Node restart (issue 6): the ``node_restart`` fault, a restarted node's resume, and the fsw's ground state.
+"""Node restart: the ``node_restart`` fault, a restarted node's resume, and the fsw's ground state.
 
 Used by the sensor nodes (``common.SensorNode``) and the fsw through ``NodeRestart``; the launcher side is
 ``magsat launch --restart`` (``ros/supervisor/supervisor.py``). Documentation: docs/FAULTS.md, docs/ROBUSTNESS.md.

@@ -1,4 +1,4 @@
-"""Bad ground commands (issue 6, section 3): property-based fuzzing with hypothesis.
+"""Bad ground commands: property-based fuzzing with hypothesis.
 
 - ``FlightLogic.apply_command``: >= 10,000 inputs (NaN, inf, out of range, wrong type, unknown command) give no
   crash; a rejection carries a reason and leaves the flight-logic state bit for bit unchanged; an acceptance
@@ -23,7 +23,7 @@ from magsat_ros.core.errors import CommandError
 from magsat_ros.core.flight_logic import COMMANDS, FlightLogic
 from magsat_ros.core.params import load_params
 
-BUDGET = 10_000                     # issue 6: at least 10,000 fuzzed inputs per entry point
+BUDGET = 10_000                     # at least 10,000 fuzzed inputs per entry point
 FUZZ = settings(max_examples=BUDGET, deadline=None, database=None, derandomize=True,
                 suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large])
 SCHEMA = yaml.safe_load((Path(__file__).resolve().parents[3] / "config" / "schema.yaml").read_text())["parameters"]
