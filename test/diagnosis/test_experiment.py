@@ -1,7 +1,7 @@
 """The experiment that separates two rival effects (diagnosis/experiment.py, `magsat diagnose --propose-experiment`).
 
 Truths: the ground console's own script parser (nodes/ground.py) and the flight logic's command limits
-(config/limits.yaml); the simulator's shared-command path (a member flying its own commands must equal a run
+(config/schema.yaml); the simulator's shared-command path (a member flying its own commands must equal a run
 with those commands for everybody); and, for the prediction, flights generated with each hypothesis as the
 truth under the proposed plan (sensor noise in the loop, definitive-attitude noise, data gaps), diagnosed
 through the diagnoser's own arcs: the realized separation must agree with the predicted one.
