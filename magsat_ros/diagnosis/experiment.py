@@ -319,7 +319,7 @@ def _member_specs(hx: Hypothesis, hy: Hypothesis, library: Mapping[str, Effect])
     """Members per plan: X, Y, X's and Y's parameter steps, the nuisance members (around X)."""
     ox, gx = _overrides(hx, library)
     oy, gy = _overrides(hy, library)
-    specs = [{"role": "X", "ov": ox, "glob": gx}, {"role": "Y", "ov": oy, "glob": gy}]
+    specs: list[dict[str, Any]] = [{"role": "X", "ov": ox, "glob": gx}, {"role": "Y", "ov": oy, "glob": gy}]
     for role, h in (("dX", hx), ("dY", hy)):
         for m, g, s in _param_members(h, library):
             specs.append({"role": role, "ov": m, "glob": g, "step": s})
@@ -343,7 +343,7 @@ def _run_arc(simulate: Callable[..., Any], base: Params, t0: float, t1: float, p
         groups.setdefault(key, []).extend((i, j) for i in range(P))
     calls = steps = 0
     cmds = [_in_force(pl, t0, t1) for pl in plans]
-    for key, mem in groups.items():
+    for mem in groups.values():
         glob = dict(specs[mem[0][1]]["glob"])
         pg = p.replace(**glob) if glob else p
         keys = sorted({k for _, j in mem for k in specs[j]["ov"]})
@@ -419,7 +419,7 @@ def noise_model(flight: FlightData, model: Params, library: Mapping[str, Effect]
     from .linear import fit_noise_models, general_residuals
     from dataclasses import replace
 
-    from .pipeline import Diagnoser, Theta
+    from .model import Diagnoser, Theta
     d = Diagnoser(flight, model, library, replace(cfg, effects=None), simulate, progress)
     runs = d.run_all(d.train, _theta(h, library, Theta), [], "noise model")
     arcs, _, _, _ = d.make_arcs(d.train, runs, d.fit_idx, [], struct=False)
@@ -602,7 +602,7 @@ def realized_separation(flight: FlightData, model: Params, library: Mapping[str,
     """On a (new) flight: each hypothesis refitted linearly in its own parameters on the diagnoser's training arcs,
     nuisance per arc; LR = cost_Y - cost_X (whitened sums of squares, one noise metric). Positive favours X."""
     from .linear import fit_noise_models, general_residuals
-    from .pipeline import Diagnoser, Theta
+    from .model import Diagnoser, Theta
     from dataclasses import replace
     lib = {n: library[n] for n in (hx.name, hy.name)}
     d = Diagnoser(flight, model, lib, replace(cfg, effects=None), simulate, progress)

@@ -32,26 +32,12 @@ import numpy as np
 
 from . import stats
 from .baseline import NUISANCE_KEYS, ArcPlan, run_arc_members
+from .model import SelectionSettings
 
 if TYPE_CHECKING:
-    from .pipeline import ArcRun, Diagnoser, Theta
+    from .model import ArcRun, Diagnoser, Theta
 
 __all__ = ["Candidate", "SelectionSettings", "candidate_bounds", "choose", "nonlinear_selection"]
-
-
-@dataclass(frozen=True)
-class SelectionSettings:
-    candidates: int = 4            # the screening's leading effects refitted alone
-    max_arcs: int = 8              # training arcs (evenly spaced) the comparison uses
-    max_iter: int = 5              # Levenberg-Marquardt iterations per stage (within the prior, widened)
-    prior_widen: float = 4.0       # widened bound: this many prior widths, centred on the prior
-
-    @classmethod
-    def from_mapping(cls, m: Mapping[str, Any]) -> "SelectionSettings":
-        keys = {"select_candidates": "candidates", "select_max_arcs": "max_arcs", "select_max_iter": "max_iter",
-                "prior_widen": "prior_widen"}
-        kw = {f: type(getattr(cls(), f))(m[k]) for k, f in keys.items() if k in m}
-        return cls(**kw)
 
 
 @dataclass
@@ -99,7 +85,7 @@ class Candidate:
 def candidate_bounds(d: "Diagnoser", name: str, widen: float | None = None) -> tuple[np.ndarray, np.ndarray]:
     """Bounds of a parameter effect's keys: its prior, or (``widen``) that many prior widths centred on it; both
     within the keys' valid ranges (config/schema.yaml)."""
-    from .pipeline import _limits
+    from .model import _limits
     e = d.library[name]
     lo, hi = [], []
     for k in e.keys:
@@ -138,7 +124,7 @@ def _run_batched(d: "Diagnoser", plans: Sequence[ArcPlan], items: Sequence[tuple
                  ) -> list[list["ArcRun"]]:
     """Every item (theta, keys) on every arc: one simulator call per arc for all items without a call-wide
     switch, one call per arc for each item with one. Returns runs[item][arc]."""
-    from .pipeline import ArcRun
+    from .model import ArcRun
     q = len(NUISANCE_KEYS)
     out: list[list[Any]] = [[] for _ in items]
     shared = [i for i, (t, _) in enumerate(items) if not d._global(t)]
@@ -166,7 +152,7 @@ def _run_batched(d: "Diagnoser", plans: Sequence[ArcPlan], items: Sequence[tuple
 
 def _whitened(d: "Diagnoser", plans: Sequence[ArcPlan], runs: Sequence["ArcRun"], keys: Sequence[str],
               ar: Sequence[stats.ArModel]) -> tuple[np.ndarray, np.ndarray]:
-    from .pipeline import _whitened_vector
+    from .model import _whitened_vector
     arcs, _, _, _ = d.make_arcs(plans, runs, d.fit_idx, list(keys), struct=False)
     r, Ss = _whitened_vector(arcs, ar)
     J = -np.concatenate(Ss, axis=0) if keys else np.zeros((r.size, 0))
@@ -181,6 +167,7 @@ def _evaluate(d: "Diagnoser", plans: Sequence[ArcPlan], ar: Sequence[stats.ArMod
 
 def _lm_step(c: Candidate) -> np.ndarray:
     """Projected Levenberg-Marquardt trial point (Marquardt scaling by the diagonal of J'J)."""
+    assert c.J is not None and c.r is not None   # set by the candidate's last evaluation
     JTJ = c.J.T @ c.J
     g = c.J.T @ c.r
     dg = np.diag(JTJ).copy()
@@ -250,7 +237,7 @@ def nonlinear_selection(d: "Diagnoser", ranking: Sequence[Any], ar: Sequence[sta
     training arcs (its nominal members give the nominal model's cost on the same arcs)."""
     import time
     from scipy import stats as sst
-    from .pipeline import Theta, _thin, _theta_after
+    from .model import Theta, _thin, _theta_after
     t_wall, sims0 = time.perf_counter(), d.sims
     plans = _thin(list(d.train), sel_st.max_arcs)
     idx = [i for i, p in enumerate(d.train) if any(p is q for q in plans)]
@@ -270,7 +257,7 @@ def nonlinear_selection(d: "Diagnoser", ranking: Sequence[Any], ar: Sequence[sta
         else:
             t = Theta(switches={r.name})
             keys, lo, hi = [], np.zeros(0), np.zeros(0)
-        from .pipeline import _limits
+        from .model import _limits
         hard = np.array([_limits(k) for k in keys]).reshape(-1, 2)
         plo = np.array([k.prior[0] for k in e.keys]) if keys else np.zeros(0)
         phi = np.array([k.prior[1] for k in e.keys]) if keys else np.zeros(0)

@@ -93,7 +93,7 @@ def _single(eff: Effect, frac: float, rng: np.random.Generator) -> dict[str, Any
     """The effect at ``frac`` of its prior half-width from the nominal (random key and side), within the limits."""
     if eff.kind == "model_form":
         return dict(eff.switch)
-    from .pipeline import _limits
+    from .model import _limits
     k = eff.keys[int(rng.integers(len(eff.keys)))]
     lo, hi = k.prior
     up = hi - k.nominal

@@ -235,10 +235,11 @@ def _schedule(commands: Iterable[tuple[float, str, Any]],
         mc_kept, mc_lost = filter_commands(mc, fsched, dt) if fsched else (list(mc), [])
         lost = lost + [{**v, "member": b} for v in mc_lost]
         per_member.append((b, mc_kept))
-    sched = sorted([(max(0, int(math.ceil(t / dt - 1e-9))), 0, name, value, None) for t, name, value in commands]
-                   + [(max(0, int(math.ceil(t / dt - 1e-9))), 1, name, value, b)
-                      for b, mc in per_member for t, name, value in mc],
-                   key=lambda c: (c[0], c[1]))
+    sched: list[tuple[int, int, str, Any, int | None]] = sorted(
+        [(max(0, int(math.ceil(t / dt - 1e-9))), 0, name, value, None) for t, name, value in commands]
+        + [(max(0, int(math.ceil(t / dt - 1e-9))), 1, name, value, b)
+           for b, mc in per_member for t, name, value in mc],
+        key=lambda c: (c[0], c[1]))
     return sched, lost
 
 

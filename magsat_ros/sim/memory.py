@@ -47,7 +47,7 @@ def check_batch(n: Any, n_rec: int, what: str = "batch") -> int:
     n = int(n)
     if n < 1:
         raise ParameterError(f"{what}: {n} members is out of range {rng} (at least one member)")
-    if n_max is not None and n > n_max:
+    if n_max is not None and avail is not None and n > n_max:
         fit = (f"valid range {rng} at this recording length" if n_max >= 1 else
                "not even one member fits at this recording length (record fewer samples)")
         raise ParameterError(f"{what}: {n} members x {n_rec} recorded samples need {n * per / 1e9:.1f} GB, more "

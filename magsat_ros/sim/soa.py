@@ -36,7 +36,7 @@ from ..core.dynamics import (E_B, E_ECL, E_LAM, E_R, E_RHO, E_SUN, E_V, E_WXR, N
                              P_SRPREFL, P_STUCK, P_SUPER, P_TWMAX, P_WMAX, RPM_PER_RAD_S, _panel_torque_packed,
                              orbit_frame_elems)
 from ..core.flight_logic import (F_BAND, F_BIAS, F_BOOM, F_BOUND, F_COILS, F_DUMP, F_FIREX, F_FIREY, F_FIREZ,
-                                 F_LGYRO, F_LPITCH, F_LROLL, F_LTACH, F_MODE, F_RCOUNT, F_RFILT, F_RIDX, F_RING,
+                                 F_LROLL, F_MODE, F_RCOUNT, F_RFILT, F_RIDX, F_RING,
                                  F_RSUM, F_RYERR, F_RYKIND, _wrap)
 from ..core.flight_logic import P_AUTH as FP_AUTH
 from ..core.flight_logic import P_EQWIN as FP_EQWIN
@@ -106,8 +106,7 @@ def _deriv_block(n, y, env, r, o, uni, th_u, ps_u, pv, mt, geom, ws, flags, out)
     snx, sny, snz = env[r, E_SUN], env[r, E_SUN + 1], env[r, E_SUN + 2]
     lit = env[r, E_ECL] < 0.5
     o00, o01, o02, o10, o11, o12, o20, o21, o22 = o
-    f_gg, f_co, f_pa, f_mag, f_srp, f_com, f_stk = (flags[0], flags[1], flags[2], flags[3], flags[4], flags[5],
-                                                   flags[6])
+    f_gg, f_co, f_pa, f_mag, f_srp, f_com = (flags[0], flags[1], flags[2], flags[3], flags[4], flags[5])
     for i in range(n):
         c00, c01, c02, c10, c11, c12, c20, c21, c22 = _dcm9(y[0, i], y[1, i], y[2, i], y[3, i])
         ws[W_C + 0, i] = c00
