@@ -56,7 +56,7 @@ __all__ = ["Hypothesis", "Plan", "load_experiment_settings", "hypotheses_from_re
            "realized_separation", "format_design", "format_check", "design_json", "script_header"]
 
 CH = {c: i for i, c in enumerate(CHANNELS)}
-#: core command name -> console word (nodes/ground.py WORDS, inverted)
+#: core command name -> console word (core/ground_commands.py WORDS, inverted)
 _CONSOLE_WORD = {"boom_length_m": "boom", "pitch_bias_deg": "pitch_bias", "rollyaw_error_bound_deg": "rollyaw_bound",
                  "dump_band_rpm": "dump_band", "coils_enabled": "coils", "fsw_mode": "mode"}
 
@@ -234,8 +234,8 @@ def format_script(plan: Plan, header: Sequence[str] = ()) -> str:
 
 def script_commands(text: str, params: Params, source: str = "--commands-script") -> list[tuple[float, str, Any]]:
     """Console script text -> ground commands (t_s, core name, value), parsed and range-checked by the console's
-    own parser (nodes/ground.py ``parse_script``); run control lines (pause, run_until, fault, ...) are refused."""
-    from ..nodes.ground import parse_script
+    own parser (core/ground_commands.py ``parse_script``); run control lines (pause, run_until, fault, ...) are refused."""
+    from ..core.ground_commands import parse_script
     try:
         entries = parse_script(text, params)
     except CommandError as exc:

@@ -18,7 +18,7 @@ from magsat_ros.diagnosis.baseline import COMMAND_KEYS
 from magsat_ros.diagnosis.effects import load_effects, load_settings, nominal_params
 from magsat_ros.diagnosis.experiment import (Hypothesis, Plan, candidate_plans, design_experiment, format_script,
                                              load_experiment_settings, realized_separation, script_commands)
-from magsat_ros.nodes.ground import parse_script
+from magsat_ros.core.ground_commands import parse_script
 
 ROOT = Hypothesis("aero_boom_root_offset", {"aero_boom_root_offset_m": 2.28})
 LINEAR = Hypothesis("aero_boom_linear", {"aero_boom_linear_m2": -0.088})
