@@ -69,7 +69,7 @@ def test_an_out_of_range_ros_parameter_is_one_line_exit_2(ros_domains) -> None:
                         str(default_config_path()), "-p", "control_period_s:=-1.0"],
                        env=ros_domains.env(d), capture_output=True, text=True, timeout=300)
     assert r.returncode == 2, r.stderr[-2000:]
-    assert r.stderr.count("\n") == 1 and "control_period_s: -1.0 is out of range [0.01, 60.0]" in r.stderr
+    assert r.stderr.count("\n") == 1 and "control_period_s: -1.0 s is out of range [0.01, 60.0] s" in r.stderr
     assert "Traceback" not in r.stderr
 
 
