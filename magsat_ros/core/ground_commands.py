@@ -69,7 +69,7 @@ def parse_command(line: str, params: Params) -> Command | None:
                 raise CommandError(f"run_until: {t!r} s must be >= 0")
             return Command(word, word, t)
         if word == "fault":
-            from ...core.faults import FaultError, parse_fault_spec
+            from .faults import FaultError, parse_fault_spec
 
             spec = " ".join(args)
             try:
