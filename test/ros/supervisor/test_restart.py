@@ -268,12 +268,12 @@ def test_an_outside_sigkill_of_the_ir_scanner_at_any_moment_is_survived_and_trut
 def test_restarts_per_node_are_bounded_by_the_config(tmp_path: Path, ros_domain: int) -> None:
     """restart_max_per_node = 1: the gyro's first death (step 10) is restarted, its second (step 20) ends the
     run naming it, as without --restart."""
-    from magsat_ros.core.params import default_config_path
+    from magsat_ros.core.params import load_params
 
-    text = Path(default_config_path()).read_text(encoding="utf-8")
-    assert text.count("restart_max_per_node: 5 ") == 1
-    cfg = tmp_path / "magsat.yaml"
-    cfg.write_text(text.replace("restart_max_per_node: 5 ", "restart_max_per_node: 1 "), encoding="utf-8")
+    assert load_params()["restart_max_per_node"] == 5
+    cfg = tmp_path / "scenario.yaml"      # a scenario file holds only what it changes
+    cfg.write_text("/**:\n  ros__parameters:\n    restart_max_per_node: 1\n", encoding="utf-8")
+    assert load_params(cfg)["restart_max_per_node"] == 1
     f = tmp_path / "faults.yaml"
     f.write_text("faults:\n  - {at: 10.0, fault: node_restart, node: gyro}\n"
                  "  - {at: 20.0, fault: node_restart, node: gyro}\n")
