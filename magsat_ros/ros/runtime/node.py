@@ -243,6 +243,28 @@ class MagsatNode(Node):
         return False
 
 
+
+def take_clock_and_others(node: Any) -> list[Any]:
+    """Hand the newest waiting /clock sample of ``node`` to its callback (the time source) and return the node's
+    other non-hot subscriptions, the ones a service turn must check."""
+    hot = {id(x) for x in node.hot_subs}
+    others = []
+    for sub in node.subscriptions:
+        if id(sub) in hot:
+            continue
+        if sub.topic_name == "/clock":
+            last = None
+            while True:
+                got = sub.handle.take_message(sub.msg_type, sub.raw)
+                if got is None:
+                    break
+                last = got[0]
+            if last is not None:
+                sub.callback(last)
+        else:
+            others.append(sub)
+    return others
+
 class FastLoop:
     """Serve a node's hot subscriptions from a persistent wait set; the rest through an executor."""
 
@@ -269,22 +291,7 @@ class FastLoop:
         entity of the node), and /clock is ready at every step, so without this the executor would run at every
         service turn; with it, it runs when there is work and every ``full_service_period_s`` (QoS events)."""
         node = self.node
-        hot = {id(x) for x in node.hot_subs}
-        others = []
-        for sub in node.subscriptions:
-            if id(sub) in hot:
-                continue
-            if sub.topic_name == "/clock":
-                last = None
-                while True:
-                    got = sub.handle.take_message(sub.msg_type, sub.raw)
-                    if got is None:
-                        break
-                    last = got[0]
-                if last is not None:
-                    sub.callback(last)
-            else:
-                others.append(sub)
+        others = take_clock_and_others(node)
         srv, cli, tmr = list(node.services), list(node.clients), list(node.timers)
         if not (others or srv or cli or tmr):
             return False

@@ -95,26 +95,14 @@ class ComposedLoop:
         checked without waiting. A fresh wait set per node and turn cost ~4 ms per call here."""
         from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
 
+        from ..runtime.node import take_clock_and_others
+
         others: list[Any] = []
         srv: list[Any] = []
         cli: list[Any] = []
         tmr: list[Any] = []
         for node in self.nodes:
-            hot = {id(x) for x in node.hot_subs}
-            for sub in node.subscriptions:
-                if id(sub) in hot:
-                    continue
-                if sub.topic_name == "/clock":
-                    last = None
-                    while True:
-                        got = sub.handle.take_message(sub.msg_type, sub.raw)
-                        if got is None:
-                            break
-                        last = got[0]
-                    if last is not None:
-                        sub.callback(last)
-                else:
-                    others.append(sub)
+            others += take_clock_and_others(node)
             srv += node.services
             cli += node.clients
             tmr += node.timers
