@@ -117,8 +117,6 @@ def test_free_running_graph_runs_at_the_asked_real_time_factor_and_ends(free_run
     assert not info["truncated"]
 
 
-@pytest.mark.xfail(strict=False, reason="known bug: a one-shot console command is sometimes never acknowledged (lost "
-                   "between the console's new writer and the fsw's reader, reliable volatile QoS); open")
 def test_ground_one_shot_exit_codes_against_a_live_graph(free_run) -> None:
     g = free_run["ground"]
     assert g["accepted"].returncode == 0, g["accepted"].stdout + g["accepted"].stderr

@@ -109,7 +109,17 @@ class GroundConsole:
             return False, f"no fsw status on /magsat/fsw/status within {self.ack_timeout_s:g} s (is the fsw up?)"
         with self.cond:
             count0 = int(self.fsw.get("command_count", "0"))
-        self.pubs[cmd.name].publish(self.cv.ground_to_msg(cmd.name, cmd.value))
+        from rclpy.duration import Duration
+
+        from ..runtime.node import wait_for_reader
+
+        pub = self.pubs[cmd.name]
+        # the fsw's command reader must have matched this console's writer: a volatile sample sent before it
+        # matched never reaches it (the status reader matching first says nothing about the command topic)
+        if not wait_for_reader(pub, self.ack_timeout_s):
+            return False, f"the fsw does not subscribe to {pub.topic_name} within {self.ack_timeout_s:g} s"
+        pub.publish(self.cv.ground_to_msg(cmd.name, cmd.value))
+        pub.wait_for_all_acked(Duration(nanoseconds=int(self.ack_timeout_s * 1e9)))
         ok = self.wait_for(lambda: int(self.fsw.get("command_count", "0")) > count0, self.ack_timeout_s)
         if not ok:
             return False, f"no acknowledgement from the fsw within {self.ack_timeout_s:g} s"

@@ -226,6 +226,8 @@ class MagsatNode(Node):
                               message="failure" if error else "statistics")
         st.values = [KeyValue(key=k, value=json.dumps(v)) for k, v in fields.items()]
         msg.status = [st]
+        if wait_s > 0.0:       # a record sent just before the process ends: its reader must have matched first
+            wait_for_reader(self._stats_pub, wait_s)
         self._stats_pub.publish(msg)
         if wait_s > 0.0:
             self._stats_pub.wait_for_all_acked(Duration(nanoseconds=int(wait_s * 1e9)))
@@ -242,6 +244,16 @@ class MagsatNode(Node):
     def finished(self) -> bool:
         return False
 
+
+def wait_for_reader(pub: Any, timeout_s: float) -> bool:
+    """Wait (bounded) until ``pub`` has matched at least one reader: a volatile sample published before its
+    reader matched is not delivered to it. True if a reader is there."""
+    deadline = time.monotonic() + timeout_s
+    while pub.get_subscription_count() == 0:
+        if time.monotonic() >= deadline:
+            return False
+        time.sleep(0.005)
+    return True
 
 
 def take_clock_and_others(node: Any) -> list[Any]:

@@ -226,8 +226,6 @@ def test_ground_script_boom_command_changes_yaw_torque_and_attitude_as_core_pred
     assert checked >= 10
 
 
-@pytest.mark.xfail(strict=False, reason="known bug: a ground-script command is sometimes never acknowledged by the fsw "
-                   "(the same loss as the one-shot console's), and the run then outlasts the probe; open")
 def test_momentum_dump_triggers_when_wheel_speed_leaves_its_band(tmp_path, ros_domain):
     """Ground narrows the dump band to 10 rpm and biases pitch 10 deg at t = 100 s: the pitch manoeuvre moves
     the wheel > 10 rpm off nominal, the fsw reports dump_active and fires the X/Z coils, as simulate() does."""
