@@ -25,7 +25,8 @@ from typing import IO, Any
 
 import pytest
 
-VALID_DOMAINS: tuple[int, ...] = tuple(range(0, 102)) + tuple(range(215, 233))
+from magsat_ros.ros.runtime.domains import VALID_DOMAINS
+
 LOCK_DIR = Path(tempfile.gettempdir()) / "magsat_ros-test-domains"
 
 

@@ -38,7 +38,7 @@ def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
                    help="ground command script ('at <sim time s> <command>' lines) run by the ground console")
     p.add_argument("--faults", default=None, metavar="FILE",
                    help="fault scenario YAML (docs/FAULTS.md); starts/ends published on /magsat/events")
-    p.add_argument("--domain", type=int, default=None, help="ROS_DOMAIN_ID (default $ROS_DOMAIN_ID or 100 + pid %% 100)")
+    p.add_argument("--domain", type=int, default=None, help="ROS_DOMAIN_ID, 0-101 or 215-232 (default $ROS_DOMAIN_ID, else one derived from the pid)")
     p.add_argument("--restart", action="store_true",
                    help="respawn a dead ir_scanner, gyro or fsw from its last published state and go on (at most "
                         "restart_max_per_node times each) instead of stopping; the plant and the recorder are not "

@@ -81,7 +81,7 @@ def run(args: argparse.Namespace) -> int:
 
 def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
     p = sub.add_parser("validate-diagnosis", help="score the diagnoser on blind flights with withheld effects",
-                       description="Generates N flights (about 20%% nulls, 15%% out-of-library effects, 10%% pairs, "
+                       description="Generates N flights (about 20% nulls, 15% out-of-library effects, 10% pairs, "
                                    "the rest single library effects at magnitudes log-uniform up to 1.5x the prior "
                                    "edge; epochs over the mission, spans of 1-5 days), diagnoses each blind, prints "
                                    "the confusion matrix, top-1 accuracy by SNR, false-positive and confidently-wrong "

@@ -61,6 +61,17 @@ def test_a_syntactically_broken_yaml_file_is_one_line_exit_2(tmp_path: Path, ros
     assert "Traceback" not in r.stderr
 
 
+@pytest.mark.parametrize("domain", [102, 214, 233])
+def test_a_domain_id_outside_linux_valid_ranges_is_one_line_exit_2(domain: int, ros_domains) -> None:
+    """Domain ids 102-214 and above 232 put DDS ports in the ephemeral range: refused before anything starts."""
+    d = ros_domains.new()
+    r = subprocess.run([*MAGSAT, "launch", "--days", "0.001", "--domain", str(domain)],
+                       env=ros_domains.env(d), capture_output=True, text=True, timeout=300)
+    assert r.returncode == 2, r.stderr[-2000:]
+    assert r.stderr.count("\n") == 1 and f"--domain: {domain} is not a valid ROS domain id (0-101 or 215-232)" \
+        in r.stderr, r.stderr
+
+
 def test_an_out_of_range_ros_parameter_is_one_line_exit_2(ros_domains) -> None:
     """``-p control_period_s:=-1.0`` on a node (as ``ros2 run magsat_ros gyro --ros-args ...``): the valid range
     from config/schema.yaml is named."""

@@ -2,7 +2,8 @@
 
 ``launch(LaunchOptions) -> LaunchResult`` runs a ``Supervisor`` (spawn, watch, restart policy, progress,
 summary; the restart policy is ``restart.RestartPolicy``):
-- environment of every child: ``ROS_DOMAIN_ID`` (given, else $ROS_DOMAIN_ID, else 100 + pid % 100) and
+- environment of every child: ``ROS_DOMAIN_ID`` (given, else $ROS_DOMAIN_ID, else a valid id
+  derived from the pid: ``ros/runtime/domains.py``) and
   ``ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST`` (two graphs on one machine never see each other);
 - children: ``python -m magsat_ros.ros.nodes.<node> --ros-args --params-file CONFIG -p use_sim_time:=true ...``,
   the recorder first (``--record BAG``, via ``nodes.recorder.start_recorder``), then ir_scanner, gyro, fsw,
@@ -42,6 +43,7 @@ from typing import Any, Iterator, TextIO
 
 from ...core.errors import MagsatError
 from ...core.params import default_config_path, load_params
+from ..runtime.domains import VALID_TEXT, default_domain, is_valid_domain
 from .restart import RESTARTABLE, RestartPolicy
 from .stats import StatsListener
 
@@ -51,11 +53,6 @@ __all__ = ["LaunchOptions", "LaunchResult", "launch", "Supervisor", "RESTARTABLE
 NODE_ORDER = ("ir_scanner", "gyro", "fsw", "plant")
 
 
-def default_domain() -> int:
-    env = os.environ.get("ROS_DOMAIN_ID")
-    if env and env.isdigit():
-        return int(env)
-    return 100 + os.getpid() % 100
 
 
 @dataclass
@@ -215,8 +212,8 @@ class Supervisor:
         if opt.script and not Path(opt.script).is_file():
             raise MagsatError(f"--script: {opt.script} is not a file")
         self.domain = default_domain() if opt.domain is None else int(opt.domain)
-        if not 0 <= self.domain <= 232:
-            raise MagsatError(f"--domain: {self.domain} is out of range [0, 232]")
+        if not is_valid_domain(self.domain):
+            raise MagsatError(f"--domain: {self.domain} is not a valid ROS domain id ({VALID_TEXT})")
         self.env = graph_env(self.domain)
         self.batch = bool(opt.lockstep) and (bool(self.params["lockstep_sched_batch"]) if opt.sched_batch is None
                                              else bool(opt.sched_batch))
