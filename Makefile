@@ -24,10 +24,10 @@ venv: $(STAMP)
 demo: $(STAMP)
 	$(VENV)/bin/magsat demo --out demo_out
 
-# import cycles (0), longest function (<= 120 lines), longest module (<= 600 lines); three modules are let through
-# while they are being split (their figures are still printed): the diagnosis pipeline, the experiment design and
+# import cycles (0), longest function (<= 120 lines), longest module (<= 600 lines); one module is let through
+# while it is being split (its figures are still printed):
 # the structure-of-arrays kernel (whose stage functions must stay whole loops for LLVM to vectorize them)
-ALLOW_LONG := magsat_ros/diagnosis/pipeline.py magsat_ros/diagnosis/experiment.py magsat_ros/sim/soa.py
+ALLOW_LONG := magsat_ros/sim/soa.py
 check:
 	$(PYTHON) tools/check_structure.py $(addprefix --allow ,$(ALLOW_LONG))
 

@@ -17,12 +17,15 @@ from __future__ import annotations
 
 import os
 from collections.abc import Mapping
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from .bag.load import load_bag
 from .core.errors import MagsatError
 from .core.params import Params, load_params
 from .sim import SimResult, simulate
+
+if TYPE_CHECKING:
+    from .diagnosis.result import DiagnosisReport
 
 __all__ = ["simulate", "load_params", "load_bag", "flight", "diagnose", "campaign", "paper", "Params",
            "SimResult", "MagsatError"]
@@ -46,9 +49,11 @@ def flight(out: str | os.PathLike[str], days: float, effects: str | None = None,
 
 def diagnose(bag: str | os.PathLike[str], model: str | None = None, train_days: float | None = None,
              holdout_days: float | None = None, figures: str | os.PathLike[str] | None = None,
-             effects: str | None = None) -> dict[str, Any]:
-    """Diagnose the gap between the flight data in ``bag`` and the model: the report `magsat diagnose --json`
-    prints (its ``verdict``, the fitted effects with uncertainties, the held-out residuals before and after).
+             effects: str | None = None) -> "DiagnosisReport":
+    """Diagnose the gap between the flight data in ``bag`` and the model: a
+    :class:`magsat_ros.diagnosis.result.DiagnosisReport` (its ``verdict``, the fitted effects with uncertainties
+    in ``fits``, the held-out residuals before and after in ``shrinkage``); ``.to_dict()`` is what
+    `magsat diagnose --json` prints.
 
     ``figures``: a directory for the PNG figures; ``effects``: a comma-separated subset of the effect library.
     """

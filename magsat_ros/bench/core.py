@@ -15,7 +15,6 @@ Wall time includes building the environment table; the figures without it are re
 """
 from __future__ import annotations
 
-import math
 import os
 import time
 from typing import Any

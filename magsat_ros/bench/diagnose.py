@@ -39,13 +39,13 @@ def bench_diagnose(args: Any) -> tuple[dict[str, Any], str]:
         wall = time.perf_counter() - t1
     finally:
         shutil.rmtree(tmp, ignore_errors=True)
-    cost = rep["cost"]
+    cost = rep.cost.__dict__
     out = {"target": "diagnose", "bag_days": days, "library_effects": len(lib), "wall_s": wall,
            "target_s": TARGET_S, "meets_target": bool(wall <= TARGET_S) if days == 5.0 else None,
            "simulator_calls": cost["simulator_calls"], "member_steps": cost["member_steps"],
            "member_steps_per_s": cost["member_steps"] / max(cost["wall_s"], 1e-9),
-           "arcs_train_used": rep["flight"]["arcs_train"], "arcs_holdout_used": rep["flight"]["arcs_holdout"],
-           "verdict": rep["verdict"]["verdict"], "flight_generation_s": t_gen, "cpu_count": os.cpu_count(),
+           "arcs_train_used": rep.flight.arcs_train, "arcs_holdout_used": rep.flight.arcs_holdout,
+           "verdict": rep.verdict.verdict, "flight_generation_s": t_gen, "cpu_count": os.cpu_count(),
            "load_avg_1min": os.getloadavg()[0]}
     text = (f"diagnose a {days:.0f}-day bag against the full library ({len(lib)} effects): {wall:.1f} s "
             f"(target <= {TARGET_S:.0f} s for 5 days); {cost['simulator_calls']} batched simulator calls, "

@@ -16,7 +16,7 @@ def _run(args: argparse.Namespace) -> int:
 
     report, text, status = campaign_command(args.spec, scheduler=args.scheduler, out_dir=args.out,
                                             rerun=args.rerun, quiet=args.json)
-    emit(report, args.json, text)
+    emit(report.to_dict(), args.json, text)
     return status
 
 

@@ -3,20 +3,19 @@
 from __future__ import annotations
 
 import argparse
-import sys
 
 from .main import emit
 
 
 def run(args: argparse.Namespace) -> int:
-    from ..diagnosis.api import progress_printer, run_diagnose
-    rep, text = run_diagnose(args.bag, args.model, args.train, args.holdout, args.figures, args.effects,
-                             progress_printer(not args.json), propose_experiment=args.propose_experiment or args.experiment_out is not None,
-                             experiment_out=args.experiment_out, experiment_days=args.experiment_days,
-                             experiment_check=args.experiment_check)
-    if not args.json and sys.stderr.isatty():
-        sys.stderr.write("\n")
-    emit(rep, args.json, text)
+    from ..core.progress import Progress
+    from ..diagnosis.api import run_diagnose
+    with Progress("magsat diagnose", enabled=not args.json) as prog:
+        rep, text = run_diagnose(args.bag, args.model, args.train, args.holdout, args.figures, args.effects, prog,
+                                 propose_experiment=args.propose_experiment or args.experiment_out is not None,
+                                 experiment_out=args.experiment_out, experiment_days=args.experiment_days,
+                                 experiment_check=args.experiment_check)
+    emit(rep.to_dict(), args.json, text)
     return 0
 
 

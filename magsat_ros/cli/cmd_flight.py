@@ -7,9 +7,11 @@ from .main import emit
 
 
 def run(args: argparse.Namespace) -> int:
-    from ..diagnosis.api import progress_printer, run_flight
-    rep = run_flight(args.effects, args.days, args.epoch, args.seed, args.output, args.manifest, args.model,
-                     args.csv, progress_printer(not args.json), args.commands, args.commands_script)
+    from ..core.progress import Progress
+    from ..diagnosis.api import run_flight
+    with Progress("magsat flight", enabled=not args.json) as prog:
+        rep = run_flight(args.effects, args.days, args.epoch, args.seed, args.output, args.manifest, args.model,
+                         args.csv, prog, args.commands, args.commands_script)
     text = (f"wrote {rep['output']} ({rep['definitive_samples']} definitive-attitude samples, {rep['gaps']} gaps, "
             f"epoch {rep['epoch_utc']}); labels in {rep['manifest']}")
     emit(rep, args.json, text)

@@ -7,7 +7,6 @@ the figures (PNG) into --out. The logic is ``run_paper(...)``; argparse stays in
 from __future__ import annotations
 
 import argparse
-import sys
 import time
 from pathlib import Path
 from typing import Any
@@ -17,11 +16,6 @@ from ..core.params import load_params
 from .main import emit
 
 __all__ = ["run_paper", "register"]
-
-
-def _progress(msg: str) -> None:
-    sys.stderr.write(f"[paper] {msg}\n")
-    sys.stderr.flush()
 
 
 def _check_out_dir(out: str) -> Path:
@@ -36,7 +30,7 @@ def _check_out_dir(out: str) -> Path:
 
 
 def run_paper(out: str | None, quick: bool = False, params_path: str | None = None,
-              figures: bool = True, progress: Any = _progress) -> tuple[dict[str, Any], str]:
+              figures: bool = True, progress: Any = lambda _msg: None) -> tuple[dict[str, Any], str]:
     """Build the table and the figures. Returns (report, text)."""
     from ..paper import figures as F
     from ..paper import seed_table as T
@@ -112,7 +106,9 @@ def _panel_text(panel: dict[str, Any]) -> str:
 
 
 def _cmd(args: argparse.Namespace) -> int:
-    report, text = run_paper(args.out, quick=args.quick, params_path=args.params)
+    from ..core.progress import Progress
+    with Progress("magsat paper") as prog:
+        report, text = run_paper(args.out, quick=args.quick, params_path=args.params, progress=prog)
     emit(report, args.json, text)
     return 0
 

@@ -38,16 +38,10 @@ def run_sim(days: float, seed: int, config: str | None, batch: int, out: str | N
 
         schedule = load_faults(faults)
     seeds = [seed + i for i in range(batch)]
-    if show_progress:
-        from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn, TimeRemainingColumn
-
-        with Progress(TextColumn("magsat sim"), BarColumn(), TextColumn("{task.percentage:>5.1f}%"),
-                      TimeElapsedColumn(), TimeRemainingColumn(), transient=True) as bar:
-            task = bar.add_task("sim", total=1.0)
-            res = simulate(params, days, seeds=seeds, record_every=record_every, faults=schedule,
-                           progress=lambda f: bar.update(task, completed=f))
-    else:
-        res = simulate(params, days, seeds=seeds, record_every=record_every, faults=schedule)
+    from ..core.progress import Progress
+    with Progress("magsat sim", total=1.0, enabled=show_progress) as bar:
+        res = simulate(params, days, seeds=seeds, record_every=record_every, faults=schedule,
+                       progress=(lambda f: bar.update(done=f)) if show_progress else None)
     report = res.summary()
     report["config"] = params.source
     report["timing"] = res.meta.get("timing", {})

@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import argparse
 import math
-import sys
 
 from ..core.errors import MagsatError
 from .main import emit
@@ -69,12 +68,10 @@ def run(args: argparse.Namespace) -> int:
         raise MagsatError(f"--span-days: {lo} {hi} must satisfy 0.3 <= LO <= HI <= 10")
     if not (1 <= args.jobs <= 64):
         raise MagsatError(f"--jobs: {args.jobs} is out of range [1, 64]")
-    prog = None
-    if not args.json or args.out is not None:
-        def prog(msg: str) -> None:
-            sys.stderr.write(f"  {msg}\n")
-            sys.stderr.flush()
-    rep = validate(args.cases, args.seed, args.days, progress=prog, span_days=(lo, hi), jobs=args.jobs, out=args.out)
+    from ..core.progress import Progress
+    with Progress("magsat validate-diagnosis", enabled=not args.json or args.out is not None) as prog:
+        rep = validate(args.cases, args.seed, args.days, progress=lambda msg: prog.note(f"  {msg}"),
+                       span_days=(lo, hi), jobs=args.jobs, out=args.out)
     emit(rep, args.json, format_validation(rep))
     return 0
 

@@ -1,8 +1,6 @@
 """Command-level functions (the CLI's logic, callable from tests): flight, diagnose, and their reports."""
 from __future__ import annotations
 
-import sys
-import time
 from pathlib import Path
 from typing import Any, Mapping
 
@@ -13,23 +11,11 @@ from .effects import load_effects, load_settings, nominal_config_path, nominal_p
 from .flight import generate_flight, write_manifest
 from .pipeline import DiagnosisConfig, diagnose
 from .report import format_report, write_figures
+from .result import DiagnosisReport
 from .trim import zero_bias_boom_length_m
 
-__all__ = ["run_flight", "run_diagnose", "progress_printer", "add_trim_lengths", "parse_commands_arg",
+__all__ = ["run_flight", "run_diagnose", "add_trim_lengths", "parse_commands_arg",
            "read_commands_script"]
-
-
-def progress_printer(enabled: bool = True) -> Any:
-    """A one-line progress callback on stderr (silent when not a terminal or disabled)."""
-    if not enabled or not sys.stderr.isatty():
-        return None
-    t0 = time.perf_counter()
-
-    def cb(msg: Any) -> None:
-        text = f"{msg * 100:.0f}%" if isinstance(msg, float) else str(msg)
-        sys.stderr.write(f"\r  [{time.perf_counter() - t0:6.1f} s] {text:<60}")
-        sys.stderr.flush()
-    return cb
 
 
 def parse_commands_arg(text: str | None) -> list[tuple[float, str, Any]]:
@@ -107,11 +93,11 @@ def run_flight(effects: str | None, days: float, epoch: str | None, seed: int, o
             "definitive_samples": int(fd.t_s.size)}
 
 
-def add_trim_lengths(rep: dict[str, Any], model: Params) -> None:
+def add_trim_lengths(rep: DiagnosisReport, model: Params) -> None:
     """For every fitted effect that moves the yaw bias torque, the zero-bias boom length before and after."""
     lib = load_effects()
     L0 = zero_bias_boom_length_m(model)
-    for name, fit in rep["which"]["fit"].items():
+    for name, fit in rep.which["fit"].items():
         eff = lib.get(name)
         if eff is None or eff.kind != "parameter":
             continue
@@ -130,7 +116,7 @@ def run_diagnose(bag: str, model: str | None = None, train_days: float | None = 
                  progress: Any = None, oracle: Mapping[str, Any] | None = None,
                  propose_experiment: bool = False, experiment_out: str | None = None,
                  experiment_days: float | None = None, experiment_check: str | None = None
-                 ) -> tuple[dict[str, Any], str]:
+                 ) -> tuple[DiagnosisReport, str]:
     """`magsat diagnose`: returns (report, text). ``propose_experiment``: when the verdict is "ambiguous between
     X and Y", the ground-command plan that separates them (diagnosis/experiment.py), also written to
     ``experiment_out``; ``experiment_check``: the realized separation of the hypotheses of such a plan file."""
@@ -159,35 +145,36 @@ def run_diagnose(bag: str, model: str | None = None, train_days: float | None = 
     cfg = DiagnosisConfig.from_mapping(load_settings(), train_days=train_days, holdout_days=holdout_days,
                                        effects=names)
     rep = diagnose(fd, m, lib, cfg, progress=progress, oracle=oracle, keep_traces=figures is not None)
-    rep["model"] = str(model or nominal_config_path())
+    rep.model = str(model or nominal_config_path())
     add_trim_lengths(rep, m)
     if figures is not None:
-        rep["figures"] = write_figures(rep, figures)
-    rep.pop("_traces", None)
+        rep.figures = write_figures(rep, figures)
+    rep.traces = None
     text = format_report(rep)
     if check is not None:
-        from .experiment import format_check, realized_separation
+        from .experiment import realized_separation
+        from .experiment_text import format_check
         hyps, pred = check
         chk = realized_separation(fd, m, lib, cfg, hyps[0], hyps[1], progress=progress)
         chk["predicted"] = pred
-        rep["experiment_check"] = chk
+        rep.experiment_check = chk
         text += "\n" + format_check(chk, hyps)
     if propose_experiment:
         exp, etext = _propose(rep, fd, m, lib, cfg, experiment_days, experiment_out, progress)
-        rep["experiment"] = exp
+        rep.experiment = exp
         text += "\n" + etext
     return rep, text
 
 
-def _propose(rep: dict[str, Any], fd: Any, m: Params, lib: Mapping[str, Any], cfg: DiagnosisConfig,
+def _propose(rep: DiagnosisReport, fd: Any, m: Params, lib: Mapping[str, Any], cfg: DiagnosisConfig,
              days: float | None, out: str | None, progress: Any) -> tuple[dict[str, Any], str]:
-    from .experiment import design_experiment, design_json, format_design, format_script, hypotheses_from_report, \
-        load_experiment_settings, script_header
+    from .experiment import design_experiment, format_script, hypotheses_from_report, load_experiment_settings
+    from .experiment_text import design_json, format_design, script_header
     from .flight import default_commands, flight_settings
-    v = rep["verdict"]
-    if v.get("kind") != "ambiguous":
-        return ({"needed": False, "reason": f"verdict {v['verdict']!r} is not ambiguous"},
-                f"\nno experiment needed: the verdict ({v['verdict']}) is not ambiguous")
+    v = rep.verdict
+    if v.kind != "ambiguous":
+        return ({"needed": False, "reason": f"verdict {v.verdict!r} is not ambiguous"},
+                f"\nno experiment needed: the verdict ({v.verdict}) is not ambiguous")
     hx, hy = hypotheses_from_report(rep, lib)
     st = load_experiment_settings()
     defaults = {n: val for _, n, val in default_commands(m, flight_settings())}

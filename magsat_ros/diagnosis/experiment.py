@@ -50,10 +50,11 @@ from .baseline import COMMAND_KEYS, NUISANCE_KEYS, arc_params, baseline_params, 
 from .channels import CHANNELS
 from .effects import Effect
 from .flightdata import FlightData
+from .result import DiagnosisReport
 
 __all__ = ["Hypothesis", "Plan", "load_experiment_settings", "hypotheses_from_report", "final_settings",
            "candidate_plans", "design_experiment", "format_script", "script_commands", "read_script_header",
-           "realized_separation", "format_design", "format_check", "design_json", "script_header"]
+           "realized_separation"]
 
 CH = {c: i for i, c in enumerate(CHANNELS)}
 #: core command name -> console word (core/ground_commands.py WORDS, inverted)
@@ -83,12 +84,11 @@ class Hypothesis:
         return f"{self.name} {'on' if self.on else 'off'}"
 
 
-def hypotheses_from_report(rep: Mapping[str, Any], library: Mapping[str, Effect]) -> tuple[Hypothesis, Hypothesis]:
+def hypotheses_from_report(rep: DiagnosisReport, library: Mapping[str, Effect]) -> tuple[Hypothesis, Hypothesis]:
     """The two rivals of an "ambiguous between X and Y" report, each at its own fitted value (report order)."""
-    v = rep.get("verdict") or {}
-    names = list(v.get("effects") or [])
-    fits = (rep.get("which") or {}).get("fit") or {}
-    if v.get("kind") != "ambiguous" or len(names) < 2:
+    names = list(rep.verdict.effects)
+    fits = rep.fits
+    if rep.verdict.kind != "ambiguous" or len(names) < 2:
         raise MagsatError("the report is not 'ambiguous between X and Y'")
     out = []
     for n in names[:2]:
@@ -529,72 +529,6 @@ def design_experiment(flight: FlightData, model: Params, library: Mapping[str, E
                      "member_steps": steps + d.member_steps}}
 
 
-def design_json(des: Mapping[str, Any]) -> dict[str, Any]:
-    def plan(p: Plan) -> dict[str, Any]:
-        return {"name": p.name, "commands": [[t, n, v] for t, n, v in p.commands], "separation": p.separation,
-                "script": format_script(p)}
-    hx, hy = des["hypotheses"]
-    w = des["plans"][0].separation
-    return {"needed": True, "resolvable": bool(w["admissible"] and w["min"] > des["resolves_above"]), "hypotheses": [{"effect": h.name, "values": dict(h.values), "on": h.on} for h in (hx, hy)],
-            "winner": plan(des["plans"][0]), "runners_up": [plan(p) for p in des["plans"][1:]],
-            "hold": plan(des["hold"]),
-            **{k: des[k] for k in ("days", "epoch_utc", "arc_s", "arcs", "train_days", "segment_starts_s",
-                                   "ambiguity_lr", "resolves_above", "noise", "cost")}}
-
-
-def script_header(des: Mapping[str, Any]) -> list[str]:
-    hx, hy = des["hypotheses"]
-    w = des["plans"][0]
-    s = w.separation
-    return [f"experiment separating {hx.name} from {hy.name} (magsat diagnose --propose-experiment): {w.name}",
-            f"times: s from the start of the new flight; designed for a {des['days']:g}-day flight from "
-            f"{des['epoch_utc']} (the end of the diagnosed one)",
-            f"hypothesis: {_hyp_text(hx)}", f"hypothesis: {_hyp_text(hy)}",
-            f"predicted: truth {hx.name} d={s['truth_' + hx.name]:.3g} noise units",
-            f"predicted: truth {hy.name} d={s['truth_' + hy.name]:.3g} noise units",
-            f"doing nothing: d={des['hold'].separation['min']:.3g}; the verdict is no longer ambiguous above "
-            f"d={des['resolves_above']:.3g} (likelihood-ratio gap {des['ambiguity_lr']:g})"]
-
-
-def _hyp_text(h: Hypothesis) -> str:
-    if h.values:
-        return f"{h.name} " + ",".join(f"{k}={v:.8g}" for k, v in h.values.items())
-    return f"{h.name} {'on' if h.on else 'off'}"
-
-
-def format_design(des: Mapping[str, Any], n_runners: int = 3) -> str:
-    hx, hy = des["hypotheses"]
-    w = des["plans"][0]
-    ok = w.separation["admissible"] and w.separation["min"] > des["resolves_above"]
-    if not ok:
-        return "\n".join(["", f"EXPERIMENT separating {hx.name} from {hy.name}: no admissible plan of "
-                               f"config/experiment.yaml separates them (best admissible: "
-                               f"{w.name if w.separation['admissible'] else 'none'}, predicted separation "
-                               f"{w.separation['min']:.3g}, needed {des['resolves_above']:.3g})"])
-    lines = ["", f"EXPERIMENT separating {hx.name} from {hy.name}: {w.name}",
-             f"  a {des['days']:g}-day flight from {des['epoch_utc']}; plan times in s from its start "
-             f"(segments start at {', '.join(f'{t:g}' for t in des['segment_starts_s'])} s; "
-             f"{des['arcs']} training arcs of {des['arc_s'] / 3600:.2f} h)",
-             f"  predicted separation (noise units, after each hypothesis refits its own parameters): "
-             f"truth {hx.name} {w.separation['truth_' + hx.name]:.3g}, truth {hy.name} "
-             f"{w.separation['truth_' + hy.name]:.3g}; doing nothing {des['hold'].separation['min']:.3g}; "
-             f"resolved above {des['resolves_above']:.3g}",
-             "  script (magsat-ground --script FILE, or magsat flight ... --commands-script FILE):"]
-    lines += ["    " + ln for ln in format_script(w).splitlines()]
-    if n_runners > 0 and len(des["plans"]) > 1:
-        lines.append("  runners-up (predicted separation, the smaller of the two truths):")
-        for p in des["plans"][1:1 + n_runners]:
-            lines.append(f"    {p.separation['min']:8.3g}  {p.name}")
-        bad = [p for p in des["plans"] if not p.separation["admissible"]]
-        if bad:
-            lines.append(f"  not admissible ({len(bad)}): " + "; ".join(
-                f"{p.name} ({p.separation['not_admissible_because']})" for p in bad[:4]))
-    c = des["cost"]
-    lines.append(f"  design cost: {c['wall_s']:.1f} s wall, {c['simulator_calls']} batched simulator calls, "
-                 f"{c['member_steps'] / 1e6:.1f} M member-steps")
-    return "\n".join(lines)
-
-
 # ---------------------------------------------------------------------------------------------- realized
 def realized_separation(flight: FlightData, model: Params, library: Mapping[str, Effect], cfg: Any,
                         hx: Hypothesis, hy: Hypothesis, simulate: Callable[..., Any] | None = None,
@@ -626,15 +560,3 @@ def realized_separation(flight: FlightData, model: Params, library: Mapping[str,
     lr = cost[hy.name] - cost[hx.name]
     return {"lr": lr, "separation": math.copysign(math.sqrt(abs(lr)), lr), "cost": cost, "favours": hx.name
             if lr > 0 else hy.name, "arcs": len(d.train), "noise_from": best}
-
-
-def format_check(chk: Mapping[str, Any], hyps: Sequence[Hypothesis]) -> str:
-    """One block: the realized separation on these data beside the plan's prediction."""
-    hx, hy = hyps
-    pred = chk.get("predicted") or {}
-    fav = chk["favours"]
-    p = pred.get(fav)
-    return (f"\nEXPERIMENT CHECK ({hx.name} vs {hy.name}, each refitted in its own parameters on {chk['arcs']} "
-            f"training arcs): likelihood-ratio gap {abs(chk['lr']):.4g} in favour of {fav}, realized separation "
-            f"{abs(chk['separation']):.3g} noise units"
-            + (f" (predicted for truth {fav}: {p:.3g})" if p is not None else ""))

@@ -3,9 +3,11 @@ from __future__ import annotations
 
 import math
 from pathlib import Path
-from typing import Any, Mapping
+from typing import Any
 
 import numpy as np
+
+from .result import DiagnosisReport
 
 __all__ = ["format_report", "write_figures"]
 
@@ -18,31 +20,31 @@ def _f(x: Any, fmt: str = ".3g") -> str:
     return "n/a" if not math.isfinite(v) else format(v, fmt)
 
 
-def format_report(rep: Mapping[str, Any]) -> str:
-    fl = rep["flight"]
-    lines = [f"magsat diagnose: {fl['source']}",
-             f"  epoch {fl['epoch_utc']}, {fl['span_days']:.2f} d: train {fl['train_days']:.2f} d "
-             f"({fl['arcs_train']} arcs of {fl['arc_orbits']} orbits used of {fl['arcs_available'][0]}), "
-             f"held out {fl['holdout_days']:.2f} d ({fl['arcs_holdout']} arcs)", ""]
-    v = rep["verdict"]
-    lines.append(f"VERDICT: {v['verdict']}")
-    if v.get("separate_with"):
-        lines.append(f"  to separate them: {v['separate_with']}")
-    if v.get("where"):
-        lines.append("  structured residual left in: " + ", ".join(v["where"]))
-    if v.get("detail"):
-        lines.append(f"  {v['detail']}")
-    if v.get("prior_detail"):
-        lines.append(f"  beyond the prior: {v['prior_detail']}")
+def format_report(rep: DiagnosisReport) -> str:
+    fl = rep.flight
+    lines = [f"magsat diagnose: {fl.source}",
+             f"  epoch {fl.epoch_utc}, {fl.span_days:.2f} d: train {fl.train_days:.2f} d "
+             f"({fl.arcs_train} arcs of {fl.arc_orbits} orbits used of {fl.arcs_available[0]}), "
+             f"held out {fl.holdout_days:.2f} d ({fl.arcs_holdout} arcs)", ""]
+    v = rep.verdict
+    lines.append(f"VERDICT: {v.verdict}")
+    if v.separate_with:
+        lines.append(f"  to separate them: {v.separate_with}")
+    if v.where:
+        lines.append("  structured residual left in: " + ", ".join(v.where))
+    if v.detail:
+        lines.append(f"  {v.detail}")
+    if v.prior_detail:
+        lines.append(f"  beyond the prior: {v.prior_detail}")
     lines += ["", "WHERE (nominal model vs flight, initial state re-estimated per arc; Holm-adjusted p):"]
-    for s in rep["where"]["summary"] or ["  no channel shows structure above the noise"]:
+    for s in rep.where["summary"] or ["  no channel shows structure above the noise"]:
         lines.append(f"  {s}")
     lines += ["", "  channel      RMS        structure p   secular  1/rev    2/rev    multi-day"]
-    for name, c in rep["where"]["channels"].items():
+    for name, c in rep.where["channels"].items():
         b = c["bands"]
         lines.append(f"  {name:<11} {_f(c['rms'], '.4g'):<10} {_f(c.get('structure_p_holm'), '.2g'):<13} "
                      + " ".join(f"{_f(b[k].get('p_holm'), '.2g'):<8}" for k in ("secular", "1/rev", "2/rev", "multi-day")))
-    w = rep["which"]
+    w = rep.which
     lines += ["", "WHICH (effects ranked by the share of the whitened residual each explains alone):"]
     lines.append("  effect                 share    p_holm    linear value")
     for r in w["ranking"][:8]:
@@ -70,7 +72,7 @@ def format_report(rep: Mapping[str, Any]) -> str:
     if w.get("refit"):
         r = w["refit"]
         lines.append(f"  nonlinear refit: {r.get('method')}, {r.get('nfev')} evaluations")
-    sh = rep.get("shrinkage")
+    sh = rep.shrinkage
     if sh:
         lines += ["", f"HOW FAR IT SHRINKS (held-out arcs, RMS, {int(100 * sh['ci_level'])}% arc-bootstrap intervals):"]
         lines.append("  channel      before                    after                     noise floor  gap closed")
@@ -88,9 +90,9 @@ def format_report(rep: Mapping[str, Any]) -> str:
         if any(isinstance(v, (int, float)) and math.isfinite(v) and v > 1.0 for v in shares):
             lines.append("  (a share above 100%: the corrected residual is below that channel's noise-floor "
                          "estimate, i.e. the gap is closed)")
-    c = rep["cost"]
-    lines += ["", f"cost: {c['wall_s']:.1f} s wall, {c['simulator_calls']} batched simulator calls, "
-                  f"{c['member_steps'] / 1e6:.2f} M member-steps"]
+    c = rep.cost
+    lines += ["", f"cost: {c.wall_s:.1f} s wall, {c.simulator_calls} batched simulator calls, "
+                  f"{c.member_steps / 1e6:.2f} M member-steps"]
     return "\n".join(lines)
 
 
@@ -102,7 +104,7 @@ def _pct(x: Any) -> str:
     return "n/a" if not math.isfinite(v) else f"{100 * v:.0f}%"
 
 
-def write_figures(rep: Mapping[str, Any], out_dir: str | Path) -> list[str]:
+def write_figures(rep: DiagnosisReport, out_dir: str | Path) -> list[str]:
     """Residual vs orbital phase, residual spectrum, pitch-axis trace (flight / nominal / corrected)."""
     import matplotlib
     matplotlib.use("Agg")
@@ -111,7 +113,7 @@ def write_figures(rep: Mapping[str, Any], out_dir: str | Path) -> list[str]:
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     files = []
-    ch = rep["where"]["channels"]
+    ch = rep.where["channels"]
     # 1. residual vs orbital phase
     fig, axes = plt.subplots(2, 1, figsize=(9, 7), sharey=False)
     for ax, kind, label in ((axes[0], "arg_latitude", "argument of latitude (deg): 0/180 nodes, 90/270 poles"),
@@ -133,7 +135,7 @@ def write_figures(rep: Mapping[str, Any], out_dir: str | Path) -> list[str]:
     fig.savefig(f, dpi=110)
     plt.close(fig)
     files.append(str(f))
-    tr = rep.get("_traces")
+    tr = rep.traces
     if tr is not None:
         names = list(tr["channels"])
         # 2. residual spectrum: periodogram of each held-out arc's residual (nuisance fitted, gaps as zeros after
@@ -156,7 +158,7 @@ def write_figures(rep: Mapping[str, Any], out_dir: str | Path) -> list[str]:
                     fr = np.fft.rfftfreq(n, dt) * 86400.0
                     ax.semilogy(fr[1:], np.mean(ps, axis=0)[1:], ls, lw=0.9,
                                 label=f"{name.replace('_deg', '')} {'nominal' if which == 'before' else 'corrected'}")
-            rev_day = 86400.0 / (rep["flight"]["orbit_period_min"] * 60.0)
+            rev_day = 86400.0 / (rep.flight.orbit_period_min * 60.0)
             for k, lab in ((1, "1/rev"), (2, "2/rev")):
                 ax.axvline(k * rev_day, color="grey", lw=0.6, ls=":")
                 ax.text(k * rev_day, 0.95, lab, fontsize=8, transform=ax.get_xaxis_transform())

@@ -180,24 +180,24 @@ def run_case(case: Mapping[str, Any], days: float, cfg: DiagnosisConfig, library
         model = model.replace(epoch_utc=case["epoch_utc"])
     rep = diagnose(blind, model, library, cfg, oracle=oracle)
     shutil.rmtree(bag, ignore_errors=True)
-    v = rep["verdict"]
-    sel = rep["which"]["selected"]
-    if v["kind"] == "none":
+    v = rep.verdict
+    sel = rep.which["selected"]
+    if v.kind == "none":
         pred = "none"
-    elif v["kind"] == "not_explained":
+    elif v.kind == "not_explained":
         pred = "not explained"
     else:
-        pred = v.get("effects", sel)[0]
-    sh = rep.get("shrinkage") or {}
-    osh = rep.get("oracle_shrinkage") or {}
+        pred = (v.effects or sel)[0]
+    sh = rep.shrinkage or {}
+    osh = rep.oracle_shrinkage or {}
     b = sh.get("all", {}).get("rms_before_noise_units", float("nan"))
     o = osh.get("all", {}).get("rms_after_noise_units", float("nan")) if osh else 1.0
     snr = math.sqrt(max(b * b - o * o, 0.0)) if math.isfinite(b) and math.isfinite(o) else float("nan")
     res: dict[str, Any] = {
         "label": case["label"], "kind": case["kind"], "truth": case["truth"], "seed": case["seed"],
         "days": days, "epoch_utc": case.get("epoch_utc"), "amplitude_fraction": case.get("amplitude_fraction"),
-        "verdict": v["verdict"], "verdict_kind": v["kind"], "named": list(v.get("effects", [])),
-        "beyond_prior": sorted((v.get("beyond_prior") or {})), "predicted": pred, "selected": sel, "snr": snr,
+        "verdict": v.verdict, "verdict_kind": v.kind, "named": list(v.effects),
+        "beyond_prior": sorted(v.beyond_prior or {}), "predicted": pred, "selected": sel, "snr": snr,
         "shrinkage": sh.get("all", {}).get("gap_closed_share", float("nan")),
         "oracle_shrinkage": osh.get("all", {}).get("gap_closed_share", float("nan")) if osh else float("nan"),
         "rms_after_noise_units": sh.get("all", {}).get("rms_after_noise_units", float("nan")),
@@ -207,7 +207,7 @@ def run_case(case: Mapping[str, Any], days: float, cfg: DiagnosisConfig, library
     # parameter error and 90% interval coverage for the true effect, when it was fitted
     errs = []
     for name in case["effects"]:
-        fit = rep["which"]["fit"].get(name)
+        fit = rep.fits.get(name)
         eff = library[name]
         if fit is None or eff.kind != "parameter":
             continue

@@ -124,8 +124,11 @@ def test_unreadable_inputs_are_one_line_exit_2(argv, needle, capsys, tmp_path, m
 
 
 def test_no_experiment_when_the_verdict_is_not_ambiguous():
+    from types import SimpleNamespace
+
     from magsat_ros.diagnosis.api import _propose
-    rep = {"verdict": {"verdict": "effect superrotation", "kind": "single", "effects": ["superrotation"]}}
+    from magsat_ros.diagnosis.result import Verdict
+    rep = SimpleNamespace(verdict=Verdict("effect superrotation", "single", ["superrotation"]))
     js, text = _propose(rep, None, nominal_params(), load_effects(), None, None, None, None)
     assert js["needed"] is False
     assert text.strip().splitlines() == ["no experiment needed: the verdict (effect superrotation) is not ambiguous"]

@@ -46,18 +46,18 @@ def test_strong_effect_whose_linear_signature_misleads():
     the root offset, at its value."""
     rep = _diagnose({"aero_boom_root_offset_m": 2.5}, 0.7, 12,
                     ("panel_aero", "aero_boom_root_offset", "com_offset", "nrlmsis"))
-    assert rep["which"]["ranking"][0]["effect"] != "aero_boom_root_offset"
-    assert rep["verdict"]["verdict"] == "effect aero_boom_root_offset"
-    assert abs(rep["which"]["fit"]["aero_boom_root_offset"]["value"][0] - 2.5) < 0.15
+    assert rep.which["ranking"][0]["effect"] != "aero_boom_root_offset"
+    assert rep.verdict.verdict == "effect aero_boom_root_offset"
+    assert abs(rep.which["fit"]["aero_boom_root_offset"]["value"][0] - 2.5) < 0.15
 
 
 def test_effect_beyond_its_prior_is_reported_as_such():
     """Super-rotation scale 2.8 (prior 0..2): fitted beyond the prior, named with its value and prior."""
     rep = _diagnose({"atmosphere_superrotation_scale": 2.8}, 0.7, 13,
                     ("superrotation", "density_scale", "panel_aero", "com_offset"))
-    v = rep["verdict"]
-    assert v["verdict"] == "effect superrotation, beyond its prior"
-    b = v["beyond_prior"]["superrotation"]["atmosphere_superrotation_scale"]
+    v = rep.verdict
+    assert v.verdict == "effect superrotation, beyond its prior"
+    b = v.beyond_prior["superrotation"]["atmosphere_superrotation_scale"]
     assert b["prior"] == [0.0, 2.0] and abs(b["value"] - 2.8) < 0.15
 
 
@@ -68,11 +68,11 @@ def test_rival_outside_its_prior_is_no_rival():
     rep = _diagnose({"aero_boom_root_offset_m": 1.5}, 0.7, 14,
                     ("aero_boom_root_offset", "aero_boom_linear", "com_offset"),
                     commands=[(0.0, "boom_length_m", 4.7), (0.0, "rollyaw_error_bound_deg", 10.0)])
-    assert rep["verdict"]["verdict"] == "effect aero_boom_root_offset"
-    c = {r["effect"]: r for r in rep["which"]["nonlinear_selection"]["candidates"]}
+    assert rep.verdict.verdict == "effect aero_boom_root_offset"
+    c = {r["effect"]: r for r in rep.which["nonlinear_selection"]["candidates"]}
     assert c["com_offset"]["beyond_prior"] and abs(c["com_offset"]["value"][1]) > 0.03
     assert abs(c["com_offset"]["cost"] - c["aero_boom_root_offset"]["cost"]) < 5.0
-    assert abs(rep["which"]["fit"]["aero_boom_root_offset"]["value"][0] - 1.5) < 0.05
+    assert abs(rep.which["fit"]["aero_boom_root_offset"]["value"][0] - 1.5) < 0.05
 
 
 def test_ambiguous_pair():
@@ -87,10 +87,10 @@ def test_ambiguous_pair():
     cfg = DiagnosisConfig.from_mapping(load_settings(), effects=("gyro_bias", "ir_pitch_bias"),
                                        n_boot=50, max_fit_arcs=4)
     rep = diagnose(fd, nominal_params(), LIB, cfg)
-    v = rep["verdict"]
-    assert v["kind"] == "ambiguous" and set(v["effects"]) == {"ir_pitch_bias", "gyro_bias"}
+    v = rep.verdict
+    assert v.kind == "ambiguous" and set(v.effects) == {"ir_pitch_bias", "gyro_bias"}
     for n in ("gyro_bias", "ir_pitch_bias"):
-        f = rep["which"]["fit"][n]
+        f = rep.which["fit"][n]
         (lo, hi), = f["prior"]
         assert lo <= f["value"][0] <= hi
-    assert abs(rep["which"]["fit"]["ir_pitch_bias"]["value"][0] - 0.075) < 0.01
+    assert abs(rep.which["fit"]["ir_pitch_bias"]["value"][0] - 0.075) < 0.01

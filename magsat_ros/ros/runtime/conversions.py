@@ -23,9 +23,9 @@ from typing import Any
 import numpy as np
 from builtin_interfaces.msg import Time
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
-from geometry_msgs.msg import Vector3Stamped, WrenchStamped
+from geometry_msgs.msg import Vector3Stamped
 from nav_msgs.msg import Odometry
-from sensor_msgs.msg import Imu, JointState, MagneticField
+from sensor_msgs.msg import Imu, JointState
 from std_msgs.msg import Bool, Float64, String
 
 from ...core.dynamics import E_LAM, E_V, E_WXR, IH, IL, IQ, IW, NA, NX, RPM_PER_RAD_S

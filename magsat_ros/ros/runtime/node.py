@@ -51,7 +51,7 @@ from rclpy.utilities import remove_ros_args
 
 from ...core import schema
 from ...core.errors import MagsatError, ParameterError
-from ...core.params import Params, load_params
+from ...core.params import load_params
 from .parameters import (descriptor, model_from_files, param_args, params_files, params_from_node,
                          refuse_out_of_range, ros_value)
 from .interface import NOT_RECORDED, STATS_TOPIC

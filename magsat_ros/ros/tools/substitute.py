@@ -38,7 +38,7 @@ import sys
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Sequence
+from typing import Any
 
 import numpy as np
 
@@ -186,7 +186,6 @@ def substitute_fsw(bag: str, params: Params, overrides: dict[str, Any], params_f
         if not iface.outputs:
             raise SubstitutionError(f"the fsw node has no reliable output in the bag (best effort only: {not_compared})")
         live: dict[str, list[bytes]] = {t: [] for t in iface.outputs}
-        reliable_out = set(iface.outputs)
         subs = []
         for t in iface.outputs:
             qos = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10000, reliability=ReliabilityPolicy.RELIABLE)
@@ -390,7 +389,7 @@ def format_report(r: dict[str, Any]) -> str:
 
 def run_substitution(args: Any, params: Params) -> int:
     """CLI entry used by replay.py for ``--substitute fsw``."""
-    
+
     if not Path(args.bag).exists():
         BagReader(args.bag)   # raises the one-line NotABagError
     from ...core.params import parse_overrides

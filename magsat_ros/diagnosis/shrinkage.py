@@ -1,0 +1,140 @@
+"""How far the gap shrinks: the held-out arcs simulated nominal and corrected, RMS per channel with arc-bootstrap
+intervals and the share of the gap above the noise floor that the correction closes; the misfit check of a model
+on its own arcs; the traces behind the figures."""
+from __future__ import annotations
+
+import math
+from typing import Any, Sequence
+
+import numpy as np
+
+from . import stats
+from .baseline import ArcPlan
+from .channels import CHANNELS
+from .linear import general_residuals
+from .model import CH, GAP_ABOVE_FLOOR, ArcRun, Diagnoser, Theta
+
+__all__ = ["holdout_shrinkage", "misfit", "stationary_sd", "traces"]
+
+
+def holdout_shrinkage(d: Diagnoser, theta: Theta, ar: Sequence[stats.ArModel]) -> dict[str, Any]:
+    """RMS per channel on the held-out arcs, nominal vs corrected, nuisance re-estimated per arc."""
+    before = d.run_all(d.holdout, Theta(), [], "held-out nominal")
+    after = d.run_all(d.holdout, theta, [], "held-out corrected")
+    ab, _, _, _ = d.make_arcs(d.holdout, before, d.fit_idx, [], struct=False)
+    aa, _, _, _ = d.make_arcs(d.holdout, after, d.fit_idx, [], struct=False)
+    sb = general_residuals(ab, beta=np.zeros(0))
+    sa = general_residuals(aa, beta=np.zeros(0))
+    K = len(ab)
+    C = len(d.fit_idx)
+    # per arc, per channel: sum of squares and counts (physical units)
+    ssb = np.zeros((K, C)); ssa = np.zeros((K, C)); cnt = np.zeros((K, C))
+    for k in range(K):
+        for c in range(C):
+            xb = sb[k][c] * d.scale[d.fit_idx[c]]
+            xa = sa[k][c] * d.scale[d.fit_idx[c]]
+            ok = np.isfinite(xb) & np.isfinite(xa)
+            ssb[k, c] = float(np.sum(xb[ok] ** 2)); ssa[k, c] = float(np.sum(xa[ok] ** 2)); cnt[k, c] = ok.sum()
+    # noise floor: the AR model's stationary variance of the general (fully explained) residual, per channel
+    floor = np.array([stationary_sd(m) * d.scale[d.fit_idx[c]] for c, m in enumerate(ar)])
+    rng = np.random.default_rng(12345)
+    idx = stats.block_bootstrap_indices(K, d.cfg.n_boot, rng)
+    out: dict[str, Any] = {"channels": {}, "noise_floor": {}, "ci_level": d.cfg.ci_level}
+    for c in range(C):
+        name = d.fit_names[c]
+        rb = float(np.sqrt(ssb[:, c].sum() / max(cnt[:, c].sum(), 1)))
+        ra = float(np.sqrt(ssa[:, c].sum() / max(cnt[:, c].sum(), 1)))
+        bb = np.sqrt(ssb[idx, c].sum(axis=1) / np.maximum(cnt[idx, c].sum(axis=1), 1))
+        ba = np.sqrt(ssa[idx, c].sum(axis=1) / np.maximum(cnt[idx, c].sum(axis=1), 1))
+        fl = floor[c]
+        share = _closed(rb, ra, fl)
+        bs = np.array([_closed(x, y, fl) for x, y in zip(bb, ba)])
+        out["channels"][name] = {"rms_before": rb, "rms_after": ra,
+                                 "rms_before_ci": stats.percentile_ci(bb, d.cfg.ci_level),
+                                 "rms_after_ci": stats.percentile_ci(ba, d.cfg.ci_level),
+                                 "gap_closed_share": share, "gap_closed_ci": stats.percentile_ci(bs, d.cfg.ci_level)}
+        out["noise_floor"][name] = float(fl)
+    # all fit channels together, in noise-floor units
+    wb = (ssb / np.maximum(floor, 1e-300) ** 2).sum(axis=1)
+    wa = (ssa / np.maximum(floor, 1e-300) ** 2).sum(axis=1)
+    n_all = cnt.sum(axis=1)
+    rb = math.sqrt(wb.sum() / max(n_all.sum(), 1)); ra = math.sqrt(wa.sum() / max(n_all.sum(), 1))
+    bsb = np.sqrt(wb[idx].sum(axis=1) / np.maximum(n_all[idx].sum(axis=1), 1))
+    bsa = np.sqrt(wa[idx].sum(axis=1) / np.maximum(n_all[idx].sum(axis=1), 1))
+    bs = np.array([_closed(x, y, 1.0) for x, y in zip(bsb, bsa)])
+    out["misfit_holdout"] = misfit(d, d.holdout, after, floor)
+    out["_series"] = {"bin_s": d.cfg.bin_s, "channels": list(d.fit_names),
+                      "before": [[sb[k][c] * d.scale[d.fit_idx[c]] for c in range(C)] for k in range(K)],
+                      "after": [[sa[k][c] * d.scale[d.fit_idx[c]] for c in range(C)] for k in range(K)]}
+    out["all"] = {"rms_before_noise_units": rb, "rms_after_noise_units": ra, "gap_closed_share": _closed(rb, ra, 1.0),
+                  "gap_closed_ci": stats.percentile_ci(bs, d.cfg.ci_level),
+                  "rms_after_noise_units_ci": stats.percentile_ci(bsa, d.cfg.ci_level)}
+    return out
+
+
+def misfit(d: "Diagnoser", plans: Sequence[ArcPlan], runs: Sequence["ArcRun"], floor: np.ndarray) -> dict[str, Any]:
+    """RMS residual of a model per fit channel over its reference level, after the per-arc nuisance fit, on the
+    arcs where the model's flight logic took the flight's discrete decisions (coil firings and momentum dumps in
+    the same bins: after a different decision an arc diverges for any model, the true one included, and says
+    nothing about a continuous effect). Reference: the channel's noise floor, for RA, Dec and pitch at least the
+    definitive attitude's specified accuracy per bin (attitude_definitive_noise_arcsec per sample at 0.1 Hz), so
+    that a graph bag's exact truth odometry does not turn sub-arcsecond restart artefacts into misfit."""
+    ci = CH["coil_duty"]
+    same = []
+    for plan, run in zip(plans, runs):
+        fa = d.flight_arc(plan)
+        n = run.nominal.shape[0]
+        same.append(bool(np.all((np.nan_to_num(fa["coil_duty"][:n]) > 0) == (np.nan_to_num(run.nominal[:, ci]) > 0))))
+    keep = [k for k, ok in enumerate(same) if ok]
+    C = len(d.fit_idx)
+    spec_deg = float(d.model["attitude_definitive_noise_arcsec"]) / 3600.0 / math.sqrt(max(d.cfg.bin_s / 10.0, 1.0))
+    ref = np.array([max(floor[c], spec_deg if d.fit_names[c] in ("ra_deg", "dec_deg", "pitch_deg") else 0.0)
+                    for c in range(C)])
+    ratio = {n: math.nan for n in d.fit_names}
+    if keep:
+        arcs, _, _, _ = d.make_arcs([plans[k] for k in keep], [runs[k] for k in keep], d.fit_idx, [], struct=False)
+        ser = general_residuals(arcs, beta=np.zeros(0))
+        for c in range(C):
+            x = np.concatenate([s_[c] for s_ in ser]) * d.scale[d.fit_idx[c]]
+            x = x[np.isfinite(x)]
+            if x.size:
+                ratio[d.fit_names[c]] = float(np.sqrt(np.mean(x * x)) / max(ref[c], 1e-300))
+    return {"arcs_used": len(keep), "arcs": len(plans), "rms_over_reference": ratio,
+            "reference": {d.fit_names[c]: float(ref[c]) for c in range(C)}}
+
+
+def _closed(rb: float, ra: float, floor: float) -> float:
+    """Share of the gap above the noise floor that the correction closes: (b^2 - a^2) / (b^2 - floor^2)."""
+    den = rb * rb - floor * floor
+    if den <= GAP_ABOVE_FLOOR * floor * floor:
+        return float("nan")        # no gap above the noise floor: nothing to close
+    return float((rb * rb - ra * ra) / den)
+
+
+def stationary_sd(m: stats.ArModel) -> float:
+    """Standard deviation of the stationary AR process from its innovation variance (via the MA(inf) weights)."""
+    p = m.order
+    if p == 0:
+        return math.sqrt(m.innovation_var)
+    psi = np.zeros(2000)
+    psi[0] = 1.0
+    for j in range(1, psi.size):
+        psi[j] = sum(m.phi[k] * psi[j - 1 - k] for k in range(min(p, j)))
+    return math.sqrt(m.innovation_var * float(np.sum(psi ** 2)))
+
+
+def traces(d: Diagnoser, theta: Theta) -> dict[str, np.ndarray]:
+    """Flight, nominal and corrected channels on the held-out (else training) arcs, for the figures."""
+    plans = d.holdout or d.train
+    nom = d.run_all(plans, Theta(), [], "trace nominal")
+    cor = d.run_all(plans, theta, [], "trace corrected")
+    t, fl, a, b = [], [], [], []
+    for p, rn, rc in zip(plans, nom, cor):
+        fa = d.flight_arc(p)
+        n = rn.nominal.shape[0]
+        t.append(fa["t_s"][:n])
+        fl.append(np.stack([fa[c][:n] for c in CHANNELS], axis=1))
+        a.append(rn.nominal)
+        b.append(rc.nominal)
+    return {"t_s": np.concatenate(t), "flight": np.concatenate(fl), "nominal": np.concatenate(a),
+            "corrected": np.concatenate(b), "channels": np.array(CHANNELS)}
