@@ -13,7 +13,9 @@ from __future__ import annotations
 
 from typing import Any
 
-import yaml
+from rosbags.interfaces import QosDurability, QosReliability
+from rosbags.rosbag2.errors import ReaderError
+from rosbags.rosbag2.metadata import parse_qos
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy, qos_profile_sensor_data
 
 from ...bag.reader import TopicMeta
@@ -60,17 +62,15 @@ def qos_to_dict(q: QoSProfile) -> dict[str, Any]:
 
 
 def qos_from_offered(meta: TopicMeta, min_depth: int = 100) -> QoSProfile:
-    """Publisher QoS reproducing the recorded publishers' reliability and durability."""
+    """Publisher QoS reproducing the recorded publishers' reliability and durability (the channel's
+    ``offered_qos_profiles`` parsed by rosbags; a profile list it cannot parse counts as none: reliable, volatile)."""
     try:
-        profiles = yaml.safe_load(meta.offered_qos_profiles) if meta.offered_qos_profiles else []
-    except yaml.YAMLError:
+        profiles = parse_qos(meta.offered_qos_profiles) if meta.offered_qos_profiles else []
+    except (ReaderError, KeyError, TypeError, ValueError, AttributeError):
         profiles = []
-    profiles = profiles if isinstance(profiles, list) else []
-    rel = [str(p.get("reliability", "")) for p in profiles if isinstance(p, dict)]
-    dur = [str(p.get("durability", "")) for p in profiles if isinstance(p, dict)]
-    depth = max([int(p.get("depth", 0) or 0) for p in profiles if isinstance(p, dict)] + [min_depth])
-    best_effort = any(r in ("best_effort", "2") for r in rel)
-    transient = bool(dur) and all(d in ("transient_local", "1") for d in dur)
+    depth = max([int(p.depth) for p in profiles] + [min_depth])
+    best_effort = any(p.reliability == QosReliability.BEST_EFFORT for p in profiles)
+    transient = bool(profiles) and all(p.durability == QosDurability.TRANSIENT_LOCAL for p in profiles)
     return QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=depth,
                       reliability=ReliabilityPolicy.BEST_EFFORT if best_effort else ReliabilityPolicy.RELIABLE,
                       durability=DurabilityPolicy.TRANSIENT_LOCAL if transient else DurabilityPolicy.VOLATILE)
