@@ -1,4 +1,4 @@
-"""`magsat bag info|export|repair`: bag tools (logic in magsat_ros.bag; argparse only here)."""
+"""`magsat bag info|export|repair|plot`: bag tools (logic in magsat_ros.bag; argparse only here)."""
 from __future__ import annotations
 
 import argparse
@@ -43,6 +43,17 @@ def _repair(args: argparse.Namespace) -> int:
     return 0
 
 
+def _plot(args: argparse.Namespace) -> int:
+    from ..bag.plot import plot_bag
+
+    topics = [t for chunk in (args.topics or []) for t in chunk.split(",") if t] or None
+    views = [v for chunk in (args.views or []) for v in chunk.split(",") if v] or None
+    report = plot_bag(args.bag, args.out, views=views, topics=topics)
+    text = "\n".join(f"{f['file']}: {', '.join(s['label'] for s in f['series'])}" for f in report["figures"])
+    emit(report, args.json, text)
+    return 0
+
+
 def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
     p = sub.add_parser("bag", help="inspect, export and repair rosbag2 MCAP bags")
     bsub = p.add_subparsers(dest="bag_command", metavar="BAGCOMMAND", parser_class=type(p))
@@ -69,3 +80,14 @@ def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
     pr.add_argument("-o", "--output", default=None, help="write the repaired bag here (default: in place)")
     pr.add_argument("--json", action="store_true", help="print the report as JSON")
     pr.set_defaults(func=_repair)
+
+    pp = bsub.add_parser("plot", help="PNG figures of the standard views (attitude, pitch axis, wheel, coils, ...)",
+                         description="One PNG per standard view the bag has the topics for, sim time on the x axis, "
+                                     "ground commands and fault starts/ends as vertical markers (docs/BAGS.md).")
+    pp.add_argument("bag", help="bag directory or .mcap file (graph or flight bag)")
+    pp.add_argument("--out", default=None, metavar="DIR", help="output directory (default: BAG_plots)")
+    pp.add_argument("--topics", nargs="+", default=None,
+                    help="only the views showing these topics; a topic no view shows gets a figure of its fields")
+    pp.add_argument("--views", nargs="+", default=None, help="only these views (default: every one the bag allows)")
+    pp.add_argument("--json", action="store_true", help="print the figures and the series each one shows as JSON")
+    pp.set_defaults(func=_plot)
