@@ -14,6 +14,7 @@ NODES = {
     "ground": "magsat_ros.ros.nodes.ground:main",
     "recorder": "magsat_ros.ros.nodes.recorder:main",
     "replay": "magsat_ros.ros.nodes.replay:main",
+    "foxglove_bridge": "magsat_ros.ros.nodes.foxglove_bridge:main",
 }
 
 console_scripts = ["magsat = magsat_ros.cli.main:main"]
@@ -29,6 +30,7 @@ setup(
         ("share/" + PACKAGE, ["package.xml"]),
         ("share/" + PACKAGE + "/config", glob("config/*.yaml")),
         ("share/" + PACKAGE + "/launch", glob("launch/*.launch.py")),
+        ("share/" + PACKAGE + "/foxglove", glob("foxglove/*.json")),        # the Foxglove layout
     ],
     package_data={PACKAGE: ["data/*"]},
     include_package_data=True,

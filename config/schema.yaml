@@ -1158,6 +1158,61 @@ parameters:
     users: [substitute]
     note: "wall time the substitution lets pass after replaying a ground command"
     group: "bags: recorder and replay"
+  # ------------------------------ Foxglove bridge
+  foxglove_port:
+    type: integer
+    default: 8765
+    unit: "-"
+    range: [1, 65535]
+    source: setting
+    users: [launch, foxglove]
+    note: "TCP port of the Foxglove WebSocket server (magsat launch --foxglove [PORT]); 8765 is Foxglove's customary default"
+    group: "Foxglove bridge"
+  foxglove_host:
+    type: choice
+    default: "127.0.0.1"
+    unit: "-"
+    choices: ["127.0.0.1", "::1", "0.0.0.0", "::"]
+    source: setting
+    users: [launch, foxglove]
+    note: "address the server binds (--foxglove-host): loopback by default; 0.0.0.0 or :: serve every interface"
+    group: "Foxglove bridge"
+  foxglove_discovery_period_s:
+    type: number
+    default: 0.5
+    unit: "s"
+    range: [0.01, 60.0]
+    source: setting
+    users: [foxglove]
+    note: "how often the bridge looks for new graph topics to advertise and for client subscriptions to follow"
+    group: "Foxglove bridge"
+  foxglove_subscription_depth:
+    type: integer
+    default: 100
+    unit: "messages"
+    range: [1, 100000]
+    source: setting
+    users: [foxglove]
+    note: "KEEP_LAST depth of the bridge's best-effort subscriptions: covers one batch period at the graph's fastest rate"
+    group: "Foxglove bridge"
+  foxglove_batch_period_s:
+    type: number
+    default: 0.02
+    unit: "s"
+    range: [0.0, 1.0]
+    source: assumed
+    users: [foxglove]
+    note: "*assumed*: the bridge sleeps this long after draining its queues (one wake-up per batch; 50 Hz is smooth on screen)"
+    group: "Foxglove bridge"
+  foxglove_backlog_messages:
+    type: integer
+    default: 1024
+    unit: "messages"
+    range: [16, 1048576]
+    source: setting
+    users: [foxglove]
+    note: "messages queued per client before the oldest is dropped (foxglove-sdk's message_backlog_size; its default)"
+    group: "Foxglove bridge"
   # ------------------------------ aerodynamics: free-molecular panel model (seed Eq. 3; the seed gives only the height and the panel span)
   aero_body_size_m:
     type: array

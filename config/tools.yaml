@@ -16,6 +16,13 @@
     bag_replay_match_timeout_s: 5.0             # s; setting: replay waits this long for subscribers/fsw before giving up
     bag_substitute_tolerance: 0.0               # channel unit; setting: |live - recorded| above this (channel's unit) is a divergence; 0 = bit-exact fsw
     bag_substitute_command_settle_s: 0.1        # s; setting: wall time the substitution lets pass after replaying a ground command
+    # -------------------- Foxglove bridge
+    foxglove_port: 8765                         # -; setting: TCP port of the Foxglove WebSocket server (magsat launch --foxglove [PORT]); 8765 is Foxglove's customary default
+    foxglove_host: "127.0.0.1"                  # -; setting: address the server binds (--foxglove-host): loopback by default; 0.0.0.0 or :: serve every interface
+    foxglove_discovery_period_s: 0.5            # s; setting: how often the bridge looks for new graph topics to advertise and for client subscriptions to follow
+    foxglove_subscription_depth: 100            # messages; setting: KEEP_LAST depth of the bridge's best-effort subscriptions: covers one batch period at the graph's fastest rate
+    foxglove_batch_period_s: 0.02               # s; assumed: *assumed*: the bridge sleeps this long after draining its queues (one wake-up per batch; 50 Hz is smooth on screen)
+    foxglove_backlog_messages: 1024             # messages; setting: messages queued per client before the oldest is dropped (foxglove-sdk's message_backlog_size; its default)
     # -------------------- paper reproduction (`magsat paper`)
     paper_rollyaw_orbit_period_min: 92.26       # min; seed: seed: orbit period used for the roll-yaw analysis (Eq. 26)
     paper_wheel_momentum_ref_Nms: 3.0           # N m s; reference: ref: wheel momentum 3.0 N m s (the configured wheel gives J_w x 1500 rpm)

@@ -18,7 +18,7 @@ from pathlib import Path
 import pytest
 
 REPO = Path(__file__).resolve().parents[1]
-NODES = ["plant", "ir_scanner", "gyro", "fsw", "ground", "recorder", "replay"]
+NODES = ["plant", "ir_scanner", "gyro", "fsw", "ground", "recorder", "replay", "foxglove_bridge"]
 
 
 @pytest.fixture(scope="module")
@@ -62,6 +62,7 @@ def test_every_node_resolves_through_the_ament_index_and_runs_from_the_install_s
     assert (share / "ament_index" / "resource_index" / "packages" / "magsat_ros").is_file()
     assert (share / "magsat_ros" / "package.xml").is_file()
     assert (share / "magsat_ros" / "launch" / "magsat.launch.py").is_file()      # for `ros2 launch` users
+    assert (share / "magsat_ros" / "foxglove" / "magsat.json").is_file()         # the Foxglove layout
     for exe in NODES:
         path = resolve(env, "magsat_ros", exe)
         assert path.parent == install / "magsat_ros" / "lib" / "magsat_ros"

@@ -11,7 +11,7 @@ recorded log time, s) on its x axis and the ground commands (``/magsat/ground/*`
 | ``pitch_axis`` | right ascension, declination of +y_B minus NON's, deg | /magsat/truth/odom |
 | ``definitive_attitude`` | q_BN x, y, z, w | /magsat/attitude/definitive |
 | ``sensors`` | IR roll, IR pitch, deg; pitch-gyro rate, deg/s | /magsat/sensors/ir, /magsat/sensors/gyro |
-| ``wheel`` | wheel speed, rpm (and the dump band, when the fsw status reports it) | /magsat/sensors/wheel_tach, /magsat/fsw/status |
+| ``wheel`` | wheel speed, rpm (and the dump band about the nominal speed, when the fsw status reports it) | /magsat/sensors/wheel_tach, /magsat/fsw/status |
 | ``coils`` | commanded coil dipole x, y, z, A m^2 | /magsat/cmd/coil_dipole |
 | ``boom`` | trim-boom length, m | /magsat/truth/joints, /magsat/trim_boom |
 | ``environment`` | density, kg/m^3; altitude above the equatorial radius, km | /magsat/environment/density, /magsat/truth/odom |
@@ -160,15 +160,16 @@ def _status_series(d: dict[str, np.ndarray], key: str) -> tuple[np.ndarray, np.n
     return np.asarray(d["t_s"]), np.asarray(vals, dtype=float)
 
 
-def _wheel(data: dict[str, dict[str, np.ndarray]], _p: Any) -> list[Panel]:
+def _wheel(data: dict[str, dict[str, np.ndarray]], params: Any) -> list[Panel]:
     p = Panel("wheel speed (rpm)")
     if T["tach"] in data:
         p.series.append(_s(data, T["tach"], "velocity", "wheel speed", RPM_PER_RAD_S, 0))
     if FSW_STATUS in data and len(data[FSW_STATUS]["t_s"]):
         t, band = _status_series(data[FSW_STATUS], "dump_band_rpm")
-        if np.isfinite(band).any():
-            p.series.append(Series("dump band", FSW_STATUS, "dump_band_rpm", t, band, "--"))
-            p.series.append(Series("-dump band", FSW_STATUS, "-dump_band_rpm", t, -band, "--"))
+        if np.isfinite(band).any():     # the band about the nominal wheel speed (flight_logic.py)
+            nominal = float(params["wheel_speed_nominal_rpm"])
+            p.series.append(Series("dump band high", FSW_STATUS, "nominal + dump_band_rpm", t, nominal + band, "--"))
+            p.series.append(Series("dump band low", FSW_STATUS, "nominal - dump_band_rpm", t, nominal - band, "--"))
     return [p]
 
 
@@ -298,7 +299,7 @@ def build_views(reader: BagReader, views: list[str] | None = None, topics: list[
     wanted = {t for v in chosen for t in v.topics} | set(extra) | {EVENTS}
     wanted |= {t for t in reader.topics if t.startswith(GROUND_PREFIX)}
     data = load_bag(reader, sorted(t for t in wanted if t in reader.topics))
-    if params is None and any(v.name == "environment" for v in chosen):
+    if params is None and any(v.name in ("environment", "wheel") for v in chosen):
         from ..core.params import load_params
         params = load_params()
     figs = [(v.name, v.title, v.make(data, params)) for v in chosen]

@@ -1,5 +1,6 @@
 """`magsat launch [--days D] [--lockstep | --rate RTF] [--record BAG] [--config FILE] [--script FILE] [--faults FILE]
-[--restart] [--composed]`."""
+[--restart] [--composed]
+[--foxglove [PORT]] [--foxglove-host HOST] [--foxglove-commands]`."""
 from __future__ import annotations
 
 import argparse
@@ -15,7 +16,8 @@ def run(args: argparse.Namespace) -> int:
 
     opt = LaunchOptions(days=args.days, lockstep=args.rate is None, rate=args.rate or 1.0, record=args.record,
                         config=args.config, domain=args.domain, script=args.script, progress=not args.json,
-                        faults=args.faults, restart=args.restart, composed=args.composed)
+                        faults=args.faults, restart=args.restart, composed=args.composed, foxglove=args.foxglove,
+                        foxglove_host=args.foxglove_host, foxglove_commands=args.foxglove_commands)
     res = launch(opt)
     if args.json:
         emit(res.as_dict(), True)
@@ -47,5 +49,12 @@ def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
                    help="plant, ir_scanner, gyro, fsw and the recorder as separate nodes in ONE process (same "
                         "topics, types and QoS; faster; no fault isolation, so --restart and node_restart faults "
                         "are refused)")
+    p.add_argument("--foxglove", type=int, nargs="?", const=0, default=None, metavar="PORT",
+                   help="serve the graph to Foxglove on ws://HOST:PORT (default port foxglove_port, 8765; "
+                        "docs/FOXGLOVE.md)")
+    p.add_argument("--foxglove-host", default=None, metavar="HOST",
+                   help="address the Foxglove server binds (default foxglove_host, 127.0.0.1)")
+    p.add_argument("--foxglove-commands", action="store_true",
+                   help="accept ground commands published from Foxglove (checked as the console's)")
     p.add_argument("--json", action="store_true", help="print the run's summary as JSON")
     p.set_defaults(func=run)

@@ -37,8 +37,9 @@ __all__ = ["Spec", "load_schema", "schema_doc", "check", "check_number", "check_
 # the nodes of the graph (the recorder reads its keys through load_params and declares none; the ground console
 # declares the ground-settable values it checks commands against)
 NODES = ("plant", "fsw", "ir_scanner", "gyro", "recorder", "ground")
-# the tools that read keys (a key of tools only lives in config/tools.yaml)
-TOOLS = ("launch", "replay", "substitute", "sim", "paper", "campaign", "diagnosis", "bench")
+# the tools that read keys (a key of tools only lives in config/tools.yaml; foxglove = the Foxglove bridge node,
+# which reads its keys through load_params and declares none)
+TOOLS = ("launch", "replay", "substitute", "sim", "paper", "campaign", "diagnosis", "bench", "foxglove")
 SOURCES = {
     "seed": "the seed paper (Eq. N = its equation N)",
     "reference": "the reference sheet of Magsat's published numbers",

@@ -22,6 +22,7 @@ from magsat_ros.bag import BagReader, load_bag
 from magsat_ros.bag.plot import build_views, draw
 from magsat_ros.bag.writer import BagWriter
 from magsat_ros.cli.main import main
+from magsat_ros.core.params import load_params
 
 N = 60
 DT_NS = 1_000_000_000
@@ -112,7 +113,9 @@ def test_graph_figures_hold_the_bag_values(graph_bag: Path) -> None:
         np.testing.assert_allclose(y, e[key] * deg, rtol=1e-15)
     x, y = figs["wheel"]["wheel speed"]
     np.testing.assert_allclose(y, data["/magsat/sensors/wheel_tach"]["velocity"][:, 0] * 60 / (2 * math.pi), rtol=1e-15)
-    np.testing.assert_allclose(figs["wheel"]["dump band"][1], 150.0 + np.arange(0, N, 10))
+    nominal = load_params()["wheel_speed_nominal_rpm"]
+    np.testing.assert_allclose(figs["wheel"]["dump band high"][1], nominal + 150.0 + np.arange(0, N, 10))
+    np.testing.assert_allclose(figs["wheel"]["dump band low"][1], nominal - 150.0 - np.arange(0, N, 10))
     np.testing.assert_array_equal(figs["coils"]["x"][1], data["/magsat/cmd/coil_dipole"]["vector.x"])
     np.testing.assert_array_equal(figs["environment"]["density"][1], data["/magsat/environment/density"]["data"])
     # the pitch axis +y_B (scipy: column 1 of the orientation matrix) against NON = -(r x v), in RA and Dec
@@ -153,8 +156,8 @@ def test_cli_writes_one_png_per_view_and_lists_the_series(graph_bag: Path, tmp_p
     assert rc == 0 and [f["name"] for f in rep["figures"]] == ["wheel", "topic_rosout"]
     for f in rep["figures"]:
         assert Path(f["file"]).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
-    assert {s["label"]: s["points"] for s in rep["figures"][0]["series"]} == {"wheel speed": N, "dump band": 6,
-                                                                             "-dump band": 6}
+    assert {s["label"]: s["points"] for s in rep["figures"][0]["series"]} == {"wheel speed": N, "dump band high": 6,
+                                                                             "dump band low": 6}
     assert sorted(p.name for p in out.iterdir()) == ["topic_rosout.png", "wheel.png"]
 
 

@@ -334,6 +334,7 @@ class ComposedSupervisor(Supervisor):
 
     def spawn(self) -> None:
         opt = self.opt
+        self.spawn_foxglove()
         common: dict[str, Any] = dict(opt.ros_params)
         if opt.faults:
             common["faults_file"] = str(Path(opt.faults).resolve())

@@ -76,6 +76,9 @@ class LaunchOptions:
     sched_batch: bool | None = None         # lockstep under SCHED_BATCH; None = the config's lockstep_sched_batch
     composed: bool = False                  # every node (and the recorder) in one process (composed.py)
     profile: str | None = None              # composed: cProfile the process's loop into this file (bench ros --profile)
+    foxglove: int | None = None             # --foxglove [PORT]: the Foxglove bridge on this port (0: foxglove_port)
+    foxglove_host: str | None = None        # None: foxglove_host
+    foxglove_commands: bool = False         # accept ground commands published by a Foxglove client
 
 
 @dataclass
@@ -178,6 +181,33 @@ class _Child:
             t.join(timeout)
 
 
+def foxglove_address(opt: LaunchOptions, params: Any) -> tuple[str, int] | None:
+    """(host, port) of ``--foxglove``, checked: the range, the host's choices, and that the port is free."""
+    import socket
+
+    from ...core.params import validate_value
+
+    if opt.foxglove is None:
+        if opt.foxglove_commands or opt.foxglove_host:
+            raise MagsatError("--foxglove-commands and --foxglove-host need --foxglove [PORT]")
+        return None
+    port = int(opt.foxglove) or int(params["foxglove_port"])
+    if not 1 <= port <= 65535:
+        raise MagsatError(f"--foxglove: port {port} is out of range [1, 65535]")
+    host = str(params["foxglove_host"]) if opt.foxglove_host is None else str(opt.foxglove_host)
+    try:
+        validate_value("foxglove_host", host)
+    except MagsatError as exc:
+        raise MagsatError(f"--foxglove-host: {str(exc).split(': ', 1)[-1]}") from None
+    family = socket.AF_INET6 if ":" in host else socket.AF_INET
+    with socket.socket(family, socket.SOCK_STREAM) as s:
+        try:
+            s.bind((host, port))
+        except OSError as exc:
+            raise MagsatError(f"--foxglove: port {port} on {host} is in use ({exc.strerror})") from None
+    return host, port
+
+
 def _describe_exit(code: int) -> str:
     if code < 0:
         try:
@@ -214,6 +244,7 @@ class Supervisor:
             raise MagsatError(f"--rate: {opt.rate!r} is out of range (0, 1e6] (real-time factor)")
         if opt.script and not Path(opt.script).is_file():
             raise MagsatError(f"--script: {opt.script} is not a file")
+        self.foxglove = foxglove_address(opt, self.params)      # a busy port fails here, before any process
         self.domain = default_domain() if opt.domain is None else int(opt.domain)
         if not 0 <= self.domain <= 232:
             raise MagsatError(f"--domain: {self.domain} is out of range [0, 232]")
@@ -252,6 +283,7 @@ class Supervisor:
 
             with spawn_policy(self.batch):
                 self.recorder = rec_mod.start_recorder(opt.record, env=self.env, extra_args=["--params", self.config])
+        self.spawn_foxglove()
         common = dict(opt.ros_params)
         if opt.faults:
             common["faults_file"] = str(Path(opt.faults).resolve())
@@ -276,6 +308,15 @@ class Supervisor:
                        f"({'lockstep' if opt.lockstep else f'{opt.rate:g} x real time'}, {opt.days:g} d = "
                        f"{self.n_steps} steps); console: ROS_DOMAIN_ID={self.domain} magsat-ground\n")
         self.out.flush()
+
+    def spawn_foxglove(self) -> None:
+        """The Foxglove bridge (``--foxglove``), before the nodes, so that a viewer sees the run from its start."""
+        if self.foxglove is None:
+            return
+        host, port = self.foxglove
+        cmd = [sys.executable, "-m", "magsat_ros.ros.nodes.foxglove_bridge", "--host", host, "--port", str(port),
+               "--config", self.config] + (["--commands"] if self.opt.foxglove_commands else [])
+        self.start("foxglove", cmd)
 
     def start(self, name: str, cmd: list[str]) -> None:
         self.children[name] = _Child(name, cmd, self.env, self.out, self.batch)
