@@ -139,3 +139,106 @@ def event_logs(t_ns: int, statuses: Iterable[tuple[str, str, Mapping[str, str]]]
         level = "warning" if phase in ("start", "scheduled") else "info"
         out.append(log(t_ns, level, f"{kv.get('fault', name)} {phase}: {message}".strip(), "events"))
     return out
+
+
+def derived_records(data: Mapping[str, Mapping[str, np.ndarray]], earth_radius_km: float,
+                    nominal_rpm: float) -> list[tuple[str, int, dict[str, Any]]]:
+    """(channel, log time ns, record) of every derived channel the loaded bag allows (``load_bag`` arrays)."""
+    out: list[tuple[str, int, dict[str, Any]]] = []
+
+    def stamps(d: Mapping[str, np.ndarray]) -> list[int]:
+        if "header.stamp.sec" in d:
+            return [int(s) * 1_000_000_000 + int(n) for s, n in zip(d["header.stamp.sec"], d["header.stamp.nanosec"])]
+        return [int(t) for t in d["log_time_ns"]]
+
+    o = data.get("/magsat/truth/odom")
+    if o is not None:
+        q = np.stack([o[f"pose.pose.orientation.{c}"] for c in "xyzw"], axis=1)
+        r = np.stack([o[f"pose.pose.position.{c}"] for c in "xyz"], axis=1)
+        v = np.stack([o[f"twist.twist.linear.{c}"] for c in "xyz"], axis=1)
+        for t, qq, rr, vv in zip(stamps(o), q, r, v):
+            out.append(("/foxglove/tf", t, transforms(t, qq, rr, vv)))
+            out.append(("/foxglove/attitude", t, attitude(t, qq, rr, vv, earth_radius_km)))
+    band: list[tuple[int, float]] = []
+    st = data.get("/magsat/fsw/status")
+    if st is not None:
+        for t, sts in zip(st["log_time_ns"], st["status"]):
+            kv = {x.key: x.value for x in sts[0].values} if len(sts) else {}
+            try:
+                band.append((int(t), float(kv["dump_band_rpm"])))
+            except (KeyError, ValueError):
+                pass
+    j = data.get("/magsat/truth/joints")
+    if j is not None:
+        k = 0
+        for t, vel, pos in zip(stamps(j), j["velocity"], j["position"]):
+            while k < len(band) and band[k][0] <= t:
+                k += 1
+            if len(vel) and len(pos) > 1:
+                out.append(("/foxglove/wheel", t, wheel(t, vel[0], pos[1], band[k - 1][1] if k else None,
+                                                        nominal_rpm)))
+    d = data.get("/magsat/environment/density")
+    if d is not None:
+        out += [("/foxglove/environment", int(t), environment(int(t), x)) for t, x in zip(d["log_time_ns"], d["data"])]
+    c = data.get("/magsat/cmd/coil_dipole")
+    if c is not None:
+        out += [("/foxglove/coils", t, coils(t, (x, y, z)))
+                for t, x, y, z in zip(stamps(c), c["vector.x"], c["vector.y"], c["vector.z"])]
+    e = data.get("/magsat/events")
+    if e is not None:
+        for t, sts in zip(stamps(e), e["status"]):
+            recs = event_logs(t, [(s.name, s.message, {x.key: x.value for x in s.values}) for s in sts])
+            out += [("/foxglove/log", t, rec) for rec in recs]
+    return sorted(out, key=lambda x: x[1])
+
+
+def export_foxglove(path: Any, out: Any = None, params: Any = None) -> dict[str, Any]:
+    """One MCAP file: every message of the bag as recorded (ros2msg / CDR) plus the derived channels (JSON)."""
+    import os
+    from pathlib import Path
+
+    from mcap.writer import CompressionType, Writer
+
+    from .errors import BagExistsError
+    from .load import load_bag
+    from .reader import BagReader
+
+    if params is None:
+        from ..core.params import load_params
+        params = load_params()
+    reader = BagReader(path)
+    dest = Path(out) if out is not None else Path(str(Path(path)).rstrip(os.sep) + "_foxglove.mcap")
+    if dest.exists():
+        raise BagExistsError(f"{dest} exists already, not overwriting")
+    sources = sorted({t for s in SOURCES.values() for t in s} & set(reader.topics))
+    records = derived_records(load_bag(reader, sources), float(params["earth_radius_km"]),
+                              float(params["wheel_speed_nominal_rpm"]))
+    counts: dict[str, int] = {}
+    with open(dest, "xb") as f:
+        w = Writer(f, compression=CompressionType.ZSTD)
+        w.start(profile="ros2", library="magsat_ros")
+        ids: dict[str, int] = {}
+        for name, meta in sorted(reader.topics.items()):
+            sid = w.register_schema(name=meta.type, encoding=meta.schema_encoding or "ros2msg",
+                                    data=meta.schema_text.encode())
+            ids[name] = w.register_channel(topic=name, message_encoding="cdr", schema_id=sid)
+        for name, (sname, _schema) in CHANNELS.items():
+            sid = w.register_schema(name=sname, encoding="jsonschema", data=schema_json(name))
+            ids[name] = w.register_channel(topic=name, message_encoding="json", schema_id=sid)
+        it = iter(records)
+        nxt = next(it, None)
+        for m in reader.messages():
+            while nxt is not None and nxt[1] <= m.log_time_ns:
+                w.add_message(ids[nxt[0]], log_time=nxt[1], data=json.dumps(nxt[2]).encode(), publish_time=nxt[1])
+                counts[nxt[0]] = counts.get(nxt[0], 0) + 1
+                nxt = next(it, None)
+            w.add_message(ids[m.topic], log_time=m.log_time_ns, data=m.data, publish_time=m.receive_time_ns,
+                          sequence=m.sequence % 2**32)
+            counts[m.topic] = counts.get(m.topic, 0) + 1
+        while nxt is not None:
+            w.add_message(ids[nxt[0]], log_time=nxt[1], data=json.dumps(nxt[2]).encode(), publish_time=nxt[1])
+            counts[nxt[0]] = counts.get(nxt[0], 0) + 1
+            nxt = next(it, None)
+        w.finish()
+    return {"bag": str(path), "output": str(dest), "messages": counts,
+            "derived": {k: v for k, v in counts.items() if k in CHANNELS}}

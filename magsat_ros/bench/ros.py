@@ -16,6 +16,10 @@ ceiling; composed >= 2.0); and the three-node ring in one process under the defa
 EventsExecutor and one shared wait set (what chose the composed graph's loop).
 ``--profile [FILE]``: one more composed run with its loop under cProfile (pstats FILE), summarized by where
 the time goes.
+``--foxglove``: instead, the cost of the Foxglove bridge: interleaved runs with the recorder, without and with
+``--foxglove`` and one WebSocket client (the ``websockets`` package, in a thread of this process) subscribed to
+every channel the bridge advertises; the figure is the ratio of the medians (target: >= 0.90, at most 10 %
+slower), with the messages the client received.
 """
 from __future__ import annotations
 
@@ -27,18 +31,93 @@ from typing import Any
 __all__ = ["bench_ros", "measure_lockstep"]
 
 
+class _FoxgloveClient:
+    """A Foxglove WebSocket client in a thread: connects (retrying), subscribes to every advertised channel."""
+
+    def __init__(self, port: int) -> None:
+        import threading
+
+        self.port = port
+        self.messages = 0
+        self.bytes = 0
+        self.channels: set[str] = set()
+        self.subscribed_channels = 0
+        self._stop = threading.Event()
+        self.thread = threading.Thread(target=self._run, daemon=True)
+        self.thread.start()
+
+    def _run(self) -> None:
+        import asyncio
+
+        asyncio.run(self._main())
+
+    async def _main(self) -> None:
+        import asyncio
+        import json
+
+        import websockets
+
+        ws = None
+        while ws is None and not self._stop.is_set():
+            try:
+                ws = await websockets.connect(f"ws://127.0.0.1:{self.port}", subprotocols=["foxglove.sdk.v1"],
+                                              max_size=None)
+            except OSError:
+                await asyncio.sleep(0.1)
+        if ws is None:
+            return
+        async with ws:
+            while not self._stop.is_set():
+                try:
+                    m = await asyncio.wait_for(ws.recv(), 0.2)
+                except asyncio.TimeoutError:
+                    continue
+                except websockets.ConnectionClosed:
+                    return
+                if isinstance(m, str):
+                    d = json.loads(m)
+                    if d.get("op") == "advertise":
+                        subs = [{"id": c["id"], "channelId": c["id"]} for c in d["channels"]]
+                        self.channels |= {c["topic"] for c in d["channels"]}
+                        self.subscribed_channels += len(subs)
+                        await ws.send(json.dumps({"op": "subscribe", "subscriptions": subs}))
+                elif m[:1] == b"\x01":
+                    self.messages += 1
+                    self.bytes += len(m)
+
+    def stop(self) -> dict[str, Any]:
+        self._stop.set()
+        self.thread.join(5.0)
+        return {"client_messages": self.messages, "client_bytes": self.bytes,
+                "client_channels": len(self.channels)}
+
+
+def _free_port() -> int:
+    import socket
+
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return int(s.getsockname()[1])
+
+
 def measure_lockstep(days: float, record: bool, domain: int, ros_params: dict[str, Any] | None = None,
                      sched_batch: bool | None = None, composed: bool = False,
-                     profile: str | None = None) -> dict[str, Any]:
+                     profile: str | None = None, foxglove: bool = False) -> dict[str, Any]:
     from ..ros.supervisor.composed import launch
     from ..ros.supervisor.supervisor import LaunchOptions
 
+    port = _free_port() if foxglove else None
+    client = _FoxgloveClient(port) if port is not None else None
     with tempfile.TemporaryDirectory(prefix="magsat_bench_ros_") as tmp:
         bag = str(Path(tmp) / "bench_bag") if record else None
-        with open(os.devnull, "w") as devnull:
-            res = launch(LaunchOptions(days=days, lockstep=True, record=bag, domain=domain, progress=False,
-                                       stream=devnull, ros_params=dict(ros_params or {}), sched_batch=sched_batch,
-                                       composed=composed, profile=profile))
+        try:
+            with open(os.devnull, "w") as devnull:
+                res = launch(LaunchOptions(days=days, lockstep=True, record=bag, domain=domain, progress=False,
+                                           stream=devnull, ros_params=dict(ros_params or {}),
+                                           sched_batch=sched_batch, composed=composed, profile=profile,
+                                           foxglove=port))
+        finally:
+            seen = client.stop() if client is not None else {}
     ps = res.stats.get("plant", {})
     rec = res.recorder or {}
     run_wall = float(ps.get("run_wall_s", 0.0)) or res.run_wall_s
@@ -57,7 +136,8 @@ def measure_lockstep(days: float, record: bool, domain: int, ros_params: dict[st
     elif rec.get("cpu_s_at_first_message") is not None and steps > 0:
         cpu_ms["recorder"] = 1e3 * (float(rec["cpu_s"]) - float(rec["cpu_s_at_first_message"])) / steps
 
-    return {"record": record, "composed": composed, "ros_params": dict(ros_params or {}), "sched_batch": sched_batch,
+    return {"record": record, "composed": composed, "foxglove": foxglove, **seen,
+            "ros_params": dict(ros_params or {}), "sched_batch": sched_batch,
             "exit_code": res.code, "message": res.message, "steps": steps,
             "run_wall_s": run_wall, "cycles_per_s": steps / run_wall if run_wall > 0 else 0.0,
             "startup_s": res.wall_s - run_wall, "messages_published": res.messages,
@@ -103,7 +183,46 @@ def _profile_summary(path: str, top: int = 15) -> dict[str, Any]:
             "top_functions_by_own_time": short}
 
 
+def bench_foxglove(args: Any) -> tuple[dict[str, Any], str]:
+    """Lockstep cycles/s with the recorder, without and with the Foxglove bridge and one client (interleaved)."""
+    quick = getattr(args, "quick", False)
+    days = 0.05 if quick else 0.1
+    repeats = 1 if quick else 3
+    domain = 30 + os.getpid() % 10
+    load0 = os.getloadavg()[0]
+    base, fox = [], []
+    for _ in range(repeats):
+        base.append(measure_lockstep(days, record=True, domain=domain))
+        fox.append(measure_lockstep(days, record=True, domain=domain, foxglove=True))
+
+    def median(runs: list[dict[str, Any]]) -> dict[str, Any]:
+        return sorted(runs, key=lambda r: r["cycles_per_s"])[len(runs) // 2]
+
+    b, f = median(base), median(fox)
+    ratio = f["cycles_per_s"] / b["cycles_per_s"] if b["cycles_per_s"] > 0 else 0.0
+    report = {"metric": "lockstep cycles per wall second with the recorder, without and with the Foxglove bridge "
+                        f"and one client subscribed to every channel, median of {repeats} interleaved run(s) each",
+              "cycles_per_s_without_foxglove": b["cycles_per_s"], "cycles_per_s_with_foxglove": f["cycles_per_s"],
+              "ratio_with_to_without": ratio, "target_ratio": 0.90,
+              "runs_without": [r["cycles_per_s"] for r in base], "runs_with": [r["cycles_per_s"] for r in fox],
+              "client_messages": [r.get("client_messages") for r in fox],
+              "client_channels": [r.get("client_channels") for r in fox],
+              "exit_codes": [r["exit_code"] for r in base + fox], "days": days, "steps": f["steps"],
+              "cpu_count": os.cpu_count(), "load_avg_1min_start": load0, "load_avg_1min": os.getloadavg()[0],
+              "runs": base + fox}
+    text = (f"lockstep with the recorder: {b['cycles_per_s']:,.0f} cycles/s without the Foxglove bridge (runs "
+            + ", ".join(f"{r['cycles_per_s']:,.0f}" for r in base) + f"), {f['cycles_per_s']:,.0f} with it and one "
+            "client on every channel (runs " + ", ".join(f"{r['cycles_per_s']:,.0f}" for r in fox)
+            + f"): ratio {ratio:.2f} (target >= 0.90); the client received "
+            + ", ".join(f"{r.get('client_messages', 0):,}" for r in fox) + " messages on "
+            + ", ".join(str(r.get("client_channels", 0)) for r in fox) + f" channels; {f['steps']} steps of {days} d "
+            f"per run; load average {load0:.1f} -> {os.getloadavg()[0]:.1f} on {os.cpu_count()} cores")
+    return report, text
+
+
 def bench_ros(args: Any) -> tuple[dict[str, Any], str]:
+    if getattr(args, "foxglove", False):
+        return bench_foxglove(args)
     from ..core.params import load_params
     from ..ros.supervisor.supervisor import graph_env
     from .rclpy_loops import THREE_HOP_KINDS, pingpong_round_trips_per_s, three_hop_cycles_per_s

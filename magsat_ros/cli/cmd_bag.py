@@ -22,6 +22,13 @@ def _export(args: argparse.Namespace) -> int:
     from ..bag.export import export_csv
     from ..bag.reader import BagReader
 
+    if args.foxglove:
+        from ..bag.foxglove_views import export_foxglove
+
+        rep = export_foxglove(args.bag, args.output)
+        emit(rep, args.json, f"{rep['output']}: the bag's {sum(rep['messages'].values()) - sum(rep['derived'].values())}"
+                             " messages and " + ", ".join(f"{k} {v}" for k, v in rep["derived"].items()))
+        return 0
     reader = BagReader(args.bag)
     if reader.truncated:
         sys.stderr.write(f"magsat bag: warning: {args.bag} is truncated; exporting its readable part\n")
@@ -71,7 +78,11 @@ def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
     pe.add_argument("bag", help="bag directory or .mcap file")
     pe.add_argument("--topics", nargs="+", default=None, help="topics to export (default: all)")
     pe.add_argument("--format", default="csv", help="output format (csv)")
-    pe.add_argument("-o", "--output", default=None, help="output directory (default: BAG_csv)")
+    pe.add_argument("-o", "--output", default=None,
+                    help="output directory (default: BAG_csv); with --foxglove the MCAP file (BAG_foxglove.mcap)")
+    pe.add_argument("--foxglove", action="store_true",
+                    help="one MCAP file for Foxglove: the bag as recorded plus the derived channels the layout "
+                         "shows (docs/FOXGLOVE.md)")
     pe.add_argument("--json", action="store_true", help="print the list of files as JSON")
     pe.set_defaults(func=_export)
 

@@ -38,4 +38,7 @@ def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
     p.add_argument("--profile", default=None, nargs="?", const="magsat_bench_ros.pstats", metavar="FILE",
                    help="ros: also run the composed graph (recorder on) under cProfile, write the pstats FILE "
                         "(default magsat_bench_ros.pstats) and report where the loop's time goes")
+    p.add_argument("--foxglove", action="store_true",
+                   help="ros: the Foxglove bridge's cost instead: cycles/s without and with --foxglove and one "
+                        "client subscribed to every channel (interleaved runs, the ratio)")
     p.set_defaults(func=run)

@@ -27,9 +27,8 @@ _DEG = 180.0 / math.pi
 
 
 def frame_quaternions(q_BN: np.ndarray, r_N_m: np.ndarray, v_N_m_s: np.ndarray) -> dict[str, np.ndarray]:
-    """{"B": orientation of B in N, "O": orientation of O in N}, each [x, y, z, w] (unit, w >= 0 for O)."""
-    q = np.asarray(q_BN, dtype=float)
-    return {"B": q / np.linalg.norm(q),
+    """{"B": orientation of B in N (q_BN as given), "O": orientation of O in N (w >= 0)}, each [x, y, z, w]."""
+    return {"B": np.array(q_BN, dtype=float),
             "O": quat_from_dcm(dcm_ON(np.asarray(r_N_m, dtype=float), np.asarray(v_N_m_s, dtype=float)))}
 
 
