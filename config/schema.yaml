@@ -1204,6 +1204,15 @@ parameters:
     users: [foxglove]
     note: "*assumed*: the bridge sleeps this long after draining its queues (one wake-up per batch; 50 Hz is smooth on screen)"
     group: "Foxglove bridge"
+  foxglove_max_rate_hz:
+    type: number
+    default: 30.0
+    unit: "Hz"
+    range: [0.0, 100000.0]
+    source: assumed
+    users: [foxglove]
+    note: "*assumed*: at most this many messages a wall second per Foxglove channel (a screen shows ~30 frames/s; a lockstep graph steps at ~1,000/s); 0 forwards every message"
+    group: "Foxglove bridge"
   foxglove_backlog_messages:
     type: integer
     default: 1024

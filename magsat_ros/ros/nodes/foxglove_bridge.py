@@ -9,7 +9,9 @@
   (frame transforms N -> B and N -> O, plot-ready attitude, wheel, environment and coil fields, events and
   command verdicts as foxglove.Log) are JSON.
 * Cost: a graph topic is subscribed only while a client subscribes to its channel or to a derived channel made
-  from it; with no client the bridge takes nothing from the graph. Subscriptions are best effort (a viewer
+  from it; with no client the bridge takes nothing from the graph. A channel gets at most
+  ``foxglove_max_rate_hz`` messages a wall second (the first of each interval; events and the fsw status every
+  one): a lockstep graph steps far faster than a screen shows. Subscriptions are best effort (a viewer
   never holds a publisher back), depth ``foxglove_subscription_depth``; the loop drains every queue and then
   sleeps ``foxglove_batch_period_s``, so it wakes once per batch, not once per message.
 * Times: the log time of a message is the sim time of the latest ``/clock`` taken before it (derived channels:
@@ -102,6 +104,10 @@ class Bridge:
                         for name, (sname, _s) in fv.CHANNELS.items()}
         self.t_ns = 0
         self._time_next = 0.0
+        rate = float(params["foxglove_max_rate_hz"])
+        self.min_interval_s = 1.0 / rate if rate > 0 else 0.0
+        self.next_due: dict[str, float] = {}
+        self.now = time.monotonic()
         self.dump_band_rpm: float | None = None
         self.commands = commands
         self.fsw_count: int | None = None
@@ -162,6 +168,15 @@ class Bridge:
             self.subs[t] = self.node.create_subscription(cls, t, lambda _d: self.drain_all(), qos, raw=True)
             self.drains[t] = (self.subs[t], cls, self._handler(t, cls))
 
+    def _due(self, channel: str) -> bool:
+        """At most ``foxglove_max_rate_hz`` messages a wall second on a channel (0: every message)."""
+        if self.min_interval_s <= 0.0:
+            return True
+        if self.now < self.next_due.get(channel, 0.0):
+            return False
+        self.next_due[channel] = self.now + self.min_interval_s
+        return True
+
     def _handler(self, topic: str, cls: Any) -> Any:
         from rclpy.serialization import deserialize_message
 
@@ -169,21 +184,23 @@ class Bridge:
         derive = {"/magsat/truth/odom": self._odom, "/magsat/truth/joints": self._joints,
                   "/magsat/environment/density": self._density, "/magsat/cmd/coil_dipole": self._coils,
                   "/magsat/events": self._events, "/magsat/fsw/status": self._fsw}.get(topic)
+        every = topic in ("/magsat/events", "/magsat/fsw/status")     # rare, and the verdicts need each one
 
         def one(data: bytes) -> None:
             if topic == CLOCK:
                 c = deserialize_message(data, cls).clock
                 self.t_ns = c.sec * 1_000_000_000 + c.nanosec
-            if ch.has_sinks():
+            if ch.has_sinks() and (every or self._due(topic)):
                 ch.log(bytes(data), log_time=self.t_ns)
             if derive is not None:
-                derive(deserialize_message(data, cls))
+                derive(data, cls)
 
         return one
 
     def drain_all(self) -> int:
         """Take every queued message of every subscribed topic (/clock first); returns how many."""
         n = 0
+        self.now = time.monotonic()
         for t in sorted(self.drains, key=lambda x: x != CLOCK):
             sub, cls, one = self.drains[t]
             with sub.handle:
@@ -210,37 +227,58 @@ class Bridge:
         if ch.has_sinks():
             ch.log(json.dumps(msg).encode(), log_time=t_ns)
 
-    def _odom(self, m: Any) -> None:
-        tf, att = self.derived["/foxglove/tf"], self.derived["/foxglove/attitude"]
-        if not (tf.has_sinks() or att.has_sinks()):
+    def _wants(self, *channels: str) -> list[str]:
+        return [c for c in channels if self.derived[c].has_sinks() and self._due(c)]
+
+    def _odom(self, data: bytes, cls: Any) -> None:
+        want = self._wants("/foxglove/tf", "/foxglove/attitude")
+        if not want:
             return
+        m = self._decode(data, cls)
         p, o, v = m.pose.pose.position, m.pose.pose.orientation, m.twist.twist.linear
         q, r, vv, t = (o.x, o.y, o.z, o.w), (p.x, p.y, p.z), (v.x, v.y, v.z), self._stamp_ns(m.header)
-        if tf.has_sinks():
+        if "/foxglove/tf" in want:
             self._log_json("/foxglove/tf", fv.transforms(t, q, r, vv), t)
-        if att.has_sinks():
+        if "/foxglove/attitude" in want:
             self._log_json("/foxglove/attitude", fv.attitude(t, q, r, vv, self.earth_radius_km), t)
 
-    def _joints(self, m: Any) -> None:
-        if self.derived["/foxglove/wheel"].has_sinks() and len(m.velocity) and len(m.position) > 1:
+    def _joints(self, data: bytes, cls: Any) -> None:
+        if not self._wants("/foxglove/wheel"):
+            return
+        m = self._decode(data, cls)
+        if len(m.velocity) and len(m.position) > 1:
             t = self._stamp_ns(m.header)
             self._log_json("/foxglove/wheel", fv.wheel(t, m.velocity[0], m.position[1], self.dump_band_rpm,
                                                         self.nominal_rpm), t)
 
-    def _density(self, m: Any) -> None:
-        self._log_json("/foxglove/environment", fv.environment(self.t_ns, m.data), self.t_ns)
+    def _density(self, data: bytes, cls: Any) -> None:
+        if self._wants("/foxglove/environment"):
+            d = self._decode(data, cls).data
+            self._log_json("/foxglove/environment", fv.environment(self.t_ns, d), self.t_ns)
 
-    def _coils(self, m: Any) -> None:
-        t = self._stamp_ns(m.header)
-        self._log_json("/foxglove/coils", fv.coils(t, (m.vector.x, m.vector.y, m.vector.z)), t)
+    def _coils(self, data: bytes, cls: Any) -> None:
+        if self._wants("/foxglove/coils"):
+            m = self._decode(data, cls)
+            t = self._stamp_ns(m.header)
+            self._log_json("/foxglove/coils", fv.coils(t, (m.vector.x, m.vector.y, m.vector.z)), t)
 
-    def _events(self, m: Any) -> None:
+    def _events(self, data: bytes, cls: Any) -> None:
+        if not self.derived["/foxglove/log"].has_sinks():
+            return
+        m = self._decode(data, cls)
         t = self._stamp_ns(m.header)
         sts = [(s.name, s.message, {kv.key: kv.value for kv in s.values}) for s in m.status]
         for rec in fv.event_logs(t, sts):
             self._log_json("/foxglove/log", rec, t)
 
-    def _fsw(self, m: Any) -> None:
+    @staticmethod
+    def _decode(data: bytes, cls: Any) -> Any:
+        from rclpy.serialization import deserialize_message
+
+        return deserialize_message(data, cls)
+
+    def _fsw(self, data: bytes, cls: Any) -> None:
+        m = self._decode(data, cls)
         kv = {x.key: x.value for x in m.status[0].values} if m.status else {}
         try:
             self.dump_band_rpm = float(kv["dump_band_rpm"])

@@ -161,7 +161,7 @@ def test_forwarded_cdr_equals_the_bag_message_of_the_same_step(live) -> None:
         want += [b[f"twist.twist.linear.{c}"][i] for c in "xyz"] + [b[f"twist.twist.angular.{c}"][i] for c in "xyz"]
         assert got == want and m.child_frame_id == b["child_frame_id"][i]
         matched += 1
-    assert matched >= 40, f"only {matched} of {len(frames)} forwarded odometry messages matched a bag step"
+    assert matched >= 20, f"only {matched} of {len(frames)} forwarded odometry messages matched a bag step"
 
 
 def test_frame_transforms_are_q_BN_and_the_orbit_frame(live) -> None:
@@ -187,7 +187,7 @@ def test_frame_transforms_are_q_BN_and_the_orbit_frame(live) -> None:
                                    np.column_stack([np.cross(y, z), y, z]), atol=1e-12)
         assert tfs["B"]["parent_frame_id"] == tfs["O"]["parent_frame_id"] == "N"
         checked += 1
-    assert checked >= 40
+    assert checked >= 20
 
 
 def test_client_commands_are_checked_and_acknowledged(live) -> None:
