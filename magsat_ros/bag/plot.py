@@ -123,8 +123,8 @@ def _pitch_axis(data: dict[str, dict[str, np.ndarray]], _p: Any) -> list[Panel]:
     d = data[T["odom"]]
     ch = attitude_arrays(*odom_arrays(d))
     o = T["odom"]
-    return [Panel("RA of +y_B - NON (deg)", [Series("right ascension", o, "ra_deg", d["t_s"], ch["ra_deg"])]),
-            Panel("Dec of +y_B - NON (deg)", [Series("declination", o, "dec_deg", d["t_s"], ch["dec_deg"])])]
+    return [Panel("RA(+y_B) - RA(NON) (deg)", [Series("right ascension", o, "ra_deg", d["t_s"], ch["ra_deg"])]),
+            Panel("Dec(+y_B) - Dec(NON) (deg)", [Series("declination", o, "dec_deg", d["t_s"], ch["dec_deg"])])]
 
 
 def _definitive(data: dict[str, dict[str, np.ndarray]], _p: Any) -> list[Panel]:
@@ -328,9 +328,13 @@ def draw(title: str, panels: list[Panel], marks: list[Marker]) -> Any:
         if len(p.series) > 1:
             ax.legend(loc="upper right", fontsize=8)
     top = axes[0]
-    for m in marks:
-        top.annotate(m.label, (m.t_s, 1.0), xycoords=("data", "axes fraction"), rotation=90, fontsize=7,
-                     va="bottom", ha="center", color="tab:red" if m.kind == "fault" else "dimgray")
+    at: dict[float, list[Marker]] = {}
+    for m in marks:                      # markers at the same time share one label
+        at.setdefault(m.t_s, []).append(m)
+    for t, ms in at.items():
+        top.annotate(", ".join(m.label for m in ms), (t, 1.0), xycoords=("data", "axes fraction"), rotation=90,
+                     fontsize=7, va="bottom", ha="center",
+                     color="tab:red" if any(m.kind == "fault" for m in ms) else "dimgray")
     axes[-1].set_xlabel("sim time (s)")
     fig.suptitle(title)
     fig.tight_layout()
