@@ -98,11 +98,12 @@ def parse_command(line: str, params: Params) -> Command | None:
             value = validate_value("trim_boom_length_initial_m", _number(word, arg, unit))
             bmax = float(params["trim_boom_length_max_m"])
             if value > bmax:
-                raise CommandError(f"boom: {value!r} m is out of range [0.0, {bmax}]")
+                raise CommandError(f"boom: {value!r} m is out of range [0.0, {bmax}] m")
         else:
             value = validate_value(name, _number(word, arg, unit))
     except ParameterError as exc:
-        raise CommandError(f"{word}: {str(exc).split(': ', 1)[-1]} ({unit})") from None
+        why = str(exc).split(": ", 1)[-1]          # the schema's line names the value's unit and range already
+        raise CommandError(f"{word}: {why}" + (f" ({unit})" if unit and unit not in why.split() else "")) from None
     return Command(word, name, value)
 
 
