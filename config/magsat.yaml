@@ -173,4 +173,5 @@
     bag_discovery_period_s: 0.2                 # s; setting: how often the recorder looks for new topics (late joiners)
     bag_clock_settle_s: 0.5                     # s; setting: a message waits at most this long (wall) for /clock to catch up before its log time is fixed
     bag_batch_period_s: 0.002                   # s; setting: recorder pause between queue drains while busy (batches wake-ups; << depth/rate)
+    bag_decimate_period_s: 0.0                  # s; setting: 0 = record every message; > 0: of each stream the interface table sends every step or every telemetry_every_n_steps (clock, truth, sensors, actuator commands, environment), only the first message of each window of this many sim s (by its stamp); events, statuses and ground commands as they come
     bag_subscription_depth: 10000               # messages; setting: KEEP_LAST depth of each recording subscription (absorbs stalls of ~0.5 s at 20k msg/s)

@@ -1122,6 +1122,15 @@ parameters:
     users: [recorder]
     note: "recorder pause between queue drains while busy (batches wake-ups; << depth/rate)"
     group: "bags: recorder and replay"
+  bag_decimate_period_s:
+    type: number
+    default: 0.0
+    unit: "s"
+    range: [0.0, 86400.0]
+    source: setting
+    users: [recorder]
+    note: "0 = record every message; > 0: of each stream the interface table sends every step or every telemetry_every_n_steps (clock, truth, sensors, actuator commands, environment), only the first message of each window of this many sim s (by its stamp); events, statuses and ground commands as they come"
+    group: "bags: recorder and replay"
   bag_subscription_depth:
     type: integer
     default: 10000
@@ -1448,6 +1457,15 @@ parameters:
     note: "*assumed* 0: the scanner sees the Sun when the Sun's direction in the orbit plane is this far ahead of the leading Earth limb (0 = on the limb)"
     group: "truth-only effects outside the diagnoser's effect library (headless simulator and `magsat flight`)"
   # ------------------------------ restart (`magsat launch --restart`)
+  mission_checkpoint_period_s:
+    type: number
+    default: 86400.0
+    unit: "s"
+    range: [60.0, 8640000.0]
+    source: setting
+    users: [launch]
+    note: "`magsat launch --composed --mission --record BAG`: the loop's whole state is saved into BAG every this many sim s (one simulated day), so `--resume BAG` goes on from the last one"
+    group: "mission in the loop (`magsat launch --composed --mission`)"
   restart_max_per_node:
     type: number
     default: 5

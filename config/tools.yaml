@@ -37,6 +37,8 @@
     ir_sun_interference_pitch_deg: 0.0          # deg; assumed: *assumed* 0 (off): peak Sun spike in the sensed IR pitch, once per orbit
     ir_sun_interference_duration_s: 120.0       # s; assumed: *assumed*: time the Sun takes to cross the scanner's field of view
     ir_sun_limb_offset_deg: 0.0                 # deg; assumed: *assumed* 0: the scanner sees the Sun when the Sun's direction in the orbit plane is this far ahead of the leading Earth limb (0 = on the limb)
+    # -------------------- mission in the loop (`magsat launch --composed --mission`)
+    mission_checkpoint_period_s: 86400.0        # s; setting: `magsat launch --composed --mission --record BAG`: the loop's whole state is saved into BAG every this many sim s (one simulated day), so `--resume BAG` goes on from the last one
     # -------------------- restart (`magsat launch --restart`)
     restart_max_per_node: 5                     # restarts; assumed: *assumed*: --restart gives up on a node (the run stops, naming it) after this many restarts of it
     restart_lockstep_timeout_s: 120.0           # s; assumed: *assumed*: the plant's lockstep timeout under --restart (a respawn needs interpreter, kernels, discovery and the match wait: 4-10 s measured here, more under load)

@@ -1,9 +1,10 @@
 """`magsat launch [--days D] [--lockstep | --rate RTF] [--record BAG] [--config FILE] [--script FILE] [--faults FILE]
-[--restart] [--composed]`."""
+[--restart] [--composed] [--mission] [--resume BAG]`."""
 from __future__ import annotations
 
 import argparse
 
+from ..core.errors import MagsatError
 from .main import emit
 
 __all__ = ["register", "run"]
@@ -15,7 +16,10 @@ def run(args: argparse.Namespace) -> int:
 
     opt = LaunchOptions(days=args.days, lockstep=args.rate is None, rate=args.rate or 1.0, record=args.record,
                         config=args.config, domain=args.domain, script=args.script, progress=not args.json,
-                        faults=args.faults, restart=args.restart, composed=args.composed)
+                        faults=args.faults, restart=args.restart, composed=args.composed,
+                        mission=args.mission, resume=args.resume)
+    if (args.mission or args.resume) and not args.composed:
+        raise MagsatError("--mission/--resume: the mission runs in composed mode (magsat launch --composed --mission)")
     res = launch(opt)
     if args.json:
         emit(res.as_dict(), True)
@@ -47,5 +51,11 @@ def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
                    help="plant, ir_scanner, gyro, fsw and the recorder as separate nodes in ONE process (same "
                         "topics, types and QoS; faster; no fault isolation, so --restart and node_restart faults "
                         "are refused)")
+    p.add_argument("--mission", action="store_true",
+                   help="with --composed: the whole mission, launch to reentry (config/mission.yaml and the ground "
+                        "script config/mission_commands.txt unless --config/--script), checkpointed into the bag "
+                        "every mission_checkpoint_period_s (docs/ROS_INTERFACE.md#the-mission-in-the-loop)")
+    p.add_argument("--resume", default=None, metavar="BAG",
+                   help="with --composed --mission: go on from BAG's last checkpoint (same config and script)")
     p.add_argument("--json", action="store_true", help="print the run's summary as JSON")
     p.set_defaults(func=run)

@@ -209,6 +209,21 @@ def help_text() -> str:
 SCRIPT_REFUSED = 3   # exit status: the script ran to its end but some commands were refused or unacknowledged
 
 
+def _wait_reaching(console: GroundConsole, t: float, stall_s: float = 3600.0) -> bool:
+    """Wait until the plant pauses at sim time >= t, as long as its time keeps moving (a mission's commands lie
+    hours of wall time apart); False once it has not moved for ``stall_s``."""
+    def there() -> bool:
+        return console.plant.get("paused") == "true" and float(console.plant.get("t_s", 0)) >= t - 1e-9
+
+    last = float(console.plant.get("t_s", 0))
+    while not console.wait_for(there, stall_s):
+        now = float(console.plant.get("t_s", 0))
+        if now <= last:
+            return False
+        last = now
+    return True
+
+
 def run_script(console: GroundConsole, entries: list[tuple[float, Command]], out: Any = sys.stdout,
                lockstep: bool | None = None) -> int:
     """Timed script: lockstep -> run_until each time, command while paused, then resume; free-running -> wait."""
@@ -228,8 +243,7 @@ def run_script(console: GroundConsole, entries: list[tuple[float, Command]], out
                     return 1
                 console.wait_for(lambda: console.plant.get("paused") == "false" or
                                  float(console.plant.get("t_s", 0)) >= t - 1e-9, 5.0)
-            if not console.wait_for(lambda: console.plant.get("paused") == "true" and
-                                    float(console.plant.get("t_s", 0)) >= t - 1e-9, 3600.0):
+            if not _wait_reaching(console, t):
                 out.write(f"at {t:g}: the plant did not reach t = {t:g} s\n")
                 return 1
         else:

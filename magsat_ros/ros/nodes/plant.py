@@ -144,6 +144,9 @@ class PlantNode(MagsatNode):
         self.t_final_answer: float | None = None  # wall time the final state's commands arrived (lockstep)
         self.exit_code = 0
         self._status_next = 0.0
+        # lockstep: called with k after each step's integration, before step k's truth goes out (the mission's
+        # checkpoints, ros/supervisor/mission.py)
+        self.on_advance: Any = None
 
     def _warm_up(self) -> None:
         """Load (or compile) every kernel of a step and of its telemetry before joining the graph, on copies of
@@ -219,6 +222,8 @@ class PlantNode(MagsatNode):
             self.cmd_j.clear()
             self.cmd_c.clear()
             self._advance(act)
+            if self.on_advance is not None and not self.done:
+                self.on_advance(self.k)    # every node has answered step k - 1, nothing of step k is out yet
             if not self.done and not self._paused():
                 self._publish_step()
 

@@ -24,6 +24,12 @@
   (metadata.yaml ``custom_data['magsat_recorder']`` as JSON and an MCAP metadata record of that name).
 * Shutdown: SIGINT or SIGTERM finalizes the bag (last chunk, summary, metadata.yaml). After SIGKILL the bag
   loses at most the chunk being filled (chunks close at ``bag_chunk_size_bytes`` or every ``bag_flush_period_s``).
+* Decimation (``bag_decimate_period_s`` > 0, the mission's long recordings): of each stream the interface table
+  sends every step or every ``telemetry_every_n_steps`` (``DECIMATED_TOPICS``: /clock, truth, sensors, actuator
+  commands, environment and torque telemetry), only the first message of each window of that many sim seconds
+  is written, by the message's own stamp (the log time where it has none), so a re-sent step never counts twice
+  and a resumed run writes the same messages; events, statuses and ground commands are written as they come.
+  ``received`` counts every message taken, ``written`` those kept.
 * Readiness: after the first discovery pass it prints ``recorder ready`` on stdout (the launcher waits for it).
 
 Throughput: the loop drains every subscription's queue with ``take_message`` (``/clock`` first), then sleeps
@@ -63,11 +69,27 @@ from .recorder_process import (expect_specs, expect_specs_from_bag, expect_specs
                                start_recorder, stop_recorder)
 from ...core.params import Params, load_params, parse_overrides
 
-__all__ = ["Recorder", "TopicCounters", "main", "build_parser", "parse_expect",
+__all__ = ["Recorder", "TopicCounters", "DECIMATED_TOPICS", "main", "build_parser", "parse_expect",
            "start_recorder", "stop_recorder", "expect_specs",
            "expect_specs_from_bag", "expect_specs_from_interface"]
 
 STATS_KEY = "magsat_recorder"
+
+
+def _decimated_topics() -> frozenset[str]:
+    from ..runtime.interface import TOPIC_TABLE
+
+    return frozenset(r["topic"] for r in TOPIC_TABLE if r["kind"] == "topic"
+                     and r["rate"] in ("every step", "every telemetry_every_n_steps"))
+
+
+DECIMATED_TOPICS = _decimated_topics()
+# types whose CDR starts with a time (Header.stamp or Clock.clock): int32 sec, uint32 nanosec after the 4-byte
+# encapsulation
+_STAMPED_TYPES = frozenset({"rosgraph_msgs/msg/Clock", "nav_msgs/msg/Odometry", "sensor_msgs/msg/JointState",
+                            "geometry_msgs/msg/Vector3Stamped", "geometry_msgs/msg/WrenchStamped",
+                            "sensor_msgs/msg/MagneticField", "sensor_msgs/msg/Imu",
+                            "diagnostic_msgs/msg/DiagnosticArray"})
 
 
 _CLOCK_LE = struct.Struct("<iI")
@@ -129,6 +151,9 @@ class Recorder(Node):
         self.batch_period_s = float(params["bag_batch_period_s"])
         self._last_flush = time.monotonic()
         self._last_discovery = 0.0
+        # decimation: window length (ns; 0 = off) and, per decimated topic, the last window written
+        self.decimate_ns = int(round(float(params["bag_decimate_period_s"]) * 1e9))
+        self.decimate_window: dict[str, int] = {}
 
     # ------------------------------------------------------------------ discovery
     def _wanted(self, name: str) -> bool:
@@ -186,6 +211,9 @@ class Recorder(Node):
 
     def _register(self, name: str, type_name: str) -> TopicInfo:
         """Add the topic to the bag with the QoS its publishers offer (at the first message at the latest)."""
+        if name in self.writer.topics:     # already in the bag (a resumed recording's copied part)
+            info = self._topics[name] = self.writer.topics[name]
+            return info
         infos = [i for i in self.get_publishers_info_by_topic(name) if i.topic_type == type_name]
         offered = [i.qos_profile for i in infos]
         type_hash = ""
@@ -238,6 +266,7 @@ class Recorder(Node):
         write = self.writer.write
         sim = self.clock_mode == "sim"
         clock_recv, clock_sim = self._clock_recv, self._clock_sim
+        decimate = self.decimate_ns > 0 and name in DECIMATED_TOPICS
 
         def one(data: bytes, mi: dict[str, Any]) -> None:
             if self._cpu_first is None:
@@ -283,6 +312,8 @@ class Recorder(Node):
                 log_ns = 0    # no /clock on the graph (yet)
             else:
                 log_ns = recv
+            if decimate and not self._keep(name, type_name, data, log_ns):
+                return
             info = cell[0]
             if info is None:   # an expected topic's first message: now the publishers' QoS is known
                 info = cell[0] = self._register(name, type_name)
@@ -336,17 +367,34 @@ class Recorder(Node):
         newest = recv_c[-1] if recv_c else -1
         limit = time.monotonic() - self._clock_settle_s
         write = self.writer.write
+        dec = self.decimate_ns > 0
         while pend:
             recv, taken, cell, name, type_name, data, seq, c = pend[0]
             if not (force or recv <= newest or taken < limit):
                 break
             pend.popleft()
             i = bisect.bisect_right(recv_c, recv) - 1
+            log_ns = sim_c[i] if i >= 0 else 0
+            if dec and name in DECIMATED_TOPICS and not self._keep(name, type_name, data, log_ns):
+                continue
             info = cell[0]
             if info is None:
                 info = cell[0] = self._register(name, type_name)
-            write(info, sim_c[i] if i >= 0 else 0, data, recv, seq)
+            write(info, log_ns, data, recv, seq)
             c.written += 1
+
+    def _keep(self, name: str, type_name: str, data: bytes, log_ns: int) -> bool:
+        """Decimation: True for the first message of a new window (its stamp, else its log time)."""
+        if type_name in _STAMPED_TYPES and len(data) >= 12:
+            sec, nsec = _CLOCK_LE.unpack_from(data, 4)
+            t_ns = int(sec) * 1_000_000_000 + int(nsec)
+        else:
+            t_ns = log_ns
+        w = t_ns // self.decimate_ns
+        if w <= self.decimate_window.get(name, -1):
+            return False
+        self.decimate_window[name] = w
+        return True
 
     # ------------------------------------------------------------------ housekeeping
     def stats(self) -> dict[str, Any]:

@@ -30,6 +30,7 @@ from __future__ import annotations
 import argparse
 import gc
 import json
+import os
 import signal
 import sys
 import time
@@ -42,6 +43,21 @@ from .supervisor import Supervisor, node_command
 __all__ = ["ComposedLoop", "ComposedSupervisor", "launch", "main", "COMPOSED_NODES", "check_composable"]
 
 COMPOSED_NODES = ("ir_scanner", "gyro", "fsw", "plant")    # construction order (the plant last, as launched)
+
+
+def _mission_options(opt: Any) -> None:
+    """``--mission``: config/mission.yaml and config/mission_commands.txt unless given, until the reentry."""
+    from ...core.params import default_config_path
+
+    if opt.faults:
+        raise MagsatError(f"--mission --faults {opt.faults}: refused; the mission flies the nominal spacecraft "
+                          "(its checkpoints hold no fault state)")
+    if not opt.lockstep:
+        raise MagsatError("--mission --rate: refused; the mission runs in lockstep (checkpoints and resume need it)")
+    cfg_dir = Path(default_config_path()).parent
+    opt.config = opt.config or str(cfg_dir / "mission.yaml")
+    opt.script = opt.script or str(cfg_dir / "mission_commands.txt")
+    opt.days = 400.0                    # the launcher's longest span; the reentry ends the run before it
 
 
 def check_composable(restart: bool, faults: str | None) -> None:
@@ -233,6 +249,11 @@ def main(argv: Sequence[str] | None = None) -> int:
     ap.add_argument("--config", default=None, metavar="FILE", help="parameter file of the recorder")
     ap.add_argument("--profile", default=None, metavar="FILE",
                     help="profile the run's loop with cProfile into FILE (pstats format)")
+    ap.add_argument("--checkpoint-period-s", type=float, default=0.0, metavar="S",
+                    help="with --record: the loop's state into the bag every S sim seconds (mission.py)")
+    ap.add_argument("--fingerprint", default="", help="the configuration's fingerprint, stored in checkpoints")
+    ap.add_argument("--resume-from", default=None, metavar="OLD_BAG",
+                    help="with --record: copy OLD_BAG up to its checkpoint into the new bag and go on from there")
     args = ap.parse_args(remove_ros_args(argv)[1:])
     rclpy.init(args=argv, signal_handler_options=SignalHandlerOptions.NO)
 
@@ -255,6 +276,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         for name in COMPOSED_NODES:
             nodes.append(_factory(name)())
         plant = nodes[-1]
+        if recorder is not None and (args.checkpoint_period_s > 0 or args.resume_from):
+            _mission_setup(args, dict(zip(COMPOSED_NODES, nodes)), recorder)
         gc.freeze()                     # see runtime.node.run_node
 
         def done() -> bool:
@@ -312,6 +335,25 @@ def main(argv: Sequence[str] | None = None) -> int:
     return code
 
 
+def _mission_setup(args: Any, nodes: dict[str, Any], recorder: Any) -> None:
+    """Checkpoints every ``--checkpoint-period-s`` into the bag; with ``--resume-from``, the old bag's part up
+    to its checkpoint copied into the new one and the nodes set to the checkpoint's state (mission.py)."""
+    from ...core.params import load_params
+    from . import mission
+
+    plant = nodes["plant"]
+    params = load_params(args.config)
+    ck = mission.Checkpointer(args.record, int(round(args.checkpoint_period_s / plant.dt)), nodes, recorder,
+                              {"fingerprint": args.fingerprint, "params": mission._param_map(params)})
+    plant.on_advance = ck.on_advance
+    if args.resume_from:
+        meta, arrays = mission.load_checkpoint(args.resume_from)
+        mission.copy_prefix(args.resume_from, recorder, meta["counts"])
+        mission.restore(nodes, recorder, meta, arrays)
+        ck.save(int(meta["step"]))      # the new bag holds the checkpoint it resumed from
+        plant.get_logger().info(f"resumed at step {meta['step']} (t = {meta['step'] * plant.dt:.0f} s)")
+
+
 # ---------------------------------------------------------------------- supervisor side
 def launch(opt: Any) -> Any:
     """``magsat launch``: the composed graph for ``opt.composed``, else the separate-process one."""
@@ -325,12 +367,70 @@ class ComposedSupervisor(Supervisor):
 
     def __init__(self, opt: Any) -> None:
         check_composable(bool(opt.restart), opt.faults)
-        if opt.record and Path(opt.record).exists():
+        self.resume_meta: dict[str, Any] | None = None
+        self.interrupted: Path | None = None
+        self._script_tmp: str | None = None
+        if getattr(opt, "mission", False):
+            _mission_options(opt)
+        elif getattr(opt, "resume", None):
+            raise MagsatError("--resume BAG: only for the mission (magsat launch --composed --mission --resume BAG)")
+        if getattr(opt, "resume", None):
+            if opt.record and Path(opt.record).resolve() != Path(opt.resume).resolve():
+                raise MagsatError(f"--resume {opt.resume} --record {opt.record}: a resumed run records into the "
+                                  "bag it resumes (leave out --record)")
+            opt.record = opt.resume
+        elif opt.record and Path(opt.record).exists():
             from ...bag.errors import BagExistsError
 
             raise BagExistsError(f"{opt.record} exists already, not overwriting")
         super().__init__(opt)
         self.batch = False                  # one process: no wake-up preemption between nodes to avoid
+        if getattr(opt, "mission", False):
+            from ...sim.plant import run_length
+
+            self.n_steps = run_length(self.params, self.n_steps)[0]     # the reentry ends the mission
+            from . import mission
+
+            self.fingerprint = mission.fingerprint(self.params, self._fingerprint_text())
+            if opt.resume:
+                self.resume_meta = mission.prepare_resume(opt.resume, self.params, self._fingerprint_text())
+
+    def _fingerprint_text(self) -> str:
+        opt = self.opt
+        text = Path(opt.script).read_text(encoding="utf-8") if opt.script else ""
+        return text + "\0" + json.dumps({str(k): str(v) for k, v in sorted(opt.ros_params.items())})
+
+    def _mission_args(self) -> list[str]:
+        """The composed process's checkpoint and resume arguments; on resume, BAG becomes BAG.interrupted."""
+        from . import mission
+
+        opt = self.opt
+        if not (getattr(opt, "mission", False) and opt.record):
+            return []
+        period = float(self.params["mission_checkpoint_period_s"])
+        extra = ["--checkpoint-period-s", repr(period), "--fingerprint", self.fingerprint]
+        if self.resume_meta is not None:
+            bag = Path(opt.record).resolve()
+            self.interrupted = Path(str(bag) + mission.INTERRUPTED_SUFFIX)
+            bag.rename(self.interrupted)
+            extra += ["--resume-from", str(self.interrupted)]
+        return extra
+
+    def _ground_script(self) -> str:
+        """The script file for the console: on resume only the lines from the checkpoint's time on."""
+        opt = self.opt
+        if self.resume_meta is None:
+            return str(opt.script)
+        import tempfile
+
+        from . import mission
+
+        t0 = int(self.resume_meta["step"]) * float(self.params["control_period_s"])
+        fd, path = tempfile.mkstemp(prefix="magsat_mission_", suffix=".txt")
+        with os.fdopen(fd, "w", encoding="utf-8") as f:
+            f.write(mission.script_from(Path(opt.script).read_text(encoding="utf-8"), t0))
+        self._script_tmp = path
+        return path
 
     def spawn(self) -> None:
         opt = self.opt
@@ -344,7 +444,8 @@ class ComposedSupervisor(Supervisor):
         cmd = node_command("plant", self.config, common)
         cmd[2] = "magsat_ros.ros.supervisor.composed"
         at = cmd.index("--ros-args")
-        extra = ["--config", self.config] + (["--record", str(Path(opt.record).resolve())] if opt.record else [])
+        extra = (["--config", self.config] + (["--record", str(Path(opt.record).resolve())] if opt.record else [])
+                 + self._mission_args())
         if getattr(opt, "profile", None):
             extra += ["--profile", str(Path(opt.profile).resolve())]
         cmd = cmd[:at] + extra + cmd[at:]
@@ -353,9 +454,13 @@ class ComposedSupervisor(Supervisor):
         self.node_params["plant"] = plant_p
         self.start("plant", cmd)
         if opt.script:
-            gcmd = [sys.executable, "-m", "magsat_ros.ros.nodes.ground", "--script", opt.script,
+            gcmd = [sys.executable, "-m", "magsat_ros.ros.nodes.ground", "--script", self._ground_script(),
                     "--lockstep" if opt.lockstep else "--free-running", "--ros-args", "--params-file", self.config]
             self.start("ground", gcmd)
+        if self.resume_meta is not None:
+            k0 = int(self.resume_meta["step"])
+            self.out.write(f"magsat launch: resuming {opt.record} at its checkpoint, step {k0} (day "
+                           f"{k0 * float(self.params['control_period_s']) / 86400.0:.2f})\n")
         self.out.write(f"magsat launch: composed (plant, ir_scanner, gyro, fsw{', recorder' if opt.record else ''}"
                        f" in one process) ROS_DOMAIN_ID={self.domain} ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST "
                        f"({'lockstep' if opt.lockstep else f'{opt.rate:g} x real time'}, {opt.days:g} d = "
@@ -369,6 +474,8 @@ class ComposedSupervisor(Supervisor):
         return super().run()
 
     def summary(self, result: Any, rec_stats: dict[str, Any] | None) -> Any:
+        if self._script_tmp:
+            Path(self._script_tmp).unlink(missing_ok=True)
         if self.opt.record:
             from ...bag.reader import BagReader
             from ..nodes.recorder import STATS_KEY
@@ -379,6 +486,16 @@ class ComposedSupervisor(Supervisor):
                 rec_stats = None
                 result.code = result.code or 1
                 result.message += "; the bag was not finalized (`magsat bag repair` recovers it)"
+        if self.interrupted is not None and self.interrupted.exists():
+            if result.code == 0 and rec_stats is not None:
+                import shutil
+
+                shutil.rmtree(self.interrupted)
+                result.message += (f"; resumed at step {self.resume_meta['step'] if self.resume_meta else '?'}: "
+                                   f"the interrupted recording's part after it was recomputed "
+                                   f"({self.interrupted.name} removed)")
+            else:
+                result.message += f"; the interrupted recording is kept as {self.interrupted}"
         return super().summary(result, rec_stats)
 
 

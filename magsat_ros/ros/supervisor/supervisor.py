@@ -76,6 +76,8 @@ class LaunchOptions:
     sched_batch: bool | None = None         # lockstep under SCHED_BATCH; None = the config's lockstep_sched_batch
     composed: bool = False                  # every node (and the recorder) in one process (composed.py)
     profile: str | None = None              # composed: cProfile the process's loop into this file (bench ros --profile)
+    mission: bool = False                   # composed: the mission to reentry (config/mission.yaml, checkpoints)
+    resume: str | None = None               # composed mission: go on from this bag's checkpoint
 
 
 @dataclass
