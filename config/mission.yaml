@@ -13,3 +13,7 @@
   ros__parameters:
     bag_decimate_period_s: 60.0             # setting: clock, truth, sensors, actuator commands, environment once per
                                             # 60 sim s; events, statuses and ground commands as they come
+/fsw:
+  ros__parameters:
+    fsw_status_every_n_steps: 60            # setting: the flight logic's status once a sim minute (and at once after
+                                            # each command), as the decimated telemetry
