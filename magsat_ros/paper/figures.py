@@ -19,7 +19,7 @@ from ..core.params import Params
 from . import equations as paper
 from . import scenarios as S
 
-__all__ = ["fig6_equilibrium_pitch_mission", "fig4_5_instantaneous_pitch", "fig8_11_pitch_axis_traces",
+__all__ = ["fig6_equilibrium_pitch_mission", "fig4_5_instantaneous_pitch", "fig8_11_pitch_axis_traces", "mission_figures",
            "fig11_elliptic_traces"]
 
 
@@ -192,3 +192,98 @@ def fig11_elliptic_traces(ell: dict[str, Any], out_dir: Path) -> Path:
     fig.savefig(path, dpi=110)
     plt.close(fig)
     return path
+
+
+def mission_figures(params: Params, data: Any, eq: dict[str, np.ndarray], th23: np.ndarray, out_dir: Path,
+                    rep: dict[str, Any]) -> list[Path]:
+    """The mission in the loop (``magsat mission report``): equilibrium pitch vs Eq. 23 (cf. seed Fig. 6), the
+    pitch-axis drift (RA, Dec of +y_B relative to NON), wheel speed and dumps, altitude and density; the ground
+    commands as vertical markers on each."""
+    from datetime import timedelta
+
+    from ..core.frames import dcm_from_quat, pitch_axis_ra_dec_rel_non
+
+    plt = _plt()
+    out_dir.mkdir(parents=True, exist_ok=True)
+    ep = params.epoch
+
+    def dates(t_s: np.ndarray) -> list[Any]:
+        return [ep + timedelta(seconds=float(t)) for t in t_s]
+
+    def markers(ax: Any) -> None:
+        for i, (t, name, v) in enumerate(data.commands):
+            ax.axvline(ep + timedelta(seconds=t), color="tab:purple", lw=0.7, ls="--",
+                       label="ground command" if i == 0 else None)
+            ax.annotate(f"{name} {v:g}" if isinstance(v, float) else f"{name} {v}",
+                        (ep + timedelta(seconds=t), 1.0), xycoords=("data", "axes fraction"), rotation=90,
+                        fontsize=6, va="top", ha="right", color="tab:purple")
+
+    paths = []
+    # 1. equilibrium pitch
+    fig, ax = plt.subplots(figsize=(9, 5))
+    dd = dates(eq["day"] * 86400.0 + 43200.0)
+    ax.plot(dd, np.degrees(eq["theta_e_rad"]), "o-", ms=3, label="loop: theta_e from its own states (Eq. 20)")
+    ax.plot(dd, np.degrees(eq["pitch_flown_rad"]), lw=1, color="0.4", label="loop: daily mean pitch flown")
+    ax.plot(dd, _break_poles(np.degrees(th23), 15.0), lw=1.5, color="tab:red", label="Eq. 23 (paper.equations)")
+    lo, hi = S.utc("1980-05-07"), S.utc("1980-05-21")
+    ax.axvspan(lo, hi, color="0.85", label="seed: singularity May 7-21, 1980")
+    sing = rep["singularity"]["loop_date"]
+    if sing:
+        ax.axvline(S.utc(sing), color="k", ls=":", label=f"loop: singularity {sing}")
+    markers(ax)
+    ax.set_ylim(-15, 15)
+    ax.set_ylabel("equilibrium pitch (deg)")
+    ax.set_title("Equilibrium pitch in the loop vs Eq. 23 (cf. seed Fig. 6)")
+    ax.legend(fontsize=7, loc="lower left")
+    ax.grid(alpha=0.3)
+    fig.autofmt_xdate()
+    fig.tight_layout()
+    paths.append(out_dir / "mission_equilibrium_pitch.png")
+    fig.savefig(paths[-1], dpi=110)
+    plt.close(fig)
+    # 2. pitch-axis drift
+    ra, dec = [], []
+    for q, r, v in zip(data.q_BN, data.r_N_m, data.v_N_m_s):
+        a, d = pitch_axis_ra_dec_rel_non(dcm_from_quat(np.ascontiguousarray(q)), r, v)
+        ra.append(a)
+        dec.append(d)
+    fig, (a1, a2) = plt.subplots(1, 2, figsize=(11, 4.5), gridspec_kw={"width_ratios": [2, 1]})
+    td = dates(data.t_s)
+    a1.plot(td, np.degrees(ra), lw=0.4, label="RA - RA(NON)")
+    a1.plot(td, np.degrees(dec), lw=0.4, label="Dec - Dec(NON)")
+    markers(a1)
+    a1.set_ylabel("pitch axis relative to NON (deg)")
+    a1.legend(fontsize=7)
+    a1.grid(alpha=0.3)
+    sc = a2.scatter(np.degrees(ra), np.degrees(dec), c=data.t_s / 86400.0, s=1, cmap="viridis")
+    fig.colorbar(sc, ax=a2, label="day")
+    a2.set_xlabel("RA rel. NON (deg)")
+    a2.set_ylabel("Dec rel. NON (deg)")
+    a2.set_title("pitch-axis drift", fontsize=9)
+    fig.autofmt_xdate()
+    fig.tight_layout()
+    paths.append(out_dir / "mission_pitch_axis_drift.png")
+    fig.savefig(paths[-1], dpi=110)
+    plt.close(fig)
+    # 3. wheel and dumps; 4. altitude and density
+    fig, (w, h) = plt.subplots(2, 1, figsize=(9, 7), sharex=True)
+    w.plot(dates(data.j_t_s), data.wheel_rad_s * 60.0 / (2 * np.pi), lw=0.5, label="wheel speed (rpm)")
+    for i, t in enumerate(data.dump_t_s):
+        w.axvline(ep + timedelta(seconds=t), color="tab:orange", lw=0.4, label="momentum dump" if i == 0 else None)
+    markers(w)
+    w.set_ylabel("wheel speed rel. body (rpm)")
+    w.legend(fontsize=7)
+    w.grid(alpha=0.3)
+    alt = (np.linalg.norm(data.r_N_m, axis=1) - float(params["earth_radius_km"]) * 1e3) / 1e3
+    h.plot(td, alt, lw=0.4, color="tab:blue")
+    h.set_ylabel("altitude (km)")
+    h2 = h.twinx()
+    h2.semilogy(dates(data.d_t_s), data.density, lw=0.4, color="tab:green")
+    h2.set_ylabel("density (kg/m$^3$)", color="tab:green")
+    h.grid(alpha=0.3)
+    fig.autofmt_xdate()
+    fig.tight_layout()
+    paths.append(out_dir / "mission_wheel_altitude_density.png")
+    fig.savefig(paths[-1], dpi=110)
+    plt.close(fig)
+    return paths
