@@ -14,6 +14,8 @@ TARGETS = {
     "core": ("magsat_ros.bench.core", "bench_core", "closed-loop headless control steps per wall second"),
     "ros": ("magsat_ros.bench.ros", "bench_ros", "lockstep control cycles per wall second, full graph"),
     "bag": ("magsat_ros.bench.bag", "bench_bag", "recorder sustained messages per second, zero loss"),
+    "mission": ("magsat_ros.bench.mission", "bench_mission",
+                "the mission in the loop: a slice and its projection to the whole mission"),
     "diagnose": ("magsat_ros.bench.diagnose", "bench_diagnose", "seconds to diagnose a 5-day bag"),
 }
 

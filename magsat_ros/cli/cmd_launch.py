@@ -14,7 +14,8 @@ def run(args: argparse.Namespace) -> int:
     from ..ros.supervisor.composed import launch
     from ..ros.supervisor.supervisor import LaunchOptions
 
-    opt = LaunchOptions(days=args.days, lockstep=args.rate is None, rate=args.rate or 1.0, record=args.record,
+    days = args.days if args.days is not None else (None if args.mission else 1.0)
+    opt = LaunchOptions(days=days, lockstep=args.rate is None, rate=args.rate or 1.0, record=args.record,  # type: ignore[arg-type]
                         config=args.config, domain=args.domain, script=args.script, progress=not args.json,
                         faults=args.faults, restart=args.restart, composed=args.composed,
                         mission=args.mission, resume=args.resume)
@@ -31,7 +32,8 @@ def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
                        description="Start every node as its own process on its own ROS domain (localhost "
                                    "discovery), show progress, stop cleanly at the end or on Ctrl-C, exit "
                                    "non-zero naming a node that dies.")
-    p.add_argument("--days", type=float, default=1.0, help="simulated days (default 1)")
+    p.add_argument("--days", type=float, default=None,
+                   help="simulated days (default 1; with --mission: until the reentry, or the mission's first D days)")
     mode = p.add_mutually_exclusive_group()
     mode.add_argument("--lockstep", action="store_true", help="deterministic lockstep clock (default)")
     mode.add_argument("--rate", type=float, default=None, metavar="RTF",

@@ -37,7 +37,9 @@ from ...core.ground_commands import CONTROL_WORDS, WORDS, Command, parse_command
 class GroundConsole:
     """The console's ROS side: command publishers, fsw/plant status listeners, run-control clients."""
 
-    def __init__(self, ack_timeout_s: float = 10.0) -> None:
+    def __init__(self, ack_timeout_s: float = 10.0, clock: bool = True) -> None:
+        """``clock=False``: no /clock subscription (a lockstep script follows the plant's status, and /clock
+        goes out every step: another process reading it costs the graph a delivery per step)."""
         import rclpy
         from diagnostic_msgs.msg import DiagnosticArray
         from rcl_interfaces.srv import SetParameters
@@ -61,7 +63,8 @@ class GroundConsole:
         self.cond = threading.Condition()
         self.node.create_subscription(DiagnosticArray, "/magsat/fsw/status", self._on_fsw, TELEMETRY)
         self.node.create_subscription(DiagnosticArray, "/magsat/plant/status", self._on_plant, TELEMETRY)
-        self.node.create_subscription(Clock, "/clock", self._on_clock, CLOCK)
+        if clock:
+            self.node.create_subscription(Clock, "/clock", self._on_clock, CLOCK)
         self.trig = {w: self.node.create_client(Trigger, f"/magsat/plant/{w}")
                      for w in ("pause", "resume", "step", "run_until", "fault")}
         self.set_params = self.node.create_client(SetParameters, "/plant/set_parameters")
@@ -329,7 +332,7 @@ def main(args: Sequence[str] | None = None) -> int:
         sys.stderr.write(f"magsat-ground: {exc}\n")
         return 2
     rclpy.init(args=argv)
-    console = GroundConsole(ack_timeout_s=ns.timeout)
+    console = GroundConsole(ack_timeout_s=ns.timeout, clock=not (ns.script and ns.lockstep))
     try:
         if ns.script:
             hint = True if ns.lockstep else (False if ns.free_running else None)

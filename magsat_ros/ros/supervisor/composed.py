@@ -46,7 +46,8 @@ COMPOSED_NODES = ("ir_scanner", "gyro", "fsw", "plant")    # construction order 
 
 
 def _mission_options(opt: Any) -> None:
-    """``--mission``: config/mission.yaml and config/mission_commands.txt unless given, until the reentry."""
+    """``--mission``: config/mission.yaml and config/mission_commands.txt unless given; until the reentry unless
+    ``days`` is given (a slice from the launch)."""
     from ...core.params import default_config_path
 
     if opt.faults:
@@ -57,7 +58,8 @@ def _mission_options(opt: Any) -> None:
     cfg_dir = Path(default_config_path()).parent
     opt.config = opt.config or str(cfg_dir / "mission.yaml")
     opt.script = opt.script or str(cfg_dir / "mission_commands.txt")
-    opt.days = 400.0                    # the launcher's longest span; the reentry ends the run before it
+    if opt.days is None:                # the launcher's longest span; the reentry ends the run before it
+        opt.days = 400.0
 
 
 def check_composable(restart: bool, faults: str | None) -> None:
