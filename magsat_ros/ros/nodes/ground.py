@@ -336,7 +336,10 @@ def main(args: Sequence[str] | None = None) -> int:
     try:
         if ns.script:
             hint = True if ns.lockstep else (False if ns.free_running else None)
-            return run_script(console, entries, lockstep=hint)
+            try:
+                return run_script(console, entries, lockstep=hint)
+            except KeyboardInterrupt:          # the launcher stops the run: no traceback
+                return 130
         if one is not None:
             return 0 if execute(console, one) else 1
         return interactive(console)
