@@ -244,13 +244,13 @@ def run_script(console: GroundConsole, entries: list[tuple[float, Command]], out
                 if not ok:
                     out.write(f"at {t:g}: run_until failed: {msg}\n")
                     return 1
-                console.wait_for(lambda: console.plant.get("paused") == "false" or
+                console.wait_for(lambda t=t: console.plant.get("paused") == "false" or
                                  float(console.plant.get("t_s", 0)) >= t - 1e-9, 5.0)
             if not _wait_reaching(console, t):
                 out.write(f"at {t:g}: the plant did not reach t = {t:g} s\n")
                 return 1
         else:
-            console.wait_for(lambda: console.clock_s >= t, 1e9)
+            console.wait_for(lambda t=t: console.clock_s >= t, 1e9)
         out.write(f"at {t:g} s: ")
         failures += 0 if execute(console, cmd, out) else 1
     if lockstep:

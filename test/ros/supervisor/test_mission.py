@@ -108,7 +108,7 @@ def test_mission_commands_accepted_and_the_run_ends_at_reentry(mission_run):
 def test_interrupted_and_resumed_run_equals_the_uninterrupted_one(mission_run, ros_domains):
     from magsat_ros.bag import bag_digest
 
-    tmp, bag = mission_run["tmp"], mission_run["tmp"] / "resumed"
+    bag = mission_run["tmp"] / "resumed"
     d = ros_domains.new()
     p = subprocess.Popen(_launch_cmd(d, mission_run["cfg"], mission_run["script"], "--record", str(bag)),
                          env=_env(d), stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
