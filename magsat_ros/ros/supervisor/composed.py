@@ -397,6 +397,12 @@ class ComposedSupervisor(Supervisor):
             if opt.resume:
                 self.resume_meta = mission.prepare_resume(opt.resume, self.params, self._fingerprint_text())
 
+    def _span(self) -> str:
+        dt = float(self.params["control_period_s"])
+        if getattr(self.opt, "mission", False) and self.n_steps * dt < float(self.opt.days) * 86400.0:
+            return f"the mission to the reentry, {self.n_steps * dt / 86400.0:.2f} d"
+        return f"{self.opt.days:g} d"
+
     def _fingerprint_text(self) -> str:
         opt = self.opt
         text = Path(opt.script).read_text(encoding="utf-8") if opt.script else ""
@@ -465,7 +471,7 @@ class ComposedSupervisor(Supervisor):
                            f"{k0 * float(self.params['control_period_s']) / 86400.0:.2f})\n")
         self.out.write(f"magsat launch: composed (plant, ir_scanner, gyro, fsw{', recorder' if opt.record else ''}"
                        f" in one process) ROS_DOMAIN_ID={self.domain} ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST "
-                       f"({'lockstep' if opt.lockstep else f'{opt.rate:g} x real time'}, {opt.days:g} d = "
+                       f"({'lockstep' if opt.lockstep else f'{opt.rate:g} x real time'}, {self._span()} = "
                        f"{self.n_steps} steps); console: ROS_DOMAIN_ID={self.domain} magsat-ground\n")
         self.out.flush()
 
