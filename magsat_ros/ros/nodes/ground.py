@@ -65,6 +65,10 @@ class GroundConsole:
         self.node.create_subscription(DiagnosticArray, "/magsat/plant/status", self._on_plant, TELEMETRY)
         if clock:
             self.node.create_subscription(Clock, "/clock", self._on_clock, CLOCK)
+        else:                  # nor through the time source of its sim time (the console stamps nothing)
+            from rclpy.parameter import Parameter
+
+            self.node.set_parameters([Parameter("use_sim_time", value=False)])
         self.trig = {w: self.node.create_client(Trigger, f"/magsat/plant/{w}")
                      for w in ("pause", "resume", "step", "run_until", "fault")}
         self.set_params = self.node.create_client(SetParameters, "/plant/set_parameters")
