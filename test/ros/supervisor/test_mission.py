@@ -2,8 +2,9 @@
 
 A shortened, fast-decaying configuration (a 300 x 304 km orbit, Cd A/m 0.5 m^2/kg, reentry at 300 km: about
 1,640 steps) with the mission's own settings otherwise (NRLMSIS, IGRF, drag decay, decimated recording) and
-the mission script's commands moved into that span. Truths: the headless core's ``run_length`` (the reentry's
-step), the decimation's window count, the uninterrupted run's digest, and the bag untouched by a refusal.
+three of the mission script's commands moved into that span (every command of the script: accepted by the flight
+logic, without ROS). Truths: the headless core's ``run_length`` (the reentry's step), the decimation's window
+count, the uninterrupted run's digest, the plant's recorded density, and the bag untouched by a refusal.
 """
 from __future__ import annotations
 
@@ -38,13 +39,36 @@ def _config(tmp: Path) -> Path:
     return path
 
 
-def _script(tmp: Path) -> tuple[Path, list[str]]:
-    """The mission script's commands, in order, every 130 s from t = 100 s (the run lasts ~1,640 s)."""
-    cmds = [ln.split(None, 2)[2].strip() for ln in (CFG / "mission_commands.txt").read_text().splitlines()
+def _mission_commands() -> list[str]:
+    return [ln.split(None, 2)[2].strip() for ln in (CFG / "mission_commands.txt").read_text().splitlines()
             if ln.split("#", 1)[0].strip()]
+
+
+def _script(tmp: Path) -> tuple[Path, list[str]]:
+    """Three of the mission script's commands (a boom trim, the positive and the negative pitch bias around the
+    singularity) moved to t = 300, 700, 1100 s (the run lasts ~1,640 s; the checkpoint at 600 s falls between)."""
+    all_cmds = _mission_commands()
+    cmds = [all_cmds[0], next(c for c in all_cmds if c == "pitch_bias 8.0"),
+            next(c for c in all_cmds if c == "pitch_bias -8.0")]
     path = tmp / "mission_fast.txt"
-    path.write_text("".join(f"at {100 + 130 * i} {c}\n" for i, c in enumerate(cmds)))
+    path.write_text("".join(f"at {300 + 400 * i} {c}\n" for i, c in enumerate(cmds)))
     return path, cmds
+
+
+def test_every_mission_command_is_accepted_by_the_flight_logic():
+    """The shipped script parses (console language, ranges) and the flight logic accepts each of its commands."""
+    from magsat_ros.core.flight_logic import FlightLogic
+    from magsat_ros.core.ground_commands import parse_script
+
+    params = load_params(str(CFG / "mission.yaml"))
+    entries = parse_script((CFG / "mission_commands.txt").read_text(), params)
+    assert len(entries) == len(_mission_commands()) >= 8
+    logic = FlightLogic(params)
+    for _t, cmd in entries:
+        assert logic.apply_command(cmd.name, cmd.value)[0], cmd
+    assert logic.status()["boom_length_cmd_m"] == 4.7 and logic.status()["pitch_bias_deg"] == -2.0
+    t = [t for t, _c in entries]
+    assert t == sorted(t) and all(x % 86400.0 for x in t)     # none on a checkpoint instant
 
 
 def _env(domain: int) -> dict[str, str]:
@@ -132,7 +156,7 @@ def _files(bag: Path) -> dict[str, bytes]:
     return {f.name: f.read_bytes() for f in sorted(bag.iterdir())}
 
 
-def test_bad_input_one_line_exit_2_nothing_lost(mission_run, tmp_path):
+def test_bad_input_one_line_exit_2_nothing_lost(mission_run, tmp_path, capsys):
     bag = mission_run["bag"]
     assert mission_run["run"].returncode == 0
     before = _files(bag)
@@ -148,26 +172,28 @@ def test_bad_input_one_line_exit_2_nothing_lost(mission_run, tmp_path):
         (["--resume", str(bag), "--config", str(other)], "orbit_cd_area_over_mass_m2_kg", bag),
         (["--resume", str(no_ck)], "no mission checkpoint", no_ck),
     ]
+    from magsat_ros.cli.main import main
+
     for extra, words, kept in cases:
-        cmd = [PY, "-m", "magsat_ros.cli.main", "launch", "--composed", "--mission", "--domain", "0",
-               "--script", str(mission_run["script"])]
+        argv = ["launch", "--composed", "--mission", "--domain", "0", "--script", str(mission_run["script"])]
         if "--config" not in extra:
-            cmd += ["--config", str(mission_run["cfg"])]
-        r = subprocess.run(cmd + extra, capture_output=True, text=True, timeout=60)
-        lines = [ln for ln in r.stderr.splitlines() if ln.strip()]
-        assert r.returncode == 2 and len(lines) == 1 and words in lines[0], r.stderr
+            argv += ["--config", str(mission_run["cfg"])]
+        code = main(argv + extra)                 # refused before any process starts
+        lines = [ln for ln in capsys.readouterr().err.splitlines() if ln.strip()]
+        assert code == 2 and len(lines) == 1 and words in lines[0], lines
         if kept is not None:
             assert not Path(str(kept) + ".interrupted").exists()
     assert _files(bag) == before
     assert not (tmp_path / "r").exists()
 
 
-def test_mission_report_rebuilds_the_plants_environment(mission_run, tmp_path):
+def test_mission_report_rebuilds_the_plants_environment(mission_run):
     from magsat_ros.paper.mission_report import mission_report
 
     assert mission_run["run"].returncode == 0
-    rep = mission_report(mission_run["bag"], load_params(str(mission_run["cfg"])), tmp_path / "fig")
+    rep = mission_report(mission_run["bag"], load_params(str(mission_run["cfg"])))
     # the report's environment rows are the plant's own: its density equals the one the plant recorded
     assert rep["density_rebuilt_max_rel_diff"] < 1e-9
-    assert rep["days_analysed"] == 1 and len(rep["figures"]) == 3
-    assert [c["value"] for c in rep["commands"] if c["topic"] == "boom_length"] == [4.7, 6.0, 4.7]
+    assert rep["days_analysed"] == 1
+    assert [(c["topic"], c["value"]) for c in rep["commands"]][:1] == [("boom_length", 4.7)]
+    assert len(rep["commands"]) == len(mission_run["cmds"])
