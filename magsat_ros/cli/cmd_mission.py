@@ -52,7 +52,8 @@ def run_report(args: argparse.Namespace) -> int:
             f"{rep['last_date']}; {rep['days_analysed']} days analysed)\n"
             f"  singularity: loop {s['loop_date'] or 'not within the recorded span'}; Eq. 23 pole "
             f"{s['eq23_date'] or 'not within the span'}; seed {s['seed']}\n"
-            f"  altitude {rep['altitude_km']['first']:.1f} -> {rep['altitude_km']['last']:.1f} km; "
+            f"  mean altitude {rep['altitude_km']['first_day_mean']:.1f} km (first day) -> "
+            f"{rep['altitude_km']['last_day_mean']:.1f} km (last day); "
             f"momentum dumps {rep['momentum_dumps']}; ground commands {len(rep['commands'])}; rebuilt vs recorded "
             f"density, max rel. diff {rep['density_rebuilt_max_rel_diff']}\n"
             + "".join(f"  figure: {p}\n" for p in rep.get("figures", [])))
