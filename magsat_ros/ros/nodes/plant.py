@@ -45,7 +45,7 @@ from ...core.faults import load_faults, parse_fault_spec
 from ...core.frames import dcm_from_quat, dcm_ON, euler312_from_dcm
 from ...sim.plant import Plant, run_length
 from ..runtime import conversions as cv
-from ..runtime.node import FastLoop, MagsatNode, NodeFailure, run_node
+from ..runtime.node import MagsatNode, NodeFailure, run_node
 from ..runtime.qos import CLOCK, COMMAND, TELEMETRY
 from ..runtime.wire import hot_layouts, stamp_parts
 

@@ -329,6 +329,7 @@ class Supervisor:
             if ps.get("step", 0) > 0 and "t" not in self.run_start:
                 self.run_start["t"] = now
                 self.run_start["step"] = ps.get("step", 0)
+                self.run_start["t_s0"] = float(ps.get("t_s", 0.0))     # a resumed run starts late
             ended = self.check(now, ps)
             if ended is not None:
                 break
@@ -418,7 +419,7 @@ class Supervisor:
             msgs = sum(int(s.get("pub", 0)) for s in self.stats.values())
         t_s = float(ps.get("t_s", 0.0))
         wall = now - self.run_start.get("t", now)
-        rtf = t_s / wall if wall > 0 else 0.0
+        rtf = (t_s - float(self.run_start.get("t_s0", 0.0))) / wall if wall > 0 else 0.0
         line = (f"t = {t_s:,.0f} s ({t_s / 86400:.3f} d, {100.0 * ps.get('step', 0) / max(self.n_steps, 1):.1f} %)"
                 f"  real-time factor {rtf:,.0f}x  steps {ps.get('step', 0):,}  messages {msgs:,}"
                 f"{'  PAUSED' if ps.get('paused') else ''}")
