@@ -1,5 +1,6 @@
 """`magsat launch [--days D] [--lockstep | --rate RTF] [--record BAG] [--config FILE] [--script FILE] [--faults FILE]
-[--restart] [--composed] [--mission] [--resume BAG]`."""
+[--restart] [--composed] [--mission] [--resume BAG]
+[--foxglove [PORT]] [--foxglove-host HOST] [--foxglove-commands]`."""
 from __future__ import annotations
 
 import argparse
@@ -18,7 +19,8 @@ def run(args: argparse.Namespace) -> int:
     opt = LaunchOptions(days=days, lockstep=args.rate is None, rate=args.rate or 1.0, record=args.record,  # type: ignore[arg-type]
                         config=args.config, domain=args.domain, script=args.script, progress=not args.json,
                         faults=args.faults, restart=args.restart, composed=args.composed,
-                        mission=args.mission, resume=args.resume)
+                        mission=args.mission, resume=args.resume, foxglove=args.foxglove,
+                        foxglove_host=args.foxglove_host, foxglove_commands=args.foxglove_commands)
     if (args.mission or args.resume) and not args.composed:
         raise MagsatError("--mission/--resume: the mission runs in composed mode (magsat launch --composed --mission)")
     res = launch(opt)
@@ -59,5 +61,12 @@ def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
                         "every mission_checkpoint_period_s (docs/ROS_INTERFACE.md#the-mission-in-the-loop)")
     p.add_argument("--resume", default=None, metavar="BAG",
                    help="with --composed --mission: go on from BAG's last checkpoint (same config and script)")
+    p.add_argument("--foxglove", type=int, nargs="?", const=0, default=None, metavar="PORT",
+                   help="serve the graph to Foxglove on ws://HOST:PORT (default port foxglove_port, 8765; "
+                        "docs/FOXGLOVE.md)")
+    p.add_argument("--foxglove-host", default=None, metavar="HOST",
+                   help="address the Foxglove server binds (default foxglove_host, 127.0.0.1)")
+    p.add_argument("--foxglove-commands", action="store_true",
+                   help="accept ground commands published from Foxglove (checked as the console's)")
     p.add_argument("--json", action="store_true", help="print the run's summary as JSON")
     p.set_defaults(func=run)
