@@ -234,8 +234,10 @@ def _wait_reaching(console: GroundConsole, t: float, stall_s: float = 3600.0) ->
 def run_script(console: GroundConsole, entries: list[tuple[float, Command]], out: Any = sys.stdout,
                lockstep: bool | None = None) -> int:
     """Timed script: lockstep -> run_until each time, command while paused, then resume; free-running -> wait."""
-    if not console.wait_for(lambda: bool(console.plant), 60.0):
-        out.write("ground: no plant status within 60 s\n")
+    # the plant's first status comes once its process has built its nodes (environment tables, kernels): on a
+    # loaded host that can take more than a minute
+    if not console.wait_for(lambda: bool(console.plant), 300.0):
+        out.write("ground: no plant status within 300 s\n")
         return 1
     if lockstep is None:
         lockstep = console.plant.get("mode") == "lockstep"
