@@ -1,10 +1,11 @@
 """`magsat launch [--days D] [--lockstep | --rate RTF] [--record BAG] [--config FILE] [--script FILE] [--faults FILE]
-[--restart] [--composed]
+[--restart] [--composed] [--mission] [--resume BAG]
 [--foxglove [PORT]] [--foxglove-host HOST] [--foxglove-commands]`."""
 from __future__ import annotations
 
 import argparse
 
+from ..core.errors import MagsatError
 from .main import emit
 
 __all__ = ["register", "run"]
@@ -14,10 +15,14 @@ def run(args: argparse.Namespace) -> int:
     from ..ros.supervisor.composed import launch
     from ..ros.supervisor.supervisor import LaunchOptions
 
-    opt = LaunchOptions(days=args.days, lockstep=args.rate is None, rate=args.rate or 1.0, record=args.record,
+    days = args.days if args.days is not None else (None if args.mission else 1.0)
+    opt = LaunchOptions(days=days, lockstep=args.rate is None, rate=args.rate or 1.0, record=args.record,  # type: ignore[arg-type]
                         config=args.config, domain=args.domain, script=args.script, progress=not args.json,
-                        faults=args.faults, restart=args.restart, composed=args.composed, foxglove=args.foxglove,
+                        faults=args.faults, restart=args.restart, composed=args.composed,
+                        mission=args.mission, resume=args.resume, foxglove=args.foxglove,
                         foxglove_host=args.foxglove_host, foxglove_commands=args.foxglove_commands)
+    if (args.mission or args.resume) and not args.composed:
+        raise MagsatError("--mission/--resume: the mission runs in composed mode (magsat launch --composed --mission)")
     res = launch(opt)
     if args.json:
         emit(res.as_dict(), True)
@@ -29,7 +34,8 @@ def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
                        description="Start every node as its own process on its own ROS domain (localhost "
                                    "discovery), show progress, stop cleanly at the end or on Ctrl-C, exit "
                                    "non-zero naming a node that dies.")
-    p.add_argument("--days", type=float, default=1.0, help="simulated days (default 1)")
+    p.add_argument("--days", type=float, default=None,
+                   help="simulated days (default 1; with --mission: until the reentry, or the mission's first D days)")
     mode = p.add_mutually_exclusive_group()
     mode.add_argument("--lockstep", action="store_true", help="deterministic lockstep clock (default)")
     mode.add_argument("--rate", type=float, default=None, metavar="RTF",
@@ -49,6 +55,12 @@ def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
                    help="plant, ir_scanner, gyro, fsw and the recorder as separate nodes in ONE process (same "
                         "topics, types and QoS; faster; no fault isolation, so --restart and node_restart faults "
                         "are refused)")
+    p.add_argument("--mission", action="store_true",
+                   help="with --composed: the whole mission, launch to reentry (config/mission.yaml and the ground "
+                        "script config/mission_commands.txt unless --config/--script), checkpointed into the bag "
+                        "every mission_checkpoint_period_s (docs/ROS_INTERFACE.md#the-mission-in-the-loop)")
+    p.add_argument("--resume", default=None, metavar="BAG",
+                   help="with --composed --mission: go on from BAG's last checkpoint (same config and script)")
     p.add_argument("--foxglove", type=int, nargs="?", const=0, default=None, metavar="PORT",
                    help="serve the graph to Foxglove on ws://HOST:PORT (default port foxglove_port, 8765; "
                         "docs/FOXGLOVE.md)")

@@ -37,7 +37,9 @@ from ...core.ground_commands import CONTROL_WORDS, WORDS, Command, parse_command
 class GroundConsole:
     """The console's ROS side: command publishers, fsw/plant status listeners, run-control clients."""
 
-    def __init__(self, ack_timeout_s: float = 10.0) -> None:
+    def __init__(self, ack_timeout_s: float = 10.0, clock: bool = True) -> None:
+        """``clock=False``: no /clock subscription (a lockstep script follows the plant's status, and /clock
+        goes out every step: another process reading it costs the graph a delivery per step)."""
         import rclpy
         from diagnostic_msgs.msg import DiagnosticArray
         from rcl_interfaces.srv import SetParameters
@@ -61,7 +63,12 @@ class GroundConsole:
         self.cond = threading.Condition()
         self.node.create_subscription(DiagnosticArray, "/magsat/fsw/status", self._on_fsw, TELEMETRY)
         self.node.create_subscription(DiagnosticArray, "/magsat/plant/status", self._on_plant, TELEMETRY)
-        self.node.create_subscription(Clock, "/clock", self._on_clock, CLOCK)
+        if clock:
+            self.node.create_subscription(Clock, "/clock", self._on_clock, CLOCK)
+        else:                  # nor through the time source of its sim time (the console stamps nothing)
+            from rclpy.parameter import Parameter
+
+            self.node.set_parameters([Parameter("use_sim_time", value=False)])
         self.trig = {w: self.node.create_client(Trigger, f"/magsat/plant/{w}")
                      for w in ("pause", "resume", "step", "run_until", "fault")}
         self.set_params = self.node.create_client(SetParameters, "/plant/set_parameters")
@@ -209,11 +216,28 @@ def help_text() -> str:
 SCRIPT_REFUSED = 3   # exit status: the script ran to its end but some commands were refused or unacknowledged
 
 
+def _wait_reaching(console: GroundConsole, t: float, stall_s: float = 3600.0) -> bool:
+    """Wait until the plant pauses at sim time >= t, as long as its time keeps moving (a mission's commands lie
+    hours of wall time apart); False once it has not moved for ``stall_s``."""
+    def there() -> bool:
+        return console.plant.get("paused") == "true" and float(console.plant.get("t_s", 0)) >= t - 1e-9
+
+    last = float(console.plant.get("t_s", 0))
+    while not console.wait_for(there, stall_s):
+        now = float(console.plant.get("t_s", 0))
+        if now <= last:
+            return False
+        last = now
+    return True
+
+
 def run_script(console: GroundConsole, entries: list[tuple[float, Command]], out: Any = sys.stdout,
                lockstep: bool | None = None) -> int:
     """Timed script: lockstep -> run_until each time, command while paused, then resume; free-running -> wait."""
-    if not console.wait_for(lambda: bool(console.plant), 60.0):
-        out.write("ground: no plant status within 60 s\n")
+    # the plant's first status comes once its process has built its nodes (environment tables, kernels): on a
+    # loaded host that can take more than a minute
+    if not console.wait_for(lambda: bool(console.plant), 300.0):
+        out.write("ground: no plant status within 300 s\n")
         return 1
     if lockstep is None:
         lockstep = console.plant.get("mode") == "lockstep"
@@ -228,8 +252,7 @@ def run_script(console: GroundConsole, entries: list[tuple[float, Command]], out
                     return 1
                 console.wait_for(lambda t=t: console.plant.get("paused") == "false" or
                                  float(console.plant.get("t_s", 0)) >= t - 1e-9, 5.0)
-            if not console.wait_for(lambda t=t: console.plant.get("paused") == "true" and
-                                    float(console.plant.get("t_s", 0)) >= t - 1e-9, 3600.0):
+            if not _wait_reaching(console, t):
                 out.write(f"at {t:g}: the plant did not reach t = {t:g} s\n")
                 return 1
         else:
@@ -315,11 +338,14 @@ def main(args: Sequence[str] | None = None) -> int:
         sys.stderr.write(f"magsat-ground: {exc}\n")
         return 2
     rclpy.init(args=argv)
-    console = GroundConsole(ack_timeout_s=ns.timeout)
+    console = GroundConsole(ack_timeout_s=ns.timeout, clock=not (ns.script and ns.lockstep))
     try:
         if ns.script:
             hint = True if ns.lockstep else (False if ns.free_running else None)
-            return run_script(console, entries, lockstep=hint)
+            try:
+                return run_script(console, entries, lockstep=hint)
+            except KeyboardInterrupt:          # the launcher stops the run: no traceback
+                return 130
         if one is not None:
             return 0 if execute(console, one) else 1
         return interactive(console)

@@ -73,6 +73,8 @@ class LaunchOptions:
     sched_batch: bool | None = None         # lockstep under SCHED_BATCH; None = the config's lockstep_sched_batch
     composed: bool = False                  # every node (and the recorder) in one process (composed.py)
     profile: str | None = None              # composed: cProfile the process's loop into this file (bench ros --profile)
+    mission: bool = False                   # composed: the mission to reentry (config/mission.yaml, checkpoints)
+    resume: str | None = None               # composed mission: go on from this bag's checkpoint
     foxglove: int | None = None             # --foxglove [PORT]: the Foxglove bridge on this port (0: foxglove_port)
     foxglove_host: str | None = None        # None: foxglove_host
     foxglove_commands: bool = False         # accept ground commands published by a Foxglove client
@@ -368,6 +370,7 @@ class Supervisor:
             if ps.get("step", 0) > 0 and "t" not in self.run_start:
                 self.run_start["t"] = now
                 self.run_start["step"] = ps.get("step", 0)
+                self.run_start["t_s0"] = float(ps.get("t_s", 0.0))     # a resumed run starts late
             ended = self.check(now, ps)
             if ended is not None:
                 break
@@ -457,7 +460,7 @@ class Supervisor:
             msgs = sum(int(s.get("pub", 0)) for s in self.stats.values())
         t_s = float(ps.get("t_s", 0.0))
         wall = now - self.run_start.get("t", now)
-        rtf = t_s / wall if wall > 0 else 0.0
+        rtf = (t_s - float(self.run_start.get("t_s0", 0.0))) / wall if wall > 0 else 0.0
         line = (f"t = {t_s:,.0f} s ({t_s / 86400:.3f} d, {100.0 * ps.get('step', 0) / max(self.n_steps, 1):.1f} %)"
                 f"  real-time factor {rtf:,.0f}x  steps {ps.get('step', 0):,}  messages {msgs:,}"
                 f"{'  PAUSED' if ps.get('paused') else ''}")
