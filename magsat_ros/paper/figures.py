@@ -194,6 +194,17 @@ def fig11_elliptic_traces(ell: dict[str, Any], out_dir: Path) -> Path:
     return path
 
 
+def _save_dated(fig: Any, path: Path) -> Path:
+    """A figure with dates on its x axis, laid out and written as PNG; closed."""
+    import matplotlib.pyplot as plt
+
+    fig.autofmt_xdate()
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
 def mission_figures(params: Params, data: Any, eq: dict[str, np.ndarray], th23: np.ndarray, out_dir: Path,
                     rep: dict[str, Any]) -> list[Path]:
     """The mission in the loop (``magsat mission report``): equilibrium pitch vs Eq. 23 (cf. seed Fig. 6), the
@@ -236,11 +247,7 @@ def mission_figures(params: Params, data: Any, eq: dict[str, np.ndarray], th23: 
     ax.set_title("Equilibrium pitch in the loop vs Eq. 23 (cf. seed Fig. 6)")
     ax.legend(fontsize=7, loc="lower left")
     ax.grid(alpha=0.3)
-    fig.autofmt_xdate()
-    fig.tight_layout()
-    paths.append(out_dir / "mission_equilibrium_pitch.png")
-    fig.savefig(paths[-1], dpi=110)
-    plt.close(fig)
+    paths.append(_save_dated(fig, out_dir / "mission_equilibrium_pitch.png"))
     # 2. pitch-axis drift
     ra, dec = [], []
     for q, r, v in zip(data.q_BN, data.r_N_m, data.v_N_m_s):
@@ -260,11 +267,7 @@ def mission_figures(params: Params, data: Any, eq: dict[str, np.ndarray], th23: 
     a2.set_xlabel("RA rel. NON (deg)")
     a2.set_ylabel("Dec rel. NON (deg)")
     a2.set_title("pitch-axis drift", fontsize=9)
-    fig.autofmt_xdate()
-    fig.tight_layout()
-    paths.append(out_dir / "mission_pitch_axis_drift.png")
-    fig.savefig(paths[-1], dpi=110)
-    plt.close(fig)
+    paths.append(_save_dated(fig, out_dir / "mission_pitch_axis_drift.png"))
     # 3. wheel and dumps; 4. altitude and density
     fig, (w, h) = plt.subplots(2, 1, figsize=(9, 7), sharex=True)
     w.plot(dates(data.j_t_s), data.wheel_rad_s * 60.0 / (2 * np.pi), lw=0.5, label="wheel speed (rpm)")
@@ -281,9 +284,5 @@ def mission_figures(params: Params, data: Any, eq: dict[str, np.ndarray], th23: 
     h2.semilogy(dates(data.d_t_s), data.density, lw=0.4, color="tab:green")
     h2.set_ylabel("density (kg/m$^3$)", color="tab:green")
     h.grid(alpha=0.3)
-    fig.autofmt_xdate()
-    fig.tight_layout()
-    paths.append(out_dir / "mission_wheel_altitude_density.png")
-    fig.savefig(paths[-1], dpi=110)
-    plt.close(fig)
+    paths.append(_save_dated(fig, out_dir / "mission_wheel_altitude_density.png"))
     return paths
