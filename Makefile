@@ -24,12 +24,9 @@ venv: $(STAMP)
 demo: $(STAMP)
 	$(VENV)/bin/magsat demo --out demo_out
 
-# import cycles (0), longest function (<= 120 lines), longest module (<= 600 lines); one module is let through
-# while it is being split (its figures are still printed):
-# the structure-of-arrays kernel (whose stage functions must stay whole loops for LLVM to vectorize them)
-ALLOW_LONG := magsat_ros/sim/soa.py
+# import cycles (0), longest function (<= 120 lines), longest module (<= 600 lines), no exceptions
 check:
-	$(PYTHON) tools/check_structure.py $(addprefix --allow ,$(ALLOW_LONG))
+	$(PYTHON) tools/check_structure.py
 
 lint: $(STAMP)
 	$(PY) -m ruff check $(LINT_PKGS)

@@ -178,7 +178,8 @@ def bench_core(args: Any) -> tuple[dict[str, Any], str]:
                                         "basilisk": bsk["steps_per_s"] if bsk else None},
         "flops_per_member_step": flops,
         "transcendental_calls_per_member_step": soa.TRANSCENDENTALS_PER_MEMBER_STEP,
-        "flop_count_method": "counted by hand from sim/soa.py's source after common-subexpression elimination "
+        "flop_count_method": "counted by hand from the source of sim/soa.py, soa_deriv.py and soa_sense.py after "
+                             "common-subexpression elimination "
                              "(+ - * / sqrt one each; compares, selects, min/max, sign flips and libm calls not "
                              "counted); default configuration, dynamics_substeps 1 (docs/SIMULATOR.md)",
         "clock_ghz": ghz, "peak_flops_per_s": peak,
