@@ -29,7 +29,9 @@ def _config_for(bag: str, config: str | None) -> tuple[object, str]:
 
         with np.load(ck, allow_pickle=False) as z:
             saved = json.loads(z["meta"].tobytes().decode()).get("params", {})
-        mine = {str(k): repr(v) for k, v in params.items()}
+        from ..core.schema import run_param_map
+
+        mine, saved = run_param_map(params), {k: v for k, v in saved.items() if k in run_param_map(params)}
         diff = sorted(k for k in set(mine) | set(saved) if mine.get(k) != saved.get(k))
         if diff:
             raise MagsatError(f"{bag} was recorded with another configuration than {path} ({', '.join(diff[:4])} "

@@ -263,6 +263,14 @@ def node_keys(node: str) -> list[str]:
     return [k for k, s in load_schema().items() if node in s.users]
 
 
+def run_param_map(params: Mapping[str, Any]) -> dict[str, str]:
+    """The parameters that shape a graph run (those a node declares: plant, flight logic, sensors, recorder,
+    console), name -> repr of the value. Tool settings (bench, paper, Foxglove, ...) are left out, so a bag's
+    record of them stays comparable when such a setting is added or changed."""
+    keys = {k for n in NODES for k in node_keys(n)}
+    return {str(k): repr(v) for k, v in sorted(params.items()) if k in keys}
+
+
 def home(spec: Spec) -> str:
     """Where a key lives in the rendered files: ``/**`` (two or more nodes), ``/<node>`` (one), ``tools``."""
     nodes = [u for u in spec.users if u in NODES]

@@ -30,6 +30,7 @@ from typing import Any
 import numpy as np
 
 from ...core.errors import MagsatError
+from ...core.schema import run_param_map
 
 __all__ = ["CHECKPOINT_NAME", "fingerprint", "Checkpointer", "load_checkpoint", "prepare_resume", "restore",
            "copy_prefix", "script_from", "INTERRUPTED_SUFFIX"]
@@ -39,11 +40,12 @@ INTERRUPTED_SUFFIX = ".interrupted"
 
 
 def _param_map(params: Any) -> dict[str, str]:
-    return {str(k): repr(v) for k, v in sorted(params.items())}
+    return run_param_map(params)
 
 
 def fingerprint(params: Any, script_text: str) -> str:
-    """SHA-256 over every parameter (name and value) and the ground script's text."""
+    """SHA-256 over every parameter of the run (name and value; ``schema.run_param_map``) and the ground
+    script's text."""
     h = hashlib.sha256(json.dumps(_param_map(params), sort_keys=True).encode())
     h.update(b"\0script\0" + script_text.encode())
     return h.hexdigest()
