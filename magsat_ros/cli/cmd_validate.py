@@ -55,8 +55,11 @@ def run(args: argparse.Namespace) -> int:
         if not res:
             raise MagsatError(f"--score: {args.score} holds no case results")
         rep = score(res, load_effects())
-        rep.update(days_per_case="per case", seed="(from file)", wall_s=sum(r.get("wall_s", 0.0) for r in res),
-                   results=res)
+        days = [float(r["days"]) for r in res if "days" in r]
+        seeds = sorted({int(r["seed"]) // 1000 for r in res if "seed" in r})   # case seeds are seed * 1000 + index
+        rep.update(days_per_case=f"{min(days):.2f}-{max(days):.2f}" if days else "?",
+                   seed=", ".join(map(str, seeds)) or "?", wall_s=sum(r.get("wall_s", 0.0) for r in res),
+                   results=res, scored_from=args.score)
         emit(rep, args.json, format_validation(rep))
         return 0
     if args.cases < 1 or args.cases > 500:
