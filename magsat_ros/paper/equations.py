@@ -13,8 +13,8 @@ angular momentum due to the orbiting spacecraft"). Inertia products are the tens
 
 Units: SI (m, s, kg, rad, N m, Pa) unless a name says otherwise.
 
-The environment models (Eq. 1 rotation, Eq. 2 density, Eq. 18 true anomaly, the wind angles) are the env
-engineer's, imported from ``magsat_ros.core``; the nonlinear rigid-body right-hand side is the engine's.
+The environment models (Eq. 1 rotation, Eq. 2 density, Eq. 18 true anomaly, the wind angles) are imported from
+``magsat_ros.core`` (atmosphere, orbit, aerodynamics); the nonlinear rigid-body right-hand side is core.dynamics'.
 This module only combines them into the seed's analyses. ROS-free (numpy/scipy only).
 """
 from __future__ import annotations
