@@ -4,7 +4,6 @@ uses. Truths: the schema's users entries, the schema's range of the key, the val
 from __future__ import annotations
 
 import json
-import os
 import subprocess
 import sys
 import textwrap
@@ -16,7 +15,6 @@ from magsat_ros.core.schema import load_schema, node_keys
 
 ROOT = Path(__file__).resolve().parents[3]
 CONFIG = ROOT / "config" / "magsat.yaml"
-DOMAIN = 87
 
 CLIENT = textwrap.dedent("""\
     import json, sys, rclpy
@@ -42,23 +40,18 @@ CLIENT = textwrap.dedent("""\
     """)
 
 
-def _env() -> dict[str, str]:
-    env = dict(os.environ)
-    env.update(ROS_DOMAIN_ID=str(DOMAIN), ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST")
-    return env
-
-
-def _gyro(*extra: str) -> subprocess.Popen[str]:
+def _gyro(env: dict[str, str], *extra: str) -> subprocess.Popen[str]:
     return subprocess.Popen([sys.executable, "-m", "magsat_ros.ros.nodes.gyro", "--ros-args", "--params-file",
-                             str(CONFIG), *extra], env=_env(), stdout=subprocess.DEVNULL, stderr=subprocess.PIPE,
+                             str(CONFIG), *extra], env=env, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE,
                             text=True)
 
 
 @pytest.fixture(scope="module")
-def answers():
-    node = _gyro()
+def answers(module_ros_domains):
+    env = module_ros_domains.env(module_ros_domains.new())
+    node = _gyro(env)
     try:
-        out = subprocess.run([sys.executable, "-c", CLIENT], env=_env(), capture_output=True, text=True, timeout=180)
+        out = subprocess.run([sys.executable, "-c", CLIENT], env=env, capture_output=True, text=True, timeout=180)
     finally:
         node.terminate()
         try:
@@ -86,8 +79,8 @@ def test_out_of_range_set_is_refused_with_key_unit_and_range(answers):
     assert answers["after"] == spec.default                    # nothing changed
 
 
-def test_out_of_range_ros_arg_at_start_is_one_line_exit_2():
-    node = _gyro("-p", "gyro_noise_deg_s:=5.0")
+def test_out_of_range_ros_arg_at_start_is_one_line_exit_2(ros_domains):
+    node = _gyro(ros_domains.env(ros_domains.new()), "-p", "gyro_noise_deg_s:=5.0")
     _, err = node.communicate(timeout=120)
     assert node.returncode == 2
     lines = [ln for ln in err.splitlines() if ln.strip()]

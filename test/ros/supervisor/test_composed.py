@@ -1,6 +1,6 @@
 """``magsat launch --composed``: every node in one process, the same DDS graph.
 
-ROS domains 175-177, localhost discovery. The truth: the separate-process graph's bag, its digest and its
+Each graph on its own ROS domain from the test suite's allocator (test/conftest.py), localhost discovery. The truth: the separate-process graph's bag, its digest and its
 truth samples (what another process receives on the truth topic).
 """
 from __future__ import annotations
@@ -20,34 +20,28 @@ HERE = Path(__file__).resolve().parent
 PROBE = HERE.parent / "nodes" / "probe.py"
 PY = sys.executable
 DAYS = 0.003                          # 259 lockstep steps
-DOMAIN = 175
 
 
-def _env(domain: int) -> dict[str, str]:
-    import os
-
-    return dict(os.environ, ROS_DOMAIN_ID=str(domain), ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST",
-                PYTHONUNBUFFERED="1")
-
-
-def _launch(domain: int, *extra: str) -> subprocess.CompletedProcess:
+def _launch(ros_domains, domain: int, *extra: str) -> subprocess.CompletedProcess:
     return subprocess.run([PY, "-m", "magsat_ros.cli.main", "launch", "--days", str(DAYS), "--domain", str(domain),
-                           *extra], env=_env(domain), capture_output=True, text=True, timeout=300)
+                           *extra], env=ros_domains.env(domain), capture_output=True, text=True, timeout=300)
 
 
-def test_composed_bag_digest_equals_separate_processes_and_another_process_receives_the_truth(tmp_path):
+def test_composed_bag_digest_equals_separate_processes_and_another_process_receives_the_truth(tmp_path,
+                                                                                              ros_domains):
     from magsat_ros.bag import bag_digest
 
     n = int(round(DAYS * 86400 / load_params()["control_period_s"]))
+    dom = ros_domains.new()
     probe = subprocess.Popen([PY, str(PROBE), str(tmp_path / "probe.json"), "--until-step", str(n),
-                              "--only", "^/magsat/truth/odom$"], env=_env(DOMAIN), stdout=subprocess.PIPE,
+                              "--only", "^/magsat/truth/odom$"], env=ros_domains.env(dom), stdout=subprocess.PIPE,
                              stderr=subprocess.PIPE, text=True)
     time.sleep(1.0)                   # the probe subscribes before the plant's first step
-    composed = _launch(DOMAIN, "--composed", "--record", str(tmp_path / "composed"))
+    composed = _launch(ros_domains, dom, "--composed", "--record", str(tmp_path / "composed"))
     _pout, perr = probe.communicate(timeout=90)
     assert composed.returncode == 0, composed.stderr[-3000:]
     assert probe.returncode == 0, perr[-3000:]
-    separate = _launch(DOMAIN + 1, "--record", str(tmp_path / "separate"))
+    separate = _launch(ros_domains, ros_domains.new(), "--record", str(tmp_path / "separate"))
     assert separate.returncode == 0, separate.stderr[-3000:]
     a, b = bag_digest(tmp_path / "separate"), bag_digest(tmp_path / "composed")
     assert a["topics"]["/magsat/truth/odom"]["count"] == n + 1
@@ -73,15 +67,16 @@ def test_composed_bag_digest_equals_separate_processes_and_another_process_recei
     np.testing.assert_array_equal(np.array([seen[str(k)] for k in ks]), np.array([ref[k] for k in ks]))
 
 
-def test_composed_refuses_restart_and_node_restart_faults_in_one_line(tmp_path):
+def test_composed_refuses_restart_and_node_restart_faults_in_one_line(tmp_path, ros_domains):
     bag = tmp_path / "bag"
-    r = _launch(DOMAIN + 2, "--composed", "--restart", "--record", str(bag))
+    dom = ros_domains.new()
+    r = _launch(ros_domains, dom, "--composed", "--restart", "--record", str(bag))
     assert r.returncode == 2
     lines = [ln for ln in r.stderr.splitlines() if ln.strip()]
     assert len(lines) == 1 and "--restart" in lines[0] and "refused" in lines[0], r.stderr
     faults = tmp_path / "faults.yaml"
     faults.write_text(yaml.safe_dump({"faults": [{"fault": "node_restart", "at": 10.0, "node": "fsw"}]}))
-    r = _launch(DOMAIN + 2, "--composed", "--faults", str(faults), "--record", str(bag))
+    r = _launch(ros_domains, dom, "--composed", "--faults", str(faults), "--record", str(bag))
     assert r.returncode == 2
     lines = [ln for ln in r.stderr.splitlines() if ln.strip()]
     assert len(lines) == 1 and "node_restart" in lines[0], r.stderr
