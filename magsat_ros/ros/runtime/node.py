@@ -256,6 +256,19 @@ def wait_for_reader(pub: Any, timeout_s: float) -> bool:
     return True
 
 
+def take_all(node: Any, s: Any) -> None:
+    """Hand every waiting message of the hot subscription ``s`` of ``node`` to its callback, counting them (the
+    fast loop's and the composed loop's drain)."""
+    while True:
+        got = s.handle.take_message(s.msg_type, s.raw)
+        if got is None:
+            return
+        node.n_sub += 1
+        if node.cpu_at_first is None:
+            node.cpu_at_first = time.process_time()
+        s.callback(got[0])
+
+
 def take_clock_and_others(node: Any) -> list[Any]:
     """Hand the newest waiting /clock sample of ``node`` to its callback (the time source) and return the node's
     other non-hot subscriptions, the ones a service turn must check."""
@@ -329,16 +342,6 @@ class FastLoop:
         next_full = 0.0
         wait_s = 0.0
 
-        def take(s: Any) -> None:
-            while True:
-                got = s.handle.take_message(s.msg_type, s.raw)
-                if got is None:
-                    return
-                node.n_sub += 1
-                if node.cpu_at_first is None:
-                    node.cpu_at_first = time.process_time()
-                s.callback(got[0])
-
         try:
             while ctx.ok() and not node.finished() and not MagsatNode.stop_requested:
                 ready: Any = ()
@@ -354,10 +357,10 @@ class FastLoop:
                     if ready:
                         node.n_wake += 1
                     for s in follow:             # published before a lead topic: usually here already
-                        take(s)
+                        take_all(node, s)
                     for s in leads:
                         if s.handle.pointer in ready:
-                            take(s)
+                            take_all(node, s)
                 elif wait_s > 0.0:
                     self.executor.spin_once(timeout_sec=min(wait_s, 0.02))
                 now = time.monotonic()

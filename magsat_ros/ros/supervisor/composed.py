@@ -149,6 +149,8 @@ class ComposedLoop:
         from rclpy.executors import ExternalShutdownException
         from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
 
+        from ..runtime.node import take_all
+
         nodes = self.nodes
         ctx = nodes[0].context
         follow = [list(n.hot_followers) for n in nodes]
@@ -158,16 +160,6 @@ class ComposedLoop:
         rec = self.recorder
         next_service = next_full = next_drain = 0.0
         wait_s = 0.0
-
-        def take(node: Any, s: Any) -> None:
-            while True:
-                got = s.handle.take_message(s.msg_type, s.raw)
-                if got is None:
-                    return
-                node.n_sub += 1
-                if node.cpu_at_first is None:
-                    node.cpu_at_first = time.process_time()
-                s.callback(got[0])
 
         try:
             while ctx.ok() and not done():
@@ -183,11 +175,11 @@ class ComposedLoop:
                 for node, ld, fl in plan:
                     woke = False
                     for s in fl:
-                        take(node, s)
+                        take_all(node, s)
                     for s in ld:
                         if s.handle.pointer in ready:
                             woke = True
-                            take(node, s)
+                            take_all(node, s)
                     if woke:
                         node.n_wake += 1
                 now = time.monotonic()
