@@ -233,6 +233,16 @@ class Diagnoser:
                 g.update(e.switch)
         return g
 
+    def fd_member(self, pid: str, theta: Theta, base: Mapping[str, Any]) -> tuple[dict[str, Any], tuple[str, float]]:
+        """The finite-difference member of parameter ``pid`` at ``theta``: ``base`` with ``pid`` moved by its step
+        (towards the inside of its valid range), and the label (pid, step)."""
+        pk = next(k for k in self.library[self._effect_of(pid)].keys if k.key == pid)
+        v = theta.values.get(pid, pk.nominal)
+        s = self._step(pid, v, pk.step)
+        m = dict(base)
+        m[pid] = v + s
+        return m, (pid, s)
+
     def _step(self, key: str, value: float, step: float) -> float:
         try:
             validate_value(key, value + step)
@@ -263,14 +273,9 @@ class Diagnoser:
                 else:
                     sep_calls.append(pid)
                 continue
-            eff = next(e for e in self.library.values() if any(k.key == pid for k in e.keys))
-            pk = next(k for k in eff.keys if k.key == pid)
-            v = theta.values.get(pid, pk.nominal)
-            s = self._step(pid, v, pk.step)
-            m = dict(base)
-            m[pid] = v + s
+            m, lab = self.fd_member(pid, theta, base)
             members.append(m)
-            labels.append((pid, s))
+            labels.append(lab)
         g = self._global(theta)
         out = run_arc_members(self.simulate, self.sim_model, arc, members, self.cfg.record_every, g,
                               self.env_cache)

@@ -109,14 +109,9 @@ def _members(d: "Diagnoser", theta: "Theta", keys: Sequence[str]) -> tuple[list[
         members.append(m)
     labels = []
     for pid in keys:
-        eff = d.library[d._effect_of(pid)]
-        pk = next(k for k in eff.keys if k.key == pid)
-        v = theta.values.get(pid, pk.nominal)
-        s = d._step(pid, v, pk.step)
-        m = dict(base)
-        m[pid] = v + s
+        m, lab = d.fd_member(pid, theta, base)
         members.append(m)
-        labels.append((pid, s))
+        labels.append(lab)
     return members, labels
 
 
