@@ -219,7 +219,32 @@ def run_case(case: Mapping[str, Any], days: float, cfg: DiagnosisConfig, library
                              "error_over_prior_width": (float(val) - tv) / (hi - lo),
                              "covered": bool(ci[0] <= tv <= ci[1])})
     res["param_errors"] = errs
+    res["decision"] = _decision_inputs(rep)
     return res
+
+
+def _decision_inputs(rep: Any) -> dict[str, Any]:
+    """What every rule of the verdict saw: the nonlinear comparison's table, the second-effect test, the training
+    misfit, the structure left and the verdict a later rule replaced (studying a rule needs no re-run)."""
+    w = rep.which
+    nl = w.get("nonlinear_selection") or {}
+    keep = ("effect", "k", "value", "cost", "lr_vs_nominal", "lr_crit", "significant", "penalized_cost", "widened",
+            "beyond_prior", "credible")
+    mf = w.get("misfit_training") or {}
+    v = rep.verdict
+    return {
+        "cost_nominal": nl.get("cost_nominal"), "n_residuals": nl.get("n_residuals"),
+        "candidates": [{k: c.get(k) for k in keep} for c in nl.get("candidates", [])],
+        "best": nl.get("best"), "rival": nl.get("rival"),
+        "ranking": [{"effect": r["effect"], "share": r["explained_share"], "p_holm": r["p_holm"]}
+                    for r in w.get("ranking", [])[:6]],
+        "second_effect_test": w.get("second_effect_test") or {},
+        "misfit_rms_over_reference": mf.get("rms_over_reference"),
+        "library_share": w.get("library_share"),
+        "remaining_structure": [{"group": x["group"], "p_holm": x["p_holm"], "share": x["share"]}
+                                for x in w.get("remaining_structure", [])],
+        "rejected_verdict": v.rejected_verdict,
+    }
 
 
 def score(results: Sequence[Mapping[str, Any]], library: Mapping[str, Effect],
