@@ -138,8 +138,15 @@ diagnosis:
   max_effects: 2           # at most "effects X and Y"
   ambiguity_lr: 10.8       # chi2(1) at p = 0.001: a smaller gap of penalized cost (BIC) between X and Y is "ambiguous"
   min_library_share: 0.7   # below this share of the structured residual explained, "not explained by the library"
+  min_library_share_beyond_prior: 0.95  # the same for an effect fitted beyond its prior (an extraordinary explanation:
+                           # a flexible effect pushed past its prior to absorb an unmodelled one leaves 15-20% of the
+                           # structure on the development seeds, a true effect beyond its prior < 0.1%)
   pair_collinearity: 0.98  # signatures this collinear (canonical correlation) on the data: "ambiguous between X and Y"
   min_second_share: 0.05   # a second effect must explain >= 5% of the whitened residual left by the refitted first
+  replication_alpha: 0.05  # a named effect must improve the held-out arcs (one-sided t test over the arcs at this level),
+                           # else the verdict is the one without an effect: a second, independent confirmation
+  second_tries: 2          # second-effect proposals tried when one's joint refit ends on its widened prior bound (not
+                           # credible): each costs one joint nonlinear refit
   misfit_max: 1.5          # the corrected model must fit its training arcs to <= 1.5 x the noise floor (RMS) in every fit
                            # channel (arcs with the flight's coil decisions), else "not explained by the library"
   prior_margin: 1.5        # linear screening: values more than 1.5 prior widths outside the prior are not credible

@@ -37,11 +37,14 @@ class Settings:
     max_effects: int = 2
     ambiguity_lr: float = 10.8            # chi2(1) at p = 0.001: below it the data do not prefer X over Y
     min_library_share: float = 0.7        # share of the structured residual the chosen effects must explain
+    min_library_share_beyond_prior: float = 0.95  # the same for an effect fitted beyond its prior
     prior_margin: float = 1.0             # a fitted value more than this many prior widths outside is not credible
     pair_collinearity: float = 0.98       # signatures this collinear on the data: "ambiguous", not "X" or "X and Y"
     min_second_share: float = 0.05        # a second effect must explain this share of the residual left by the first
     misfit_max: float = 1.5               # RMS residual (noise-floor units, per channel, training arcs) the corrected
                                           # model must reach; above it: "not explained by the library"
+    replication_alpha: float = 0.05       # a named effect must improve the held-out arcs at this one-sided level
+    second_tries: int = 2                 # second-effect proposals tried when one ends on its widened prior bound
 
     @classmethod
     def from_mapping(cls, m: Mapping[str, Any]) -> "Settings":

@@ -20,7 +20,7 @@ from __future__ import annotations
 import math
 import time
 from dataclasses import dataclass, field
-from typing import Any, Callable, Mapping
+from typing import Any, Callable, Mapping, Sequence
 
 import numpy as np
 
@@ -32,7 +32,7 @@ from .effects import Effect
 from .flightdata import FlightData
 from .linear import build_system, fit_noise_models, general_residuals
 from .model import CH, ArcRun, Diagnoser, DiagnosisConfig, Theta, _theta_after, flight_binned
-from .priors import beyond_prior_verdict
+from .priors import beyond_prior, beyond_prior_verdict
 from .refit import (confirm_second, current_values, fit_entry, interval_sigma, key_bounds, nonlinear_refit,
                     oracle_theta, subsystem, system_at, value_list)
 from .result import Cost, DiagnosisReport, FlightSummary, Verdict
@@ -95,6 +95,7 @@ def diagnose(flight: FlightData, model: Params, library: Mapping[str, Effect], c
         v, alternatives = _alternatives(d, sc, ch, v)
     # ---- how far it shrinks (held-out)
     shrink = holdout_shrinkage(d, ch.theta, ch.arF) if d.holdout else None
+    v = _must_replicate(v, shrink, sc, d, st)
     floor_t = np.array([stationary_sd(m) * d.scale[d.fit_idx[c]] for c, m in enumerate(ch.arF)])
     misfit_train = misfit(d, d.train, d.run_all(d.train, ch.theta, [], "training corrected"), floor_t) \
         if v.get("kind") in ("single", "pair", "ambiguous") else None
@@ -103,6 +104,7 @@ def diagnose(flight: FlightData, model: Params, library: Mapping[str, Effect], c
                             for n in ch.att.selected}
     v = beyond_prior_verdict(v, alternatives or {n: fit_entry(d, n, ch.theta, None) for n in ch.att.selected},
                              d.library)
+    v = _beyond_prior_must_explain_all(v, remaining, library_share, st)
     oracle_shrink = None
     if oracle is not None and d.holdout:
         oracle_shrink = holdout_shrinkage(d, oracle_theta(d, oracle), ch.arF)
@@ -208,31 +210,42 @@ def _second_effect(d: Diagnoser, sc: _Screen, ch: _Choice, sel: list[str], runs_
                    st: Settings) -> list[str]:
     """A second effect: tested on the residual at the refitted point, given the first (signatures of the others
     from the nominal pass: first order in the fitted parameters), kept only if the joint refit confirms it
-    (``refit.confirm_second``); ``ch`` moves to the pair's optimum then. Returns the selection."""
-    attF = select_effects(subsystem(ch.sysF, sc.all_eff), sc.eff_idx, d.library, current_values(d, ch.theta),
-                          Settings(**{**st.__dict__, "max_effects": 1}), base=[i for n in sel for i in sc.eff_idx[n]])
-    extra = [n for n in attF.selected if n not in sel]
-    if extra:
-        share2 = next((r.share for r in attF.ranking if r.name == extra[0]), 0.0)
-        if share2 < st.min_second_share:
-            extra = []     # significant but negligible: what the first effect's refit leaves is noise-like
-    if not extra:
-        return sel
-    sel2 = sel + extra[:1]
-    theta2 = _theta_after(d, ch.theta, extra[:1], attF.beta)
-    theta2, refit2, runs2 = nonlinear_refit(d, theta2, sel2, ch.arF, bounds=key_bounds(d, sel2, ch.nl_sel))
-    sysF2, arF2 = system_at(d, runs2, sc.runs0, sc.pids)
-    ch.second_test = confirm_second(d, sel2, theta2, refit2, runs_fit, ch.arF, sysF2, sc.eff_idx, sc.all_eff, st)
-    if not ch.second_test["kept"]:
-        return sel
-    ch.theta, ch.refit, ch.sysF, ch.arF = theta2, refit2, sysF2, arF2
-    return sel2
+    (``refit.confirm_second``); ``ch`` moves to the pair's optimum then. A proposal whose joint refit ends on its
+    widened prior bound is not credible: the next one the residual test proposes is tried instead (at most
+    ``second_tries`` proposals). Returns the selection."""
+    tried: list[str] = []
+    base = [i for n in sel for i in sc.eff_idx[n]]
+    for _ in range(st.second_tries):
+        groups = {n: g for n, g in sc.eff_idx.items() if n not in tried}
+        attF = select_effects(subsystem(ch.sysF, sc.all_eff), groups, d.library, current_values(d, ch.theta),
+                              Settings(**{**st.__dict__, "max_effects": 1}), base=base)
+        extra = [n for n in attF.selected if n not in sel]
+        if extra:
+            share2 = next((r.share for r in attF.ranking if r.name == extra[0]), 0.0)
+            if share2 < st.min_second_share:
+                extra = []     # significant but negligible: what the first effect's refit leaves is noise-like
+        if not extra:
+            return sel
+        sel2 = sel + extra[:1]
+        theta2 = _theta_after(d, ch.theta, extra[:1], attF.beta)
+        theta2, refit2, runs2 = nonlinear_refit(d, theta2, sel2, ch.arF, bounds=key_bounds(d, sel2, ch.nl_sel))
+        sysF2, arF2 = system_at(d, runs2, sc.runs0, sc.pids)
+        test = confirm_second(d, sel2, theta2, refit2, runs_fit, ch.arF, sysF2, sc.eff_idx, sc.all_eff, st)
+        ch.second_test = {**test, "not_credible_before": list(tried)} if tried else test
+        if test["kept"]:
+            ch.theta, ch.refit, ch.sysF, ch.arF = theta2, refit2, sysF2, arF2
+            return sel2
+        if not test["on_widened_bound"]:
+            return sel
+        tried.append(extra[0])
+    return sel
 
 
 def _alternatives(d: Diagnoser, sc: _Screen, ch: _Choice, v: dict[str, Any]
                   ) -> tuple[dict[str, Any], dict[str, Any]]:
     """An "ambiguous between X and Y" verdict: each hypothesis alone, refitted from the nominal (the data fit
-    either; the report gives both), the better one (lower cost after its own refit) first; ``ch`` moves to it."""
+    either; the report gives both), the better one first by the comparison's own criterion (penalized cost after
+    its own refit: ``_penalized``); ``ch`` moves to it."""
     alternatives: dict[str, Any] = {}
     for n in v["effects"]:
         if n in ch.nl_sel.get("_thetas", {}):
@@ -246,12 +259,67 @@ def _alternatives(d: Diagnoser, sc: _Screen, ch: _Choice, v: dict[str, Any]
         f_a = sys_ae.fit(sc.eff_idx[n])
         sig_a, df_a = interval_sigma(f_a, sys_ae, sc.eff_idx[n], d)
         alternatives[n] = {**fit_entry(d, n, t_alone, sig_a, df_a), "refit": rf, "_theta": t_alone}
-    order = sorted(v["effects"], key=lambda n: alternatives[n]["refit"].get("cost_end", math.inf))
+    order = sorted(v["effects"], key=lambda n: _penalized(d, n, alternatives[n], st_lr=d.cfg.settings.ambiguity_lr))
     v = {**v, "effects": order, "verdict": f"ambiguous between {order[0]} and {order[1]}"}
     ch.theta = alternatives[order[0]].pop("_theta")
     alternatives[order[1]].pop("_theta")
     ch.att.selected = [order[0]]
     return v, {n: alternatives[n] for n in order}
+
+
+def _penalized(d: Diagnoser, name: str, alt: Mapping[str, Any], st_lr: float) -> float:
+    """The nonlinear comparison's criterion for one refitted hypothesis: 2 cost + k ln n (BIC), plus the
+    ambiguity gap for a fit beyond its prior (``selection``)."""
+    rf = alt["refit"]
+    cost = rf.get("cost_end", math.inf)
+    n = max(int(rf.get("n_residuals", 2)), 2)
+    e = d.library[name]
+    beyond = beyond_prior(alt, e) is not None
+    return 2.0 * cost + e.n_params * math.log(n) + (st_lr if beyond else 0.0)
+
+
+def _must_replicate(v: dict[str, Any], shrink: Mapping[str, Any] | None, sc: _Screen, d: Diagnoser,
+                    st: Settings) -> dict[str, Any]:
+    """A named effect must also improve the held-out arcs (``shrinkage.replication``: one-sided t test over the
+    arcs at ``replication_alpha``). A correction fitted to noise, or to a part of an unmodelled effect that does
+    not carry over, does not; the verdict is then the one without any effect: "no significant gap" if the
+    structure tests at the nominal model find nothing, else "not explained by the library"."""
+    if shrink is None or v.get("kind") not in ("single", "pair", "ambiguous"):
+        return v
+    rep = shrink.get("replication") or {}
+    p = rep.get("p_one_sided", math.nan)
+    if not math.isfinite(p) or p < st.replication_alpha:
+        return v
+    remaining0 = structure_tests(sc.sys0, sc.struct_idx, [], st.alpha)
+    empty = Attribution(sc.att0.ranking, [], {}, {}, {}, [], {})
+    v0 = verdict(empty, remaining0, 0.0, d.library, st)
+    why = (f"the fitted {' and '.join(v.get('effects', []))} does not improve the held-out arcs (gain "
+           f"{rep.get('gain_sum', math.nan):.3g} noise units over {rep.get('arcs')} arcs, one-sided p = {p:.2g})")
+    return {**v0, "detail": f"{why}; {v0['detail']}" if v0.get("detail") else why,
+            "partial_fit": list(v.get("effects", [])) if v0["kind"] == "not_explained" else None,
+            "rejected_verdict": v["verdict"]}
+
+
+def _beyond_prior_must_explain_all(v: dict[str, Any], remaining: Sequence[Mapping[str, Any]], library_share: float,
+                                   st: Settings) -> dict[str, Any]:
+    """An effect fitted beyond its prior is an extraordinary explanation: where significant structure is left
+    (the structure tests at the fit, Holm over the groups), it must explain at least
+    ``min_library_share_beyond_prior`` of the structured residual (an effect within its prior: ``min_library_share``).
+    A flexible effect pushed past its prior to absorb an unmodelled one leaves a part it cannot follow; the
+    verdict is then "not explained by the library", with the beyond-prior fit as a partial one."""
+    if not v.get("beyond_prior"):
+        return v
+    left = [x["group"] for x in remaining if x["significant"]]
+    if not left or library_share >= st.min_library_share_beyond_prior:
+        return v
+    fx = list(v.get("effects", []))
+    marks = ", ".join(sorted(v["beyond_prior"]))
+    return {"verdict": "not explained by the library", "kind": "not_explained", "where": left[:6],
+            "detail": f"the best fit takes {marks} beyond {'its' if len(v['beyond_prior']) == 1 else 'their'} prior "
+                      f"({v.get('prior_detail', '')}) and explains only {100 * library_share:.0f}% of the structured "
+                      f"residual (beyond a prior: at least {100 * st.min_library_share_beyond_prior:.0f}%); "
+                      f"structure is left in {', '.join(left[:4])}",
+            "partial_fit": fx, "rejected_verdict": v["verdict"]}
 
 
 def _lack_of_fit_check(v: dict[str, Any], mf: Mapping[str, Any] | None, st: Settings) -> dict[str, Any]:

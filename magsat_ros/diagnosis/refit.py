@@ -50,7 +50,8 @@ def nonlinear_refit(d: Diagnoser, theta: Theta, selected: Sequence[str], ar: Seq
         runs = d.run_all(d.train, theta, mf, "at the fit")
         arcs, _, _, _ = d.make_arcs(d.train, runs, d.fit_idx, [], struct=False)
         r, _ = _whitened_vector(arcs, ar)
-        return theta, {"method": "linear (model-form amplitude)", "nfev": 0, "cost_end": float(0.5 * r @ r)}, runs
+        return theta, {"method": "linear (model-form amplitude)", "nfev": 0, "cost_end": float(0.5 * r @ r),
+                       "n_residuals": int(r.size)}, runs
     bounds = bounds or {}
     lo = np.array([bounds.get(k, _limits(k))[0] for k in keys])
     hi = np.array([bounds.get(k, _limits(k))[1] for k in keys])
@@ -80,7 +81,7 @@ def nonlinear_refit(d: Diagnoser, theta: Theta, selected: Sequence[str], ar: Seq
     return out, {"method": "scipy.optimize.least_squares (trf), batched finite-difference Jacobian",
                  "nfev": int(res.nfev), "cost_start": float(0.5 * np.sum(evaluate(x0)[0] ** 2)),
                  "cost_end": float(res.cost), "x": {k: float(v) for k, v in zip(keys, res.x)},
-                 "status": int(res.status)}, runs_at
+                 "n_residuals": int(res.fun.size), "status": int(res.status)}, runs_at
 
 
 def system_at(d: "Diagnoser", runs_fit: Sequence["ArcRun"], runs0: Sequence["ArcRun"], pids: Sequence[str]

@@ -19,8 +19,10 @@ of the screening are each refitted alone, nonlinearly, and the verdict comes fro
   grows with the data, so a more flexible effect does not win on the noise it can follow (it is consistent: the
   true model is chosen with probability -> 1). A candidate must also be significant against the nominal model:
   its likelihood ratio 2 (cost_nominal - cost) above chi2(k) at 1 - alpha / m (Bonferroni over the m candidates).
-* **Ambiguity**: the next credible, significant candidate within ``ambiguity_lr`` of the best penalized cost (and
-  within its own prior, or beyond it only if the best is too) is the rival: "ambiguous between X and Y".
+* **Ambiguity**: the next credible, significant candidate within ``ambiguity_lr`` of the best penalized cost, or
+  whose likelihood ratio to the best is below ``ambiguity_lr`` (the data fit both alike; only the parameter
+  penalty separates them), and within its own prior (or beyond it only if the best is too), is the rival:
+  "ambiguous between X and Y".
 """
 from __future__ import annotations
 
@@ -211,15 +213,21 @@ def _iterate(d: "Diagnoser", plans: Sequence[ArcPlan], ar: Sequence[stats.ArMode
 
 def choose(table: Sequence[Mapping[str, Any]], ambiguity_lr: float
            ) -> tuple[Mapping[str, Any] | None, Mapping[str, Any] | None]:
-    """The best candidate and its rival from the comparison table (rows with penalized_cost, credible,
+    """The best candidate and its rival from the comparison table (rows with cost, penalized_cost, credible,
     significant, beyond_prior): best = the lowest penalized cost among the credible, significant ones; rival = the
-    next such one within ``ambiguity_lr`` of it, within its prior unless the best is beyond its own too."""
+    next such one (within its prior unless the best is beyond its own too) that the data do not reject against the
+    best: its penalized cost within ``ambiguity_lr`` of the best's, or its likelihood ratio to the best,
+    2 (cost_rival - cost_best), below ``ambiguity_lr``. The second condition matters when the two differ in
+    parameter count: the penalty then prefers the simpler one although the data fit both equally well (two
+    signatures alike on these data), and naming one would be a guess."""
     ok = sorted([t for t in table if t["credible"] and t["significant"]], key=lambda t: t["penalized_cost"])
     if not ok:
         return None, None
     best = ok[0]
     for t in ok[1:]:
-        if t["penalized_cost"] - best["penalized_cost"] < ambiguity_lr and (not t["beyond_prior"] or best["beyond_prior"]):
+        close = (t["penalized_cost"] - best["penalized_cost"] < ambiguity_lr
+                 or 2.0 * (t["cost"] - best["cost"]) < ambiguity_lr)
+        if close and (not t["beyond_prior"] or best["beyond_prior"]):
             return best, t
     return best, None
 

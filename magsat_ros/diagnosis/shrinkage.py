@@ -14,7 +14,7 @@ from .channels import CHANNELS
 from .linear import general_residuals
 from .model import CH, GAP_ABOVE_FLOOR, ArcRun, Diagnoser, Theta
 
-__all__ = ["holdout_shrinkage", "misfit", "stationary_sd", "traces"]
+__all__ = ["holdout_shrinkage", "misfit", "replication", "stationary_sd", "traces"]
 
 
 def holdout_shrinkage(d: Diagnoser, theta: Theta, ar: Sequence[stats.ArModel]) -> dict[str, Any]:
@@ -63,6 +63,7 @@ def holdout_shrinkage(d: Diagnoser, theta: Theta, ar: Sequence[stats.ArModel]) -
     bsa = np.sqrt(wa[idx].sum(axis=1) / np.maximum(n_all[idx].sum(axis=1), 1))
     bs = np.array([_closed(x, y, 1.0) for x, y in zip(bsb, bsa)])
     out["misfit_holdout"] = misfit(d, d.holdout, after, floor)
+    out["replication"] = replication(wb - wa)
     out["_series"] = {"bin_s": d.cfg.bin_s, "channels": list(d.fit_names),
                       "before": [[sb[k][c] * d.scale[d.fit_idx[c]] for c in range(C)] for k in range(K)],
                       "after": [[sa[k][c] * d.scale[d.fit_idx[c]] for c in range(C)] for k in range(K)]}
@@ -70,6 +71,25 @@ def holdout_shrinkage(d: Diagnoser, theta: Theta, ar: Sequence[stats.ArModel]) -
                   "gap_closed_ci": stats.percentile_ci(bs, d.cfg.ci_level),
                   "rms_after_noise_units_ci": stats.percentile_ci(bsa, d.cfg.ci_level)}
     return out
+
+
+def replication(gain: np.ndarray) -> dict[str, Any]:
+    """Does the correction found on the training arcs improve the held-out arcs? ``gain``: per held-out arc, the
+    drop of the residual sum of squares (noise-floor units, all fit channels) from nominal to corrected. One-sided
+    t test of a positive mean with the arcs as independent units (t(K - 1)); a correction fitted to noise gains
+    nothing out of sample (its expected gain is minus the square of its own error), a real one gains on every arc."""
+    from scipy import stats as sst
+    g = np.asarray(gain, dtype=float)
+    g = g[np.isfinite(g)]
+    K = int(g.size)
+    if K < 2:
+        return {"arcs": K, "gain_sum": float(g.sum()) if K else math.nan, "t": math.nan, "p_one_sided": math.nan}
+    sd = float(np.std(g, ddof=1))
+    if sd == 0.0:
+        t = math.inf if g.mean() > 0 else (0.0 if g.mean() == 0 else -math.inf)
+    else:
+        t = float(g.mean() / (sd / math.sqrt(K)))
+    return {"arcs": K, "gain_sum": float(g.sum()), "t": t, "p_one_sided": float(sst.t.sf(t, K - 1))}
 
 
 def misfit(d: "Diagnoser", plans: Sequence[ArcPlan], runs: Sequence["ArcRun"], floor: np.ndarray) -> dict[str, Any]:

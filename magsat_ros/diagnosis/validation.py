@@ -39,11 +39,13 @@ from .flight import generate_flight
 from .pipeline import DiagnosisConfig, diagnose
 
 __all__ = ["make_cases", "run_case", "score", "validate", "OUT_OF_LIBRARY", "SMOKE_CASES", "DEV_SEED",
-           "HELD_OUT_SEED", "read_results"]
+           "DEV_SEEDS", "HELD_OUT_SEED", "read_results"]
 
-#: the seed every rule was tuned on, and the seed of the held-out sweep whose figures are reported
+#: the seeds the rules were developed on (9001 was the first held-out sweep; after its figures were reported its
+#: cases were used to develop the rules), and the seed of the held-out sweep whose figures are reported
 DEV_SEED = 2
-HELD_OUT_SEED = 9001
+DEV_SEEDS = (2, 9001)
+HELD_OUT_SEED = 7703
 #: single-effect magnitude: log-uniform between these fractions of the prior half-width (1.5 = beyond the prior)
 AMPLITUDE_RANGE = (0.02, 1.5)
 #: each effect of a pair: log-uniform in these fractions of its prior half-width
@@ -243,6 +245,7 @@ def _decision_inputs(rep: Any) -> dict[str, Any]:
         "library_share": w.get("library_share"),
         "remaining_structure": [{"group": x["group"], "p_holm": x["p_holm"], "share": x["share"]}
                                 for x in w.get("remaining_structure", [])],
+        "replication": (rep.shrinkage or {}).get("replication"),
         "rejected_verdict": v.rejected_verdict,
     }
 

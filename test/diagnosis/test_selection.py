@@ -23,9 +23,9 @@ def _diagnose(truth, days, seed, effects, commands=None, **kw):
     return diagnose(fd, nominal_params(), LIB, cfg)
 
 
-def _row(name, pen, credible=True, significant=True, beyond=False):
+def _row(name, pen, credible=True, significant=True, beyond=False, cost=None):
     return {"effect": name, "penalized_cost": pen, "credible": credible, "significant": significant,
-            "beyond_prior": beyond}
+            "beyond_prior": beyond, "cost": pen / 2.0 if cost is None else cost}
 
 
 def test_choose_follows_the_rule():
@@ -39,6 +39,13 @@ def test_choose_follows_the_rule():
     assert best["effect"] == "c" and rival is None                    # a fit on its widened bound drops out
     best, rival = choose([_row("a", 90.0, significant=False)], 10.8)
     assert best is None
+    # c has two parameters more (penalty 2 ln n = 18 at n = 8,000) and fits exactly as well: only the penalty
+    # prefers a, the data do not (likelihood ratio 0 < 10.8): a rival
+    best, rival = choose([_row("a", 100.0, cost=50.0), _row("c", 118.0, cost=50.0)], 10.8)
+    assert best["effect"] == "a" and rival["effect"] == "c"
+    # ... and with a likelihood ratio of 12 in favour of a, it is not
+    best, rival = choose([_row("a", 100.0, cost=50.0), _row("c", 118.0, cost=56.0)], 10.8)
+    assert rival is None
 
 
 def test_strong_effect_whose_linear_signature_misleads():
