@@ -43,7 +43,7 @@ class Settings:
     min_second_share: float = 0.05        # a second effect must explain this share of the residual left by the first
     misfit_max: float = 1.5               # RMS residual (noise-floor units, per channel, training arcs) the corrected
                                           # model must reach; above it: "not explained by the library"
-    replication_alpha: float = 0.05       # a named effect must improve the held-out arcs at this one-sided level
+    replication_alpha: float = 0.05       # a named effect must improve the held-out arcs (out-of-sample LR), one-sided
     second_tries: int = 2                 # second-effect proposals tried when one ends on its widened prior bound
 
     @classmethod

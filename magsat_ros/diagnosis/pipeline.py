@@ -280,8 +280,8 @@ def _penalized(d: Diagnoser, name: str, alt: Mapping[str, Any], st_lr: float) ->
 
 def _must_replicate(v: dict[str, Any], shrink: Mapping[str, Any] | None, sc: _Screen, d: Diagnoser,
                     st: Settings) -> dict[str, Any]:
-    """A named effect must also improve the held-out arcs (``shrinkage.replication``: one-sided t test over the
-    arcs at ``replication_alpha``). A correction fitted to noise, or to a part of an unmodelled effect that does
+    """A named effect must also improve the held-out arcs (``shrinkage.replication``: the out-of-sample
+    likelihood ratio, one-sided at ``replication_alpha``). A correction fitted to noise, or to a part of an unmodelled effect that does
     not carry over, does not; the verdict is then the one without any effect: "no significant gap" if the
     structure tests at the nominal model find nothing, else "not explained by the library"."""
     if shrink is None or v.get("kind") not in ("single", "pair", "ambiguous"):
@@ -293,8 +293,9 @@ def _must_replicate(v: dict[str, Any], shrink: Mapping[str, Any] | None, sc: _Sc
     remaining0 = structure_tests(sc.sys0, sc.struct_idx, [], st.alpha)
     empty = Attribution(sc.att0.ranking, [], {}, {}, {}, [], {})
     v0 = verdict(empty, remaining0, 0.0, d.library, st)
-    why = (f"the fitted {' and '.join(v.get('effects', []))} does not improve the held-out arcs (gain "
-           f"{rep.get('gain_sum', math.nan):.3g} noise units over {rep.get('arcs')} arcs, one-sided p = {p:.2g})")
+    why = (f"the fitted {' and '.join(v.get('effects', []))} does not improve the held-out arcs (likelihood gain "
+           f"{rep.get('gain', math.nan):.3g} for a correction of norm {rep.get('correction_norm', math.nan):.3g}, "
+           f"one-sided p = {p:.2g})")
     return {**v0, "detail": f"{why}; {v0['detail']}" if v0.get("detail") else why,
             "partial_fit": list(v.get("effects", [])) if v0["kind"] == "not_explained" else None,
             "rejected_verdict": v["verdict"]}

@@ -63,7 +63,7 @@ def holdout_shrinkage(d: Diagnoser, theta: Theta, ar: Sequence[stats.ArModel]) -
     bsa = np.sqrt(wa[idx].sum(axis=1) / np.maximum(n_all[idx].sum(axis=1), 1))
     bs = np.array([_closed(x, y, 1.0) for x, y in zip(bsb, bsa)])
     out["misfit_holdout"] = misfit(d, d.holdout, after, floor)
-    out["replication"] = replication(wb - wa)
+    out["replication"] = _replication_at(ab, aa, ar)
     out["_series"] = {"bin_s": d.cfg.bin_s, "channels": list(d.fit_names),
                       "before": [[sb[k][c] * d.scale[d.fit_idx[c]] for c in range(C)] for k in range(K)],
                       "after": [[sa[k][c] * d.scale[d.fit_idx[c]] for c in range(C)] for k in range(K)]}
@@ -73,23 +73,36 @@ def holdout_shrinkage(d: Diagnoser, theta: Theta, ar: Sequence[stats.ArModel]) -
     return out
 
 
-def replication(gain: np.ndarray) -> dict[str, Any]:
-    """Does the correction found on the training arcs improve the held-out arcs? ``gain``: per held-out arc, the
-    drop of the residual sum of squares (noise-floor units, all fit channels) from nominal to corrected. One-sided
-    t test of a positive mean with the arcs as independent units (t(K - 1)); a correction fitted to noise gains
-    nothing out of sample (its expected gain is minus the square of its own error), a real one gains on every arc."""
+def replication(r_before: np.ndarray, r_after: np.ndarray) -> dict[str, Any]:
+    """Does the correction found on the training arcs improve the held-out arcs? ``r_before`` / ``r_after``: the
+    held-out residual of the nominal / corrected model, whitened by the noise models and nuisance-projected per arc
+    (the metric of every training test), element by element the same samples.
+
+    Out-of-sample likelihood ratio: gain = |r_before|^2 - |r_after|^2. If the flight is the nominal model plus
+    noise e (unit variance after whitening) and the correction d = r_before - r_after was fitted on other data,
+    gain = 2 e.d - |d|^2: mean -|d|^2, standard deviation 2 |d|. The one-sided z = gain / (2 |d|) is then normal
+    with mean -|d| / 2 and unit variance, so z > z(1 - alpha) has probability at most alpha; a real effect s gains
+    |s|^2 on average (z ~ |s| / 2)."""
     from scipy import stats as sst
-    g = np.asarray(gain, dtype=float)
-    g = g[np.isfinite(g)]
-    K = int(g.size)
-    if K < 2:
-        return {"arcs": K, "gain_sum": float(g.sum()) if K else math.nan, "t": math.nan, "p_one_sided": math.nan}
-    sd = float(np.std(g, ddof=1))
-    if sd == 0.0:
-        t = math.inf if g.mean() > 0 else (0.0 if g.mean() == 0 else -math.inf)
-    else:
-        t = float(g.mean() / (sd / math.sqrt(K)))
-    return {"arcs": K, "gain_sum": float(g.sum()), "t": t, "p_one_sided": float(sst.t.sf(t, K - 1))}
+    rb = np.asarray(r_before, dtype=float)
+    ra = np.asarray(r_after, dtype=float)
+    if rb.shape != ra.shape or rb.size == 0:
+        return {"samples": int(min(rb.size, ra.size)), "gain": math.nan, "correction_norm": math.nan,
+                "z": math.nan, "p_one_sided": math.nan}
+    ok = np.isfinite(rb) & np.isfinite(ra)
+    rb, ra = rb[ok], ra[ok]
+    gain = float(rb @ rb - ra @ ra)
+    dn = float(np.linalg.norm(rb - ra))
+    z = gain / (2.0 * dn) if dn > 0.0 else 0.0
+    return {"samples": int(rb.size), "gain": gain, "correction_norm": dn, "z": z,
+            "p_one_sided": float(sst.norm.sf(z))}
+
+
+def _replication_at(ab: Sequence[Any], aa: Sequence[Any], ar: Sequence[stats.ArModel]) -> dict[str, Any]:
+    from .model import _whitened_vector
+    rb, _ = _whitened_vector(ab, ar)
+    ra, _ = _whitened_vector(aa, ar)
+    return replication(rb, ra)
 
 
 def misfit(d: "Diagnoser", plans: Sequence[ArcPlan], runs: Sequence["ArcRun"], floor: np.ndarray) -> dict[str, Any]:

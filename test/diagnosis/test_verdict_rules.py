@@ -1,5 +1,5 @@
 """The verdict's later rules on constructed inputs whose answer follows from the rule's text: the held-out
-replication test against scipy's one-sample t test, its size under the null, and the beyond-prior share rule."""
+replication test's size and power against their closed forms, and the beyond-prior share rule."""
 from __future__ import annotations
 
 import numpy as np
@@ -10,26 +10,40 @@ from magsat_ros.diagnosis.pipeline import _beyond_prior_must_explain_all
 from magsat_ros.diagnosis.shrinkage import replication
 
 
-def test_replication_is_scipys_one_sided_t_test():
-    g = np.array([3.1, 0.4, 2.2, -0.5, 1.7, 0.9])
-    rep = replication(g)
-    ref = sst.ttest_1samp(g, 0.0, alternative="greater")
-    assert rep["arcs"] == 6
-    assert abs(rep["t"] - ref.statistic) < 1e-12 and abs(rep["p_one_sided"] - ref.pvalue) < 1e-12
-
-
-def test_replication_rejects_at_its_nominal_rate_under_the_null():
-    """A correction fitted to noise gains nothing out of sample: per-arc gains symmetric about zero (here
-    normal) are declared replicated at the 5% level in 5% of draws (binomial 99.9% band of 4,000 draws)."""
+def test_replication_size_under_the_null_matches_its_closed_form():
+    """Flight = nominal + white noise, a correction d fitted elsewhere: z = (2 e.d - |d|^2) / (2 |d|) is
+    N(-|d|/2, 1), so the rate of "replicated" at 5% is sf(1.645 + |d|/2) (binomial 99.9% band of 4,000 draws)."""
     rng = np.random.default_rng(7)
-    p = np.array([replication(rng.normal(size=6))["p_one_sided"] for _ in range(4000)])
-    rate = float(np.mean(p < 0.05))
-    band = 3.3 * np.sqrt(0.05 * 0.95 / 4000)
-    assert abs(rate - 0.05) < band
+    n = 3000
+    d = rng.normal(size=n)
+    d *= 1.0 / np.linalg.norm(d)          # |d| = 1
+    hits = 0
+    for _ in range(4000):
+        e = rng.normal(size=n)
+        hits += replication(e, e - d)["p_one_sided"] < 0.05
+    expected = float(sst.norm.sf(sst.norm.isf(0.05) + 0.5))
+    band = 3.3 * np.sqrt(expected * (1 - expected) / 4000)
+    assert abs(hits / 4000 - expected) < band
+    assert expected < 0.05                # the test is conservative for any correction fitted to noise
 
 
-def test_replication_needs_two_arcs():
-    assert np.isnan(replication(np.array([1.0]))["p_one_sided"])
+def test_replication_power_for_a_real_effect_matches_its_closed_form():
+    """A real effect s, corrected exactly: gain = |s|^2 + 2 e.s, z = |s| / 2 + N(0, 1); with |s| = 6 the rate of
+    "replicated" at 5% is sf(1.645 - 3)."""
+    rng = np.random.default_rng(8)
+    n = 3000
+    s_ = rng.normal(size=n)
+    s_ *= 6.0 / np.linalg.norm(s_)
+    hits = 0
+    for _ in range(2000):
+        e = rng.normal(size=n)
+        hits += replication(s_ + e, e)["p_one_sided"] < 0.05
+    expected = float(sst.norm.sf(sst.norm.isf(0.05) - 3.0))
+    assert abs(hits / 2000 - expected) < 3.3 * np.sqrt(expected * (1 - expected) / 2000)
+
+
+def test_replication_needs_matching_samples():
+    assert np.isnan(replication(np.ones(3), np.ones(4))["p_one_sided"])
 
 
 def _v(share_left_groups=("wheel_rpm phase-u",)):
