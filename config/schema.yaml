@@ -1566,6 +1566,125 @@ parameters:
     users: [launch]
     note: "*assumed*: the plant's lockstep timeout under --restart (a respawn needs interpreter, kernels, discovery and the match wait: 4-10 s measured here, more under load)"
     group: "restart (`magsat launch --restart`)"
+  # ------------------------------ flight reconciliation (`magsat reconcile`)
+  reconcile_order_of_factor:
+    type: number
+    default: 1.5
+    unit: "1"
+    range: [1.01, 10.0]
+    source: assumed
+    users: [reconcile]
+    note: "*assumed*: a value the seed states as \"of the order of X\" is X within a factor band of this size (one standard deviation in log space): 5 days -> 3.3-7.5 days, which keeps the seed's \"four to five day\" conclusion within the band and excludes the neighbouring order (1-2 days, 10 days)"
+    group: "flight reconciliation (`magsat reconcile`)"
+  reconcile_about_fraction_of_digit:
+    type: number
+    default: 0.5
+    unit: "1"
+    range: [0.05, 5.0]
+    source: assumed
+    users: [reconcile]
+    note: "*assumed*: a value the seed states as \"about X\" has a standard deviation of this fraction of one unit of X's last quoted digit (4.7 m -> 0.05 m, 5 deg -> 0.5 deg)"
+    group: "flight reconciliation (`magsat reconcile`)"
+  reconcile_confidence_level:
+    type: number
+    default: 0.95
+    unit: "1"
+    range: [0.5, 0.9999]
+    source: setting
+    users: [reconcile]
+    note: "a parameter set is admissible when its chi^2 is below the chi^2 quantile at this level for as many degrees of freedom as observations; profile intervals use chi^2_min + the 1-degree-of-freedom quantile"
+    group: "flight reconciliation (`magsat reconcile`)"
+  reconcile_profile_points:
+    type: integer
+    default: 13
+    unit: "points"
+    range: [3, 201]
+    source: setting
+    users: [reconcile]
+    note: "grid points per parameter of the profile likelihood, evenly spread over the parameter's prior"
+    group: "flight reconciliation (`magsat reconcile`)"
+  reconcile_separation_sigma:
+    type: number
+    default: 3.0
+    unit: "1"
+    range: [0.5, 100.0]
+    source: setting
+    users: [reconcile]
+    note: "a candidate observation separates two explanations when their predictions differ by at least this many of its accuracies"
+    group: "flight reconciliation (`magsat reconcile`)"
+  reconcile_max_nfev:
+    type: integer
+    default: 400
+    unit: "evaluations"
+    range: [10, 100000]
+    source: setting
+    users: [reconcile]
+    note: "scipy least_squares evaluations per fit (each evaluation is one pass of the closed-form observables)"
+    group: "flight reconciliation (`magsat reconcile`)"
+  reconcile_starts:
+    type: integer
+    default: 6
+    unit: "starts"
+    range: [0, 256]
+    source: setting
+    users: [reconcile]
+    note: "extra starting points (scrambled Sobol, seeded) of the joint fit inside the prior box, beside the nominal values; the best is kept (Eq. 23's pole makes the fit multimodal)"
+    group: "flight reconciliation (`magsat reconcile`)"
+  reconcile_profile_max_nfev:
+    type: integer
+    default: 60
+    unit: "evaluations"
+    range: [5, 100000]
+    source: setting
+    users: [reconcile]
+    note: "scipy least_squares evaluations per profile point (warm-started from the neighbouring point)"
+    group: "flight reconciliation (`magsat reconcile`)"
+  reconcile_mission_start_utc:
+    type: utc
+    default: "1979-11-02T00:00:00"
+    unit: "-"
+    source: assumed
+    users: [reconcile]
+    note: "*assumed*: first day of attitude data an observation may refer to (launch 1979-10-30 plus the first days of acquisition)"
+    group: "flight reconciliation (`magsat reconcile`)"
+  reconcile_mission_end_utc:
+    type: utc
+    default: "1980-06-11T23:59:59"
+    unit: "-"
+    source: reference
+    users: [reconcile]
+    note: "ref: reentry 1980-06-11 (EOS 61(30) 1980); no observation after that day"
+    group: "flight reconciliation (`magsat reconcile`)"
+  reconcile_prior_aero_N03_m3:
+    type: array
+    default: [0.0, 1.15]
+    unit: "m^3"
+    range: [-10.0, 10.0]
+    length: 2
+    source: assumed
+    users: [reconcile]
+    note: "*assumed*: the yaw bias coefficient N03 (seed Eq. 8, printed 0.7593) between the panel model's -0.02 (Eq. 3, no shadowing) and 1.5 x the printed value: the seed attributes it to shadowing, gas-surface interaction and the mass centre, none of them known"
+    group: "flight reconciliation (`magsat reconcile`)"
+  reconcile_prior_aero_NL3_m:
+    type: array
+    default: [-0.0187, -0.0125]
+    unit: "m"
+    range: [-1.0, 1.0]
+    length: 2
+    source: assumed
+    users: [reconcile]
+    note: "*assumed*: the boom's yaw coefficient N_L3 (seed Eq. 9, printed -0.0156) within +-20 %: a 1.3-cm cylinder's free-molecular drag is well known (the panel model gives -0.0141)"
+    group: "flight reconciliation (`magsat reconcile`)"
+  reconcile_prior_aero_NJ33_m3_rad:
+    type: array
+    default: [-1.6, -0.44]
+    unit: "m^3/rad"
+    range: [-10.0, 10.0]
+    length: 2
+    source: assumed
+    users: [reconcile]
+    note: "*assumed*: the aerodynamic yaw stiffness N_J33 (seed Eq. 10, printed -0.8827) between half the printed value and the panel model's -1.51 (Eq. 3, no shadowing)"
+    group: "flight reconciliation (`magsat reconcile`)"
 # Valid ranges of simulate()'s non-config member overrides (dispersions may draw them)
 campaign_member_overrides:
   boom_length_cmd_m: [0.0, 12.0]          # trim boom length command (capped at trim_boom_length_max_m)

@@ -50,3 +50,17 @@
     # -------------------- restart (`magsat launch --restart`)
     restart_max_per_node: 5                     # restarts; assumed: *assumed*: --restart gives up on a node (the run stops, naming it) after this many restarts of it
     restart_lockstep_timeout_s: 120.0           # s; assumed: *assumed*: the plant's lockstep timeout under --restart (a respawn needs interpreter, kernels, discovery and the match wait: 4-10 s measured here, more under load)
+    # -------------------- flight reconciliation (`magsat reconcile`)
+    reconcile_order_of_factor: 1.5              # 1; assumed: *assumed*: a value the seed states as "of the order of X" is X within a factor band of this size (one standard deviation in log space): 5 days -> 3.3-7.5 days, which keeps the seed's "four to five day" conclusion within the band and excludes the neighbouring order (1-2 days, 10 days)
+    reconcile_about_fraction_of_digit: 0.5      # 1; assumed: *assumed*: a value the seed states as "about X" has a standard deviation of this fraction of one unit of X's last quoted digit (4.7 m -> 0.05 m, 5 deg -> 0.5 deg)
+    reconcile_confidence_level: 0.95            # 1; setting: a parameter set is admissible when its chi^2 is below the chi^2 quantile at this level for as many degrees of freedom as observations; profile intervals use chi^2_min + the 1-degree-of-freedom quantile
+    reconcile_profile_points: 13                # points; setting: grid points per parameter of the profile likelihood, evenly spread over the parameter's prior
+    reconcile_separation_sigma: 3.0             # 1; setting: a candidate observation separates two explanations when their predictions differ by at least this many of its accuracies
+    reconcile_max_nfev: 400                     # evaluations; setting: scipy least_squares evaluations per fit (each evaluation is one pass of the closed-form observables)
+    reconcile_starts: 6                         # starts; setting: extra starting points (scrambled Sobol, seeded) of the joint fit inside the prior box, beside the nominal values; the best is kept (Eq. 23's pole makes the fit multimodal)
+    reconcile_profile_max_nfev: 60              # evaluations; setting: scipy least_squares evaluations per profile point (warm-started from the neighbouring point)
+    reconcile_mission_start_utc: "1979-11-02T00:00:00"# -; assumed: *assumed*: first day of attitude data an observation may refer to (launch 1979-10-30 plus the first days of acquisition)
+    reconcile_mission_end_utc: "1980-06-11T23:59:59"# -; reference: ref: reentry 1980-06-11 (EOS 61(30) 1980); no observation after that day
+    reconcile_prior_aero_N03_m3: [0.0, 1.15]    # m^3; assumed: *assumed*: the yaw bias coefficient N03 (seed Eq. 8, printed 0.7593) between the panel model's -0.02 (Eq. 3, no shadowing) and 1.5 x the printed value: the seed attributes it to shadowing, gas-surface interaction and the mass centre, none of them known
+    reconcile_prior_aero_NL3_m: [-0.0187, -0.0125]# m; assumed: *assumed*: the boom's yaw coefficient N_L3 (seed Eq. 9, printed -0.0156) within +-20 %: a 1.3-cm cylinder's free-molecular drag is well known (the panel model gives -0.0141)
+    reconcile_prior_aero_NJ33_m3_rad: [-1.6, -0.44]# m^3/rad; assumed: *assumed*: the aerodynamic yaw stiffness N_J33 (seed Eq. 10, printed -0.8827) between half the printed value and the panel model's -1.51 (Eq. 3, no shadowing)

@@ -35,7 +35,7 @@ import numpy as np
 from numba import njit
 
 __all__ = ["wind_angles_O", "wind_angles_O_batch", "wind_angles_eq13_14", "coefficient_torque_B",
-           "com_offset_torque_B", "aero_coefficients_from_params", "panel_geometry_from_params",
+           "com_offset_torque_B", "aero_coefficients_from_params", "bias_torque_per_pa_m3", "zero_bias_boom_length_m", "panel_geometry_from_params",
            "panel_force_torque_B", "panel_torque_B", "plate_force", "cylinder_force", "dcm_BO_312",
            "fit_coefficients", "panel_fit_report", "SEED_N0_M3", "SEED_NL_M", "SEED_NJ_M3_RAD"]
 
@@ -149,6 +149,42 @@ def aero_coefficients_from_params(params: Any) -> tuple[np.ndarray, np.ndarray, 
     NLl = np.array([0.0, 0.0, params["aero_boom_linear_m2"]])
     d = np.array([params["com_offset_x_m"], params["com_offset_y_m"], params["com_offset_z_m"]])
     return N0, NL, NJ, NLl, float(params["aero_boom_root_offset_m"]), float(params["aero_force_cd_area_m2"]), d
+
+
+def bias_torque_per_pa_m3(params: Any, boom_length_m: float) -> np.ndarray:
+    """Attitude-independent torque over dynamic pressure (m^3, B) at zero attitude and wind angles, boom length
+    L: the coefficient law (Eqs. 4-12) P_d [N0 + N~_L L_eff + N_L L_eff^2] plus the centre-of-mass lever arm on
+    the drag (wind along -x_B). Its y component is the pitch bias N_B2, its z component the yaw bias of Eq. 28."""
+    n0, nl, nj, nl_lin, root, cda, d_b = aero_coefficients_from_params(params)
+    t = coefficient_torque_B(1.0, 0.0, 0.0, 0.0, 0.0, 0.0, float(boom_length_m), n0, nl, nj, nl_lin, float(root))
+    v_rel_B = np.array([1.0, 0.0, 0.0])   # spacecraft velocity along +x_B: drag along -x_B
+    return np.asarray(t + com_offset_torque_B(1.0, v_rel_B, float(cda), np.asarray(d_b, dtype=float)))
+
+
+def zero_bias_boom_length_m(params: Any) -> float:
+    """Boom length (m) that zeroes the yaw bias torque (``bias_torque_per_pa_m3`` z), the seed's trim (Eqs. 8-9
+    for the printed law: sqrt(-N03 / N_L3)); NaN if there is no root in [0, trim_boom_length_max_m]. The yaw
+    bias is N03' + N~_L3 L_eff + N_L3 L_eff^2 (N03' including the centre-of-mass term): the smallest root of
+    that quadratic in L_eff inside the range, by bracketing on a grid and scipy brentq."""
+    from scipy.optimize import brentq
+
+    hi = float(params["trim_boom_length_max_m"])
+    c0 = float(bias_torque_per_pa_m3(params, -1e9)[2])        # L_eff = 0: the constant term
+    n_lin, n_sq, root = float(params["aero_boom_linear_m2"]), float(params["aero_NL_m"][2]), \
+        float(params["aero_boom_root_offset_m"])
+
+    def f(L: float) -> float:
+        le = max(L + root, 0.0)
+        return c0 + n_lin * le + n_sq * le * le
+    grid = np.linspace(0.0, hi, 121)
+    vals = np.array([f(L) for L in grid])
+    s = np.flatnonzero(np.sign(vals[:-1]) * np.sign(vals[1:]) <= 0)
+    if s.size == 0:
+        return math.nan
+    i = int(s[0])
+    if vals[i] == 0.0:
+        return float(grid[i])
+    return float(brentq(f, grid[i], grid[i + 1], xtol=1e-9))
 
 
 # ------------------------------------------------------------------------------------------- panel model

@@ -39,7 +39,7 @@ __all__ = ["Spec", "load_schema", "schema_doc", "check", "check_number", "check_
 NODES = ("plant", "fsw", "ir_scanner", "gyro", "recorder", "ground")
 # the tools that read keys (a key of tools only lives in config/tools.yaml; foxglove = the Foxglove bridge node,
 # which reads its keys through load_params and declares none)
-TOOLS = ("launch", "replay", "substitute", "sim", "paper", "campaign", "diagnosis", "bench", "foxglove")
+TOOLS = ("launch", "replay", "substitute", "sim", "paper", "campaign", "diagnosis", "reconcile", "bench", "foxglove")
 SOURCES = {
     "seed": "the seed paper (Eq. N = its equation N)",
     "reference": "the reference sheet of Magsat's published numbers",

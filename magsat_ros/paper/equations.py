@@ -267,10 +267,8 @@ def _density_fn(params: Mapping[str, Any], fn: Callable[[np.ndarray], np.ndarray
 
 
 def _aero_pitch(params: Mapping[str, Any], L_m: float) -> tuple[float, float]:
-    N0 = params["aero_N0_m3"]
-    NL = params["aero_NL_m"]
-    NJ = params["aero_NJ_m3_rad"]
-    return float(N0[1] + NL[1] * L_m ** 2), float(NJ[4])     # N_B2 (Eqs. 8-9), N_J22 (Eq. 10)
+    from ..core.aerodynamics import bias_torque_per_pa_m3    # N_02 + N_L2 L^2 (Eqs. 8-9) + the boom-law terms
+    return float(bias_torque_per_pa_m3(params, L_m)[1]), float(params["aero_NJ_m3_rad"][4])   # N_B2, N_J22 (Eq. 10)
 
 
 def equilibrium_pitch_instantaneous_rad(M_rad: np.ndarray, a_m: float, e: float, params: Mapping[str, Any],
@@ -350,7 +348,7 @@ def eq23_denominator(a_m: float, e: float, params: Mapping[str, Any], n_terms: i
     rho0, K0 = _rho0_K0(a_m, e, params)
     K1, K2 = bessel_series_K1_K2(K0, n_terms, n_terms)
     Q = (1.0 + e * e) * K1 + 2.0 * e * K2
-    _, N_J22 = _aero_pitch(params, 0.0)
+    N_J22 = float(params["aero_NJ_m3_rad"][4])                                   # Eq. 10
     return 6.0 * (Ixx - Izz) / (a_m * (1.0 - e * e)) ** 2 - Q * rho0 * N_J22
 
 
@@ -478,16 +476,16 @@ def rollyaw_coefficients(params: Mapping[str, Any], L_m: float, P_d_Pa: float, w
     _, Iyy, Izz, _, Ixz, Iyz = _inertia(params)
     H = wheel_momentum_Nms(params) + Iyy * w0_rad_s
     w0 = w0_rad_s
-    N0, NL, NJ = params["aero_N0_m3"], params["aero_NL_m"], params["aero_NJ_m3_rad"]
+    from ..core.aerodynamics import bias_torque_per_pa_m3    # N_03 + N_L3 L^2 (Eqs. 8-9) + the boom-law terms
     T_g01 = -3.0 * w0 ** 2 * Iyz
     T_gg11 = 3.0 * w0 ** 2 * (Izz - Iyy)
     T_ga31 = -3.0 * w0 ** 2 * Ixz
     return RollYawCoefficients(
         w0=w0,
         eps1=-T_gg11 / H,                                                       # Eq. 30 (eps1)
-        eps2=P_d_Pa * float(NJ[8]) / H,                                         # Eq. 29 (eps2)
+        eps2=P_d_Pa * float(params["aero_NJ_m3_rad"][8]) / H,                   # Eq. 29 (eps2)
         G=T_g01 / H,                                                            # Eq. 30 (G)
-        A=-P_d_Pa * (float(N0[2]) + float(NL[2]) * L_m ** 2) / H,               # Eq. 29 (A)
+        A=-P_d_Pa * float(bias_torque_per_pa_m3(params, L_m)[2]) / H,           # Eq. 29 (A)
         a=T_ga31 / H,                                                           # Eq. 29 (a)
         psi_c=-psi_star_amplitude_rad,                                          # Eq. 29 (psi_c)
         incl_rad=incl_rad)

@@ -18,6 +18,7 @@ import numpy as np
 import yaml
 
 from . import equations as paper
+from . import observables as O
 from ..core.errors import MagsatError
 from ..core.params import Params
 from . import scenarios as S
@@ -113,7 +114,8 @@ class Context:
 
     @property
     def trim_L(self) -> float:
-        return paper.trim_boom_length_m(self.params)
+        """The model's trim: zero yaw bias (Eqs. 8-9 for the printed law, plus any boom-law and CoM terms)."""
+        return O.model_trim_length_m(self.params)
 
     @cached_property
     def circular(self) -> Params:
@@ -166,14 +168,7 @@ class Context:
 
     @staticmethod
     def _singularity(h: S.MissionHistory, params: Params) -> tuple[datetime, float, float] | None:
-        d = np.array([paper.eq23_denominator(a, e, params) for a, e in zip(h.a_m, h.e)])
-        idx = np.nonzero(np.diff(np.sign(d)))[0]
-        if not idx.size:
-            return None
-        k = int(idx[0])
-        tz = h.t_s[k] - d[k] * (h.t_s[k + 1] - h.t_s[k]) / (d[k + 1] - d[k])
-        return (h.epoch + timedelta(seconds=float(tz)), float(np.interp(tz, h.t_s, h.a_m)),
-                float(np.interp(tz, h.t_s, h.e)))
+        return O.singularity(h, params)
 
     @cached_property
     def elliptic(self) -> dict[str, Any]:
@@ -270,14 +265,14 @@ def _row_superrotation_top_km(ctx: Context) -> tuple[Any, str, str]:
 
 def _row_long_motion_period_days(ctx: Context) -> tuple[Any, str, str]:
     a, e, _ = ctx.elements("1980-01-22")
-    c = S.rollyaw_conditions(ctx.params, a, e, ctx.trim_L)
-    sense = "counterclockwise" if c.omega3 > c.w0 else "clockwise"
-    dec = S.rollyaw_conditions(ctx.params, *ctx.elements("1979-12-16")[:2], ctx.trim_L).long_period_s / 86400
-    mar = S.rollyaw_conditions(ctx.params, *ctx.elements("1980-03-13")[:2], ctx.trim_L).long_period_s / 86400
-    return (c.long_period_s / 86400.0,
+    period_d = O.long_motion_period_days(ctx.params, a, e, ctx.trim_L)
+    sense = O.long_motion_sense(ctx.params, a, e, ctx.trim_L)
+    dec = O.long_motion_period_days(ctx.params, *ctx.elements("1979-12-16")[:2], ctx.trim_L)
+    mar = O.long_motion_period_days(ctx.params, *ctx.elements("1980-03-13")[:2], ctx.trim_L)
+    return (period_d,
             "2 pi / (omega_3 - w0), Eq. 37, orbit-averaged P_d (Eq. 2 density) on the 1980-01-22 mean orbit, trim boom",
             f"{sense} (omega_3 > w0); Dec 16: {dec:.2f} d, Mar 13: {mar:.2f} d; a 5-day period needs P_d |N_J33| "
-            f"{c.long_period_s / 86400 / 5.0:.2f} x as large (density or aero yaw stiffness lower than Eqs. 2, 10)")
+            f"{period_d / 5.0:.2f} x as large (density or aero yaw stiffness lower than Eqs. 2, 10)")
 
 
 def _row_trim_point_deg(ctx: Context) -> tuple[Any, str, str]:
@@ -287,14 +282,14 @@ def _row_trim_point_deg(ctx: Context) -> tuple[Any, str, str]:
     h = circ["orbit_perigee_altitude_km"]
     a2 = (h + float(ctx.params["earth_radius_km"])) * 1e3
     c2 = S.rollyaw_conditions(ctx.params, a2, 0.0, ctx.trim_L)
-    return (math.degrees(c.delta_f), "delta_f, Eq. 36, 1980-01-22 mean orbit, orbit-averaged P_d, psi* from the "
+    return (O.trim_point_deg(ctx.params, a, e, ctx.trim_L), "delta_f, Eq. 36, 1980-01-22 mean orbit, orbit-averaged P_d, psi* from the "
             "env's exact wind angle at the node (Eq. 14)",
             f"super-rotation angle psi_c = {math.degrees(abs(c.psi_c)):.2f} deg; circular orbit of paper_rollyaw_orbit_period_min: "
             f"{math.degrees(c2.delta_f):.2f} deg; positive = pitch axis above NON")
 
 
 def _row_trim_boom_eq8_9_m(ctx: Context) -> tuple[Any, str, str]:
-    return ctx.trim_L, "sqrt(-N03 / N_L3), Eqs. 8-9", _panel_trim_note(ctx)
+    return paper.trim_boom_length_m(ctx.params), "sqrt(-N03 / N_L3), Eqs. 8-9", _panel_trim_note(ctx)
 
 
 def _panel_trim_note(ctx: Context) -> str:
@@ -379,10 +374,9 @@ def _row_theta_e_before_singularity(ctx: Context) -> tuple[Any, str, str]:
     p = ctx.mission_params
     ixz = float(p["inertia_Ixz_kg_m2"])
     ixz_fig = float(p["paper_Ixz_figures_kg_m2"])
-    vals = {d: math.degrees(paper.equilibrium_pitch_integral_series_rad(*ctx.elements(d)[:2], p, Ixz_kg_m2=ixz))
-            for d in S.SEED_DATES_FIG4}
-    vals_fig = {d: math.degrees(paper.equilibrium_pitch_integral_series_rad(*ctx.elements(d)[:2], p, Ixz_kg_m2=ixz_fig))
-                for d in S.SEED_DATES_FIG4}
+    vals = {d: O.theta_e_deg(p, *ctx.elements(d)[:2]) for d in S.SEED_DATES_FIG4}
+    p_fig = p.replace(inertia_Ixz_kg_m2=ixz_fig)
+    vals_fig = {d: O.theta_e_deg(p_fig, *ctx.elements(d)[:2]) for d in S.SEED_DATES_FIG4}
     Ixx, Izz = float(p["inertia_Ixx_kg_m2"]), float(p["inertia_Izz_kg_m2"])
     n_b2, n_j22 = paper._aero_pitch(p, ctx.trim_L)
     ixz_crit = -(Izz - Ixx) * n_b2 / abs(n_j22)

@@ -1,0 +1,66 @@
+"""`magsat reconcile [--observations FILE] [--effects a,b,...] [--json] [--figures DIR] [--params FILE] [--quick]`:
+fit the library's parameters to the seed's flight observations jointly (magsat_ros/reconcile). The logic is
+``run_reconcile(...)``; argparse stays in ``register``.
+"""
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+from typing import Any
+
+from ..core.errors import MagsatError
+from .main import emit
+
+__all__ = ["run_reconcile", "register"]
+
+
+def _figures_dir(path: str) -> Path:
+    p = Path(path)
+    if p.exists() and not p.is_dir():
+        raise MagsatError(f"--figures {path!r} exists and is not a directory (give a directory for the PNG figures)")
+    try:
+        p.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise MagsatError(f"--figures {path!r}: cannot create the directory ({exc.strerror})") from None
+    return p
+
+
+def run_reconcile(observations: str | None = None, effects: str | None = None, figures: str | None = None,
+                  params_path: str | None = None, quick: bool = False,
+                  progress: Any = lambda _m: None) -> tuple[dict[str, Any], str]:
+    """The reconciliation report and its text; ``quick``: the best fit and sensitivities only (no profiles,
+    conflicts, explanations or credibility)."""
+    from ..reconcile.analysis import reconcile
+    from ..reconcile.report import format_report, write_figures
+
+    out_dir = _figures_dir(figures) if figures else None
+    names = [n.strip() for n in effects.split(",") if n.strip()] if effects else None
+    if effects is not None and not names:
+        raise MagsatError("--effects: give one or more effect names, e.g. density_scale,inertia_Ixz")
+    rep = reconcile(observations, names, params_path, profiles=not quick, analyse=not quick, progress=progress)
+    rep["figures"] = write_figures(rep, out_dir) if out_dir is not None else []
+    return rep, format_report(rep)
+
+
+def _cmd(args: argparse.Namespace) -> int:
+    from ..core.progress import Progress
+
+    with Progress("magsat reconcile") as prog:
+        report, text = run_reconcile(args.observations, args.effects, args.figures, args.params, args.quick, prog)
+    emit(report, args.json, text)
+    return 0
+
+
+def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
+    p = sub.add_parser("reconcile", help="fit the library's parameters to the seed's flight observations jointly",
+                       description="Which single set of library parameters makes the model agree with every flight "
+                                   "observation at once; profiles, sensitivities, conflicts, separating probes.")
+    p.add_argument("--observations", default=None, metavar="FILE",
+                   help="flight observations (default: config/flight_observations.yaml)")
+    p.add_argument("--effects", default=None, metavar="A,B,...",
+                   help="fit only these library effects / row coefficients (default: every one that moves an observation)")
+    p.add_argument("--json", action="store_true", help="print the report as JSON")
+    p.add_argument("--figures", default=None, metavar="DIR", help="write the profile figure (PNG) into DIR")
+    p.add_argument("--params", default=None, metavar="FILE", help="a ROS 2 parameter file (default: config/magsat.yaml)")
+    p.add_argument("--quick", action="store_true", help="the best fit and sensitivities only")
+    p.set_defaults(func=_cmd)
