@@ -28,11 +28,20 @@ def _groups(m: ReconcileModel) -> dict[str, list[int]]:
     return out
 
 
-def _interval(grid: np.ndarray, prof: np.ndarray, level: float) -> tuple[float, float] | None:
+def _interval(grid: np.ndarray, prof: np.ndarray, level: float, chi2_min: float) -> tuple[float, float] | None:
+    """The range of the parameter where the profile is <= ``level``: its outermost grid points inside, widened to
+    the crossings interpolated linearly in sqrt(chi^2 - chi^2_min) (exact for a quadratic profile)."""
     ok = np.flatnonzero(np.isfinite(prof) & (prof <= level))
     if not ok.size:
         return None
-    return float(grid[ok[0]]), float(grid[ok[-1]])
+    g = np.sqrt(np.maximum(prof - chi2_min, 0.0))
+    t = math.sqrt(max(level - chi2_min, 0.0))
+
+    def cross(i: int, j: int) -> float:
+        if not (0 <= j < len(grid)) or not np.isfinite(prof[j]) or g[j] <= g[i]:
+            return float(grid[i])
+        return float(grid[i] + (grid[j] - grid[i]) * (t - g[i]) / (g[j] - g[i]))
+    return cross(int(ok[0]), int(ok[0]) - 1), cross(int(ok[-1]), int(ok[-1]) + 1)
 
 
 def _conflicts(m: ReconcileModel, best: F.FitResult, level: float, starts: int, max_nfev: int) -> dict[str, Any]:
@@ -143,11 +152,13 @@ def reconcile(observations_path: str | None = None, effects: Sequence[str] | Non
 
 
 def _run(base: Params, obs: ObservationSet, chosen: list[FitParam], profiles: bool, analyse: bool,
-         progress: Callable[[str], None], t0: float) -> dict[str, Any]:
+         progress: Callable[[str], None], t0: float, shared: ReconcileModel | None = None) -> dict[str, Any]:
+    """The reconciliation of ``obs`` over ``chosen``; ``shared``: a model whose mission replay is reused (its base
+    must agree with ``base`` on everything the orbit decay depends on)."""
     level = float(base["reconcile_confidence_level"])
     starts, nfev = int(base["reconcile_starts"]), int(base["reconcile_max_nfev"])
     pnfev, points = int(base["reconcile_profile_max_nfev"]), int(base["reconcile_profile_points"])
-    m = ReconcileModel(base, chosen, obs, progress)
+    m = ReconcileModel(base, chosen, obs, progress) if shared is None else shared.restricted(chosen, obs, base)
     progress("screening which parameters move an observation")
     moving, idle = F.screen(m)
     m = m.restricted([chosen[k] for k in moving])
@@ -186,7 +197,8 @@ def _run(base: Params, obs: ObservationSet, chosen: list[FitParam], profiles: bo
             progress(f"profile of {q.name} ({k + 1}/{len(m.fit)})")
             grid, pr = F.profile(m, best, k, points, pnfev)
             prof.append({"name": q.name, "grid": grid.tolist(), "chi2": pr.tolist(),
-                         "admissible": _interval(grid, pr, T), "interval": _interval(grid, pr, best.chi2 + q1),
+                         "admissible": _interval(grid, pr, T, best.chi2),
+                         "interval": _interval(grid, pr, best.chi2 + q1, best.chi2),
                          "interval_level": best.chi2 + q1})
         rep["profiles"] = prof
     if analyse:

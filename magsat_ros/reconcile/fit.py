@@ -115,10 +115,11 @@ def screen(m: ReconcileModel, tol: float = 1e-9) -> tuple[list[int], list[int]]:
 
 
 def profile(m: ReconcileModel, best: FitResult, k: int, points: int, max_nfev: int) -> tuple[np.ndarray, np.ndarray]:
-    """Profile chi^2 of parameter ``k`` on ``points`` values across its prior: the others refitted at each,
-    warm-started from the best fit outward in both directions."""
+    """Profile chi^2 of parameter ``k`` on ``points`` values across its prior and at its best value: the others
+    refitted at each, warm-started from the best fit outward in both directions."""
     lo, hi = m.bounds()
-    grid = np.linspace(lo[k], hi[k], points)
+    grid = np.unique(np.r_[np.linspace(lo[k], hi[k], points), best.x[k]])    # the best value is a grid point
+    points = grid.size
     prof = np.full(points, np.nan)
     others = [j for j in range(len(m.fit)) if j != k]
     i0 = int(np.argmin(np.abs(grid - best.x[k])))

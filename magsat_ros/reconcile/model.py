@@ -49,9 +49,11 @@ class ReconcileModel:
         self.n_eval = 0
         self._trim_memo: tuple[Any, float] = (None, math.nan)
 
-    def restricted(self, fit: Sequence[FitParam]) -> "ReconcileModel":
-        """The same model (and its replay, computed once) fitting only ``fit``."""
-        out = ReconcileModel(self.base, fit, self.obs, self.progress)
+    def restricted(self, fit: Sequence[FitParam], obs: ObservationSet | None = None,
+                   base: Params | None = None) -> "ReconcileModel":
+        """The same model and its replay (computed once) fitting ``fit`` to ``obs``; ``base`` may change settings
+        that do not touch the orbit decay (the fit's own settings)."""
+        out = ReconcileModel(self.base if base is None else base, fit, self.obs if obs is None else obs, self.progress)
         out.__dict__["_decay"] = self._decay
         out.n_eval = self.n_eval
         return out
