@@ -6,7 +6,7 @@ STAMP := $(VENV)/.installed
 
 .PHONY: venv demo test check lint bench params clean
 # the ROS-free packages: ruff and mypy (config in pyproject.toml)
-LINT_PKGS := magsat_ros/core magsat_ros/sim magsat_ros/bag magsat_ros/diagnosis magsat_ros/campaign magsat_ros/paper
+LINT_PKGS := magsat_ros/core magsat_ros/sim magsat_ros/bag magsat_ros/diagnosis magsat_ros/campaign magsat_ros/paper magsat_ros/reconcile
 
 $(STAMP): requirements.txt requirements-bsk.txt setup.py
 	$(PYTHON) -m venv $(VENV)

@@ -17,6 +17,8 @@ TARGETS = {
     "mission": ("magsat_ros.bench.mission", "bench_mission",
                 "the mission in the loop: a slice and its projection to the whole mission"),
     "diagnose": ("magsat_ros.bench.diagnose", "bench_diagnose", "seconds to diagnose a 5-day bag"),
+    "reconcile": ("magsat_ros.bench.reconcile", "bench_reconcile",
+                  "seconds to reconcile the model with the seed's flight observations"),
 }
 
 

@@ -54,14 +54,14 @@ def _conflicts(m: ReconcileModel, best: F.FitResult, level: float, starts: int, 
     for i in range(n):
         r = F.subset_fit(m, [i], best.x, starts, max_nfev)
         alone[names[i]] = {"chi2": r.chi2, "explained": r.chi2 <= q1}
-    pairs = []
+    pairs: list[dict[str, Any]] = []
     for i in range(n):
         for j in range(i + 1, n):
             if not (alone[names[i]]["explained"] and alone[names[j]]["explained"]):
                 continue
             r = F.subset_fit(m, [i, j], best.x, starts, max_nfev)
             pairs.append({"pair": [names[i], names[j]], "chi2": r.chi2, "conflict": r.chi2 > q2})
-    pairs.sort(key=lambda d: -d["chi2"])
+    pairs.sort(key=lambda d: -float(d["chi2"]))
     return {"alone": alone, "pairs": pairs, "alone_threshold": q1, "pair_threshold": q2,
             "unexplained_alone": [k for k, v in alone.items() if not v["explained"]],
             "conflicting_pairs": [p["pair"] for p in pairs if p["conflict"]]}
@@ -94,9 +94,11 @@ def _verdicts(rep: dict[str, Any], level: float) -> list[dict[str, Any]]:
 
 def explanations(m: ReconcileModel, best: F.FitResult, nominal: np.ndarray, level: float, starts: int,
                  max_nfev: int, sep_sigma: float) -> list[dict[str, Any]]:
-    """For every observation the nominal model misses: the effects that explain it alone; if several do, the full
-    joint fit with each of them as the explanation (the others held nominal), whether they fit equally well, and
-    the probe whose predictions differ most between them (in units of its accuracy)."""
+    """For every observation the nominal model misses: the effects that explain it alone; if several do, each of
+    them as the explanation within the best set (the best set with every alternative reset to nominal, then only
+    that alternative's parameters refitted to all observations), whether they fit equally well, and the probe whose
+    predictions differ most between them (in units of its accuracy). Everything but the alternative is the same
+    in each, so a probe's difference is the alternatives' own."""
     z = math.sqrt(F.threshold(level, 1))
     groups = _groups(m)
     x0 = m.start()
@@ -111,10 +113,11 @@ def explanations(m: ReconcileModel, best: F.FitResult, nominal: np.ndarray, leve
                 alts.append(g)
         entry: dict[str, Any] = {"observation": o.name, "explained_alone_by": alts, "alternatives": []}
         if len(alts) >= 2:
+            xb = best.x.copy()
+            for h in alts:
+                xb[groups[h]] = x0[groups[h]]
             for g in alts:
-                frozen = {k for h in alts if h != g for k in groups[h]}
-                free = [k for k in range(len(m.fit)) if k not in frozen]
-                r = F.fit(m, x0, free=free, starts=starts, max_nfev=max_nfev)
+                r = F.fit(m, xb, free=groups[g], starts=starts, max_nfev=max_nfev)
                 ev = m.evaluate(r.x, probes=True)
                 entry["alternatives"].append({"effect": g, "chi2": r.chi2, "x": r.x.tolist(),
                                               "probes": {q.name: ev.values[q.name] for q in m.obs.probes}})

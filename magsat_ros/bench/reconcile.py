@@ -1,0 +1,36 @@
+"""`magsat bench reconcile [--json] [--quick]`: wall time of the whole reconciliation (`magsat reconcile` with the
+shipped observations and the full library: the replay, the joint fit, sensitivities, profiles, conflicts,
+explanations, the NRLMSIS credibility check). The baseline in the same run is one model evaluation (every
+observation's observable once), so the figure also reads as evaluations per second. ``--quick``: the best fit
+and sensitivities only.
+"""
+from __future__ import annotations
+
+import os
+import time
+from typing import Any
+
+from ..reconcile.analysis import reconcile
+
+__all__ = ["bench_reconcile", "TARGET_S"]
+
+TARGET_S = 600.0     # the whole reconciliation in at most 10 minutes on this machine
+
+
+def bench_reconcile(args: Any) -> tuple[dict[str, Any], str]:
+    quick = bool(getattr(args, "quick", False))
+    load0 = os.getloadavg()[0]
+    t0 = time.perf_counter()
+    rep = reconcile(profiles=not quick, analyse=not quick)
+    wall = time.perf_counter() - t0
+    n = int(rep["evaluations"])
+    out = {"target": "reconcile", "quick": quick, "wall_s": wall, "target_s": TARGET_S,
+           "meets_target": bool(wall <= TARGET_S) if not quick else None, "model_evaluations": n,
+           "evaluations_per_s": n / max(wall, 1e-9), "fitted_parameters": len(rep["parameters"]),
+           "observations": len(rep["observations"]), "chi2_best": rep["chi2_best"], "cpu_count": os.cpu_count(),
+           "load_avg_1min_start": load0, "load_avg_1min": os.getloadavg()[0]}
+    text = (f"reconcile {out['observations']} observations over {out['fitted_parameters']} parameters"
+            + (" (--quick: fit and sensitivities only)" if quick else "") + f": {wall:.1f} s (target <= "
+            f"{TARGET_S:.0f} s); {n} model evaluations ({out['evaluations_per_s']:.0f}/s); machine load "
+            f"{load0:.1f} -> {out['load_avg_1min']:.1f} on {out['cpu_count']} cores")
+    return out, text
