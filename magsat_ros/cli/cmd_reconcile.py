@@ -29,7 +29,8 @@ def run_reconcile(observations: str | None = None, effects: str | None = None, f
                   params_path: str | None = None, quick: bool = False,
                   progress: Any = lambda _m: None) -> tuple[dict[str, Any], str]:
     """The reconciliation report and its text; ``quick``: the best fit and sensitivities only (no profiles,
-    conflicts, explanations or credibility)."""
+    conflicts, explanations, credibility or flown traces). ``figures``: the profile figure and the nominal vs
+    reconciled pitch-axis traces (two 5-day nonlinear simulations) into that directory."""
     from ..reconcile.analysis import reconcile
     from ..reconcile.report import format_report, write_figures
 
@@ -37,8 +38,11 @@ def run_reconcile(observations: str | None = None, effects: str | None = None, f
     names = [n.strip() for n in effects.split(",") if n.strip()] if effects else None
     if effects is not None and not names:
         raise MagsatError("--effects: give one or more effect names, e.g. density_scale,inertia_Ixz")
-    rep = reconcile(observations, names, params_path, profiles=not quick, analyse=not quick, progress=progress)
+    rep = reconcile(observations, names, params_path, profiles=not quick, analyse=not quick, progress=progress,
+                    traces_dir=out_dir if not quick else None)
     rep["figures"] = write_figures(rep, out_dir) if out_dir is not None else []
+    if rep.get("traces", {}).get("figure"):
+        rep["figures"].append(rep["traces"]["figure"])
     return rep, format_report(rep)
 
 

@@ -155,9 +155,10 @@ def fig8_11_pitch_axis_traces(cmp: dict[str, Any], out_dir: Path) -> Path:
     return path
 
 
-def fig11_elliptic_traces(ell: dict[str, Any], out_dir: Path) -> Path:
+def fig11_elliptic_traces(ell: dict[str, Any], out_dir: Path, name: str = "fig11_elliptic_traces.png") -> Path:
     """Pitch-axis traces on the replay's elliptic orbit of one date (cf. seed Fig. 11), simulation solid,
-    circular closed form with the orbit-averaged P_d dashed, day numbers in red."""
+    circular closed form with the orbit-averaged P_d dashed, day numbers in red. ``ell`` may hold a
+    ``suptitle`` of its own."""
     plt = _plt()
     keys = list(ell["traces"])
     fig, axes = plt.subplots(1, len(keys), figsize=(5.2 * len(keys), 5.4))
@@ -185,10 +186,11 @@ def fig11_elliptic_traces(ell: dict[str, Any], out_dir: Path) -> Path:
         ax.grid(alpha=0.3)
     handles, labels = axes[0].get_legend_handles_labels()
     fig.legend(handles, labels, loc="upper center", ncol=2, fontsize=9, bbox_to_anchor=(0.5, 0.93))
-    fig.suptitle(f"Pitch-axis motion on the {ell['date']} mean orbit ({ell['perigee_km']:.0f} x {ell['apogee_km']:.0f} km), "
+    fig.suptitle(ell.get("suptitle") or
+                 f"Pitch-axis motion on the {ell['date']} mean orbit ({ell['perigee_km']:.0f} x {ell['apogee_km']:.0f} km), "
                  f"coils off, pitch bias {ell['pitch_bias_deg']:+.3f} deg (Eq. 23) (cf. seed Fig. 11)", fontsize=10)
     fig.tight_layout(rect=(0, 0, 1, 0.88))
-    path = Path(out_dir) / "fig11_elliptic_traces.png"
+    path = Path(out_dir) / name
     fig.savefig(path, dpi=110)
     plt.close(fig)
     return path

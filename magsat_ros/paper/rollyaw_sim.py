@@ -15,6 +15,7 @@ from typing import Any
 import numpy as np
 
 from . import equations as paper
+from . import observables as O
 from ..core.params import Params
 from . import scenarios as S
 
@@ -130,7 +131,7 @@ def elliptic_traces(mission_params: Params, hist: S.MissionHistory, date: str, o
     a, e, _ = S.elements_on(hist, S.utc(date))
     theta_e = paper.equilibrium_pitch_integral_series_rad(a, e, p, n_terms=(12, 12))            # Eq. 23
     p = p.replace(pitch_bias_deg=math.degrees(theta_e))
-    trim = paper.trim_boom_length_m(p)
+    trim = O.model_trim_length_m(p)
     lengths = np.array([min(max(trim + o, 0.0), float(p["trim_boom_length_max_m"])) for o in offsets_m])
     res = simulate(p, days, seeds=[int(p["seed"])] * len(lengths),
                    member_overrides={"trim_boom_length_initial_m": lengths, "boom_length_cmd_m": lengths},

@@ -92,13 +92,14 @@ def _verdicts(rep: dict[str, Any], level: float) -> list[dict[str, Any]]:
     return out
 
 
-def explanations(m: ReconcileModel, best: F.FitResult, nominal: np.ndarray, level: float, starts: int,
-                 max_nfev: int, sep_sigma: float) -> list[dict[str, Any]]:
-    """For every observation the nominal model misses: the effects that explain it alone; if several do, each of
-    them as the explanation within the best set (the best set with every alternative reset to nominal, then only
-    that alternative's parameters refitted to all observations), whether they fit equally well, and the probe whose
-    predictions differ most between them (in units of its accuracy). Everything but the alternative is the same
-    in each, so a probe's difference is the alternatives' own."""
+def explanations(m: ReconcileModel, best: F.FitResult, nominal: np.ndarray, J: np.ndarray, level: float,
+                 starts: int, max_nfev: int, sep_sigma: float) -> list[dict[str, Any]]:
+    """For every observation the nominal model misses: the effects that explain it alone (only that effect free,
+    everything else nominal). If several do, each of them as the explanation within a joint set: from the best
+    set, every parameter that moves this observation (its sensitivity row) is reset to nominal, then that effect's
+    parameters and every parameter that does not move this observation are refitted to all observations. Whether
+    they fit equally well (chi^2 within the 1-dof quantile), and the probe whose predictions differ most between
+    them, in units of its accuracy."""
     z = math.sqrt(F.threshold(level, 1))
     groups = _groups(m)
     x0 = m.start()
@@ -113,11 +114,12 @@ def explanations(m: ReconcileModel, best: F.FitResult, nominal: np.ndarray, leve
                 alts.append(g)
         entry: dict[str, Any] = {"observation": o.name, "explained_alone_by": alts, "alternatives": []}
         if len(alts) >= 2:
+            moves = [k for k in range(len(m.fit)) if abs(J[i, k]) > 1e-6]
             xb = best.x.copy()
-            for h in alts:
-                xb[groups[h]] = x0[groups[h]]
+            xb[moves] = x0[moves]
             for g in alts:
-                r = F.fit(m, xb, free=groups[g], starts=starts, max_nfev=max_nfev)
+                free = sorted(set(groups[g]) | {k for k in range(len(m.fit)) if k not in moves})
+                r = F.fit(m, xb, free=free, starts=starts, max_nfev=max_nfev)
                 ev = m.evaluate(r.x, probes=True)
                 entry["alternatives"].append({"effect": g, "chi2": r.chi2, "x": r.x.tolist(),
                                               "probes": {q.name: ev.values[q.name] for q in m.obs.probes}})
@@ -145,17 +147,19 @@ def _separations(m: ReconcileModel, alts: list[dict[str, Any]], dchi2: float, se
 
 def reconcile(observations_path: str | None = None, effects: Sequence[str] | None = None,
               params_path: str | None = None, profiles: bool = True, analyse: bool = True,
-              progress: Callable[[str], None] = lambda _m: None) -> dict[str, Any]:
-    """The whole reconciliation (see the module doc). ``profiles`` / ``analyse`` off: only the best fit."""
+              progress: Callable[[str], None] = lambda _m: None, traces_dir: Any = None) -> dict[str, Any]:
+    """The whole reconciliation (see the module doc). ``profiles`` / ``analyse`` off: only the best fit.
+    ``traces_dir``: also fly the nominal and the reconciled model (``traces.trace_comparison``), figure there."""
     t0 = time.perf_counter()
     base = load_params(params_path)
     obs = load_observations(observations_path, base)
     chosen = select_parameters(library_parameters(base), effects)
-    return _run(base, obs, chosen, profiles, analyse, progress, t0)
+    return _run(base, obs, chosen, profiles, analyse, progress, t0, traces_dir=traces_dir)
 
 
 def _run(base: Params, obs: ObservationSet, chosen: list[FitParam], profiles: bool, analyse: bool,
-         progress: Callable[[str], None], t0: float, shared: ReconcileModel | None = None) -> dict[str, Any]:
+         progress: Callable[[str], None], t0: float, shared: ReconcileModel | None = None,
+         traces_dir: Any = None) -> dict[str, Any]:
     """The reconciliation of ``obs`` over ``chosen``; ``shared``: a model whose mission replay is reused (its base
     must agree with ``base`` on everything the orbit decay depends on)."""
     level = float(base["reconcile_confidence_level"])
@@ -208,7 +212,7 @@ def _run(base: Params, obs: ObservationSet, chosen: list[FitParam], profiles: bo
         progress("which observations conflict (each alone, every pair)")
         rep["conflicts"] = _conflicts(m, best, level, 0, nfev)
         progress("alternative explanations and the probes that separate them")
-        rep["explanations"] = explanations(m, best, nom.residuals, level, 0, nfev,
+        rep["explanations"] = explanations(m, best, nom.residuals, J, level, 0, nfev,
                                            float(base["reconcile_separation_sigma"]))
         rep["verdicts"] = _verdicts(rep, level)
     if analyse:
@@ -217,6 +221,13 @@ def _run(base: Params, obs: ObservationSet, chosen: list[FitParam], profiles: bo
         progress("credibility: NRLMSIS with the day's F10.7 and Ap against the reconciled density scale")
         dates = sorted({f"{o.epoch:%Y-%m-%d}" for o in obs.observations})
         rep["credibility"] = credibility(rep, base, m.history, dates)
+    if traces_dir is not None:
+        from .traces import trace_comparison
+
+        date = next((f"{o.epoch:%Y-%m-%d}" for o in obs.observations if o.observable == "trim_point_deg"), "1980-01-22")
+        progress(f"flying the nominal and the reconciled model on the {date} orbit (nonlinear simulation)")
+        rep["traces"] = trace_comparison(m.mission_params(base), ev.params, m.history, date,
+                                         float(base["paper_trace_days"]), traces_dir)
     rep["evaluations"] = m.n_eval
     rep["wall_s"] = time.perf_counter() - t0
     return rep

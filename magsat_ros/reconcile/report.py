@@ -56,9 +56,12 @@ def _analysis(rep: dict[str, Any]) -> list[str]:
         alts = e["explained_alone_by"]
         lines.append(f"  {e['observation']}: explained alone by " + (", ".join(alts) if alts else "no single effect"))
         for s in e.get("separations", []):
-            if not s["equally_good"]:
-                continue
             a, b = s["pair"]
+            if not s["equally_good"]:
+                better = a if s["chi2"][0] < s["chi2"][1] else b
+                lines.append(f"    {a} vs {b}: not equally good (chi^2 {s['chi2'][0]:.2f} vs {s['chi2'][1]:.2f}, "
+                             f"{better} better)")
+                continue
             lines.append(f"    {a} vs {b} fit equally well (chi^2 {s['chi2'][0]:.2f} vs {s['chi2'][1]:.2f}); "
                          + (f"{s['probe']} separates them ({s['difference_sigma']:.1f} accuracies apart)"
                             if s["separates"] else
@@ -86,6 +89,14 @@ def format_report(rep: dict[str, Any]) -> str:
                 for q in rep["probes"]]
     if rep.get("credibility"):
         out += ["", "credibility:"] + [f"  {c}" for c in rep["credibility"]["lines"]]
+    if rep.get("traces"):
+        t = rep["traces"]
+        out += ["", f"flown (nonlinear simulation, {t['date']} orbit, {t['days']:g} d, coils off, boom at trim):"]
+        for k in ("nominal", "reconciled"):
+            s = t[k]
+            out.append(f"  {k:<10} boom {s['boom']}: mean declination {s['mean_declination_deg']:+.2f} deg "
+                       f"(closed-form trim point {s['closed_form_delta_f_deg']:+.2f}), largest distance from NON "
+                       f"{s['max_distance_from_non_deg']:.1f} deg, slow period (Eq. 37) {s['long_period_days']:.2f} d")
     if rep.get("figures"):
         out += ["", "figures: " + ", ".join(rep["figures"])]
     out += ["", f"{rep['evaluations']} model evaluations, wall time {rep['wall_s']:.1f} s"]
