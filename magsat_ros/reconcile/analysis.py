@@ -123,17 +123,20 @@ def explanations(m: ReconcileModel, best: F.FitResult, nominal: np.ndarray, J: n
                 ev = m.evaluate(r.x, probes=True)
                 entry["alternatives"].append({"effect": g, "chi2": r.chi2, "x": r.x.tolist(),
                                               "probes": {q.name: ev.values[q.name] for q in m.obs.probes}})
-            entry["separations"] = _separations(m, entry["alternatives"], F.threshold(level, 1), sep_sigma)
+            entry["separations"] = _separations(m, entry["alternatives"], F.threshold(level, 1),
+                                                F.threshold(level, len(m.obs.observations)), sep_sigma)
         out.append(entry)
     return out
 
 
-def _separations(m: ReconcileModel, alts: list[dict[str, Any]], dchi2: float, sep_sigma: float) -> list[dict[str, Any]]:
+def _separations(m: ReconcileModel, alts: list[dict[str, Any]], dchi2: float, admissible: float,
+                 sep_sigma: float) -> list[dict[str, Any]]:
+    """Pairs of alternatives: equally good when both are admissible and their chi^2 differ by <= ``dchi2``."""
     seps = []
     for a in range(len(alts)):
         for b in range(a + 1, len(alts)):
             A, B = alts[a], alts[b]
-            equal = abs(A["chi2"] - B["chi2"]) <= dchi2
+            equal = abs(A["chi2"] - B["chi2"]) <= dchi2 and max(A["chi2"], B["chi2"]) <= admissible
             best_probe, best_d = None, 0.0
             for q in m.obs.probes:
                 d = abs(A["probes"][q.name] - B["probes"][q.name]) / q.accuracy

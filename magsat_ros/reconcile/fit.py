@@ -80,17 +80,20 @@ def fit(m: ReconcileModel, x0: np.ndarray | None = None, free: Sequence[int] | N
 
 
 def sensitivity(m: ReconcileModel, x: np.ndarray, frac: float = 0.05) -> np.ndarray:
-    """(n_obs, n_par): d residual / d parameter x prior width, central differences of ``frac`` of the width
-    (one-sided at a bound): how many uncertainties an observation moves across a parameter's prior."""
+    """(n_obs, n_par): d (model value in units of the observation's uncertainty) / d parameter x prior width,
+    central differences of ``frac`` of the width (one-sided at a bound): how many uncertainties an observation
+    moves across a parameter's prior (``Observation.delta``: a range observation counts in its edge, as if
+    outside it, so what moves it shows even while it sits inside)."""
     lo, hi = m.bounds()
-    J = np.zeros((len(m.obs.observations), len(m.fit)))
+    obs = m.obs.observations
+    J = np.zeros((len(obs), len(m.fit)))
     for k in range(len(m.fit)):
         h = frac * (hi[k] - lo[k])
         up, dn = x.copy(), x.copy()
         up[k] = min(x[k] + h, hi[k])
         dn[k] = max(x[k] - h, lo[k])
-        ru, rd = m.evaluate(up).residuals, m.evaluate(dn).residuals
-        J[:, k] = (ru - rd) / ((up[k] - dn[k]) / (hi[k] - lo[k]))
+        vu, vd = m.evaluate(up).values, m.evaluate(dn).values
+        J[:, k] = [o.delta(vu[o.name], vd[o.name]) / ((up[k] - dn[k]) / (hi[k] - lo[k])) for o in obs]
     return J
 
 

@@ -66,6 +66,13 @@ class Observation:
         lo, hi = float(self.lo), float(self.hi)
         return (model - hi) / float(self.edge) if model > hi else (model - lo) / float(self.edge) if model < lo else 0.0
 
+    def delta(self, v1: float, v0: float) -> float:
+        """The change from model value v0 to v1 in this observation's units of uncertainty, as if outside any range
+        (so a range observation still shows what moves it): / sigma, / edge, or in log space / ln(factor)."""
+        if self.kind == "order_of":
+            return math.log(v1 / v0) / math.log(float(self.factor)) if v1 > 0 and v0 > 0 else math.nan
+        return (v1 - v0) / float(self.sigma if self.kind == "about" else self.edge)
+
     def describe(self) -> str:
         """The seed's value with its uncertainty, in words."""
         u = "" if self.unit == "date" else f" {self.unit}"

@@ -41,7 +41,8 @@ def _parameter_table(rep: dict[str, Any]) -> list[str]:
 def _sensitivity_table(rep: dict[str, Any]) -> list[str]:
     s = rep["sensitivity"]
     cols = s["columns"]
-    lines = ["sensitivity: change of each residual (in its sigma) across each parameter's prior width, at the best set",
+    lines = ["sensitivity: change of each observation's model value (in its sigma; a range's edge) across each "
+             "parameter's prior width, at the best set",
              f"{'':<20}" + "".join(f"{c[:11]:>12}" for c in cols)]
     for name, row in zip(s["rows"], s["d_residual_per_prior_width"]):
         lines.append(f"{name:<20}" + "".join(f"{v:>12.3g}" for v in row))
@@ -60,7 +61,7 @@ def _analysis(rep: dict[str, Any]) -> list[str]:
             if not s["equally_good"]:
                 better = a if s["chi2"][0] < s["chi2"][1] else b
                 lines.append(f"    {a} vs {b}: not equally good (chi^2 {s['chi2'][0]:.2f} vs {s['chi2'][1]:.2f}, "
-                             f"{better} better)")
+                             f"{better} better; equal needs both admissible and within the 1-dof quantile)")
                 continue
             lines.append(f"    {a} vs {b} fit equally well (chi^2 {s['chi2'][0]:.2f} vs {s['chi2'][1]:.2f}); "
                          + (f"{s['probe']} separates them ({s['difference_sigma']:.1f} accuracies apart)"
