@@ -1,8 +1,8 @@
 """`magsat bench reconcile [--json] [--quick]`: wall time of the whole reconciliation (`magsat reconcile` with the
 shipped observations and the full library: the replay, the joint fit, sensitivities, profiles, conflicts,
-explanations, the NRLMSIS credibility check). The baseline in the same run is one model evaluation (every
-observation's observable once), so the figure also reads as evaluations per second. ``--quick``: the best fit
-and sensitivities only.
+explanations, the NRLMSIS credibility check; not the flown traces). The baseline in the same run is one model
+evaluation (every observation's observable once, timed alone): the run's wall time over (evaluations x that) says
+how much of it is the model. ``--quick``: the best fit and sensitivities only.
 """
 from __future__ import annotations
 
@@ -17,20 +17,40 @@ __all__ = ["bench_reconcile", "TARGET_S"]
 TARGET_S = 600.0     # the whole reconciliation in at most 10 minutes on this machine
 
 
+def _one_evaluation_s(repeats: int = 20) -> float:
+    """The baseline: mean wall time of one model evaluation (every observation once) at the nominal values."""
+    from ..core.params import load_params
+    from ..reconcile.model import ReconcileModel
+    from ..reconcile.observations import load_observations
+    from ..reconcile.parameters import library_parameters
+
+    base = load_params()
+    m = ReconcileModel(base, library_parameters(base), load_observations(None, base))
+    x = m.start()
+    m.evaluate(x)                      # the replay and the first call's set-up, not timed
+    t0 = time.perf_counter()
+    for _ in range(repeats):
+        m.evaluate(x)
+    return (time.perf_counter() - t0) / repeats
+
+
 def bench_reconcile(args: Any) -> tuple[dict[str, Any], str]:
     quick = bool(getattr(args, "quick", False))
     load0 = os.getloadavg()[0]
+    t_eval = _one_evaluation_s()
     t0 = time.perf_counter()
     rep = reconcile(profiles=not quick, analyse=not quick)
     wall = time.perf_counter() - t0
     n = int(rep["evaluations"])
     out = {"target": "reconcile", "quick": quick, "wall_s": wall, "target_s": TARGET_S,
            "meets_target": bool(wall <= TARGET_S) if not quick else None, "model_evaluations": n,
-           "evaluations_per_s": n / max(wall, 1e-9), "fitted_parameters": len(rep["parameters"]),
+           "evaluations_per_s": n / max(wall, 1e-9), "one_evaluation_s": t_eval,
+           "wall_over_evaluations_x_one": wall / max(n * t_eval, 1e-9), "fitted_parameters": len(rep["parameters"]),
            "observations": len(rep["observations"]), "chi2_best": rep["chi2_best"], "cpu_count": os.cpu_count(),
            "load_avg_1min_start": load0, "load_avg_1min": os.getloadavg()[0]}
     text = (f"reconcile {out['observations']} observations over {out['fitted_parameters']} parameters"
             + (" (--quick: fit and sensitivities only)" if quick else "") + f": {wall:.1f} s (target <= "
-            f"{TARGET_S:.0f} s); {n} model evaluations ({out['evaluations_per_s']:.0f}/s); machine load "
+            f"{TARGET_S:.0f} s); {n} model evaluations ({out['evaluations_per_s']:.0f}/s; one evaluation alone "
+            f"{1e3 * t_eval:.2f} ms, so the run is {out['wall_over_evaluations_x_one']:.2f} x its evaluations); machine load "
             f"{load0:.1f} -> {out['load_avg_1min']:.1f} on {out['cpu_count']} cores")
     return out, text

@@ -187,7 +187,7 @@ def _run(base: Params, obs: ObservationSet, chosen: list[FitParam], profiles: bo
                          for i, o in enumerate(obs.observations)],
         "parameters": [{"name": q.name, "effect": q.effect, "nominal": q.start, "prior": [q.lo, q.hi],
                         "best": float(best.x[k]), "on_bound": bool(min(best.x[k] - q.lo, q.hi - best.x[k])
-                                                                   <= 1e-3 * q.width), "source": q.source}
+                                                                   <= 5e-3 * q.width), "source": q.source}
                        for k, q in enumerate(m.fit)],
         "not_moving_any_observation": [chosen[k].name for k in idle],
         "chi2_nominal": nom.chi2, "chi2_best": best.chi2, "explained": best.chi2 <= T,

@@ -44,7 +44,7 @@ def trace_comparison(nominal: Params, reconciled: Params, hist: S.MissionHistory
                           "closed_form_delta_f_deg": tr["delta_f_deg"], "long_period_days": tr["long_period_days"],
                           "day_beyond_30_deg": tr["day_beyond_30_deg"]}
     combined["suptitle"] = (f"Pitch-axis motion, nominal vs reconciled model, {date} mean orbit "
-                            f"({combined['perigee_km']:.0f} x {combined['apogee_km']:.0f} km), {days:g} d, coils off, "
+                            f"({combined['perigee_km']:.0f} x {combined['apogee_km']:.0f} km), {days:g} d,\ncoils off, "
                             f"boom at each model's trim, pitch bias at Eq. 23's angle "
                             f"({summary['nominal']['pitch_bias_deg']:+.2f} / {summary['reconciled']['pitch_bias_deg']:+.2f} deg)")
     if out_dir is not None:
