@@ -17,21 +17,28 @@ __all__ = ["bench_reconcile", "TARGET_S"]
 TARGET_S = 600.0     # the whole reconciliation in at most 10 minutes on this machine
 
 
-def _one_evaluation_s(repeats: int = 20) -> float:
-    """The baseline: mean wall time of one model evaluation (every observation once) at the nominal values."""
+def _one_evaluation_s(repeats: int = 51) -> float:
+    """The baseline: median wall time of one model evaluation (every observation once) at the nominal values, over
+    the parameters the reconciliation fits (those that move an observation)."""
     from ..core.params import load_params
+    from ..reconcile.fit import screen
     from ..reconcile.model import ReconcileModel
     from ..reconcile.observations import load_observations
     from ..reconcile.parameters import library_parameters
 
     base = load_params()
-    m = ReconcileModel(base, library_parameters(base), load_observations(None, base))
+    chosen = library_parameters(base)
+    m = ReconcileModel(base, chosen, load_observations(None, base))
+    m = m.restricted([chosen[k] for k in screen(m)[0]])
     x = m.start()
-    m.evaluate(x)                      # the replay and the first call's set-up, not timed
-    t0 = time.perf_counter()
+    for _ in range(5):
+        m.evaluate(x)                  # the replay and the first calls' set-up, not timed
+    times = []
     for _ in range(repeats):
+        t0 = time.perf_counter()
         m.evaluate(x)
-    return (time.perf_counter() - t0) / repeats
+        times.append(time.perf_counter() - t0)
+    return float(sorted(times)[len(times) // 2])
 
 
 def bench_reconcile(args: Any) -> tuple[dict[str, Any], str]:
