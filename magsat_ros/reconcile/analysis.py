@@ -181,6 +181,7 @@ def _run(base: Params, obs: ObservationSet, chosen: list[FitParam], profiles: bo
     rep: dict[str, Any] = {
         "observations_file": obs.path, "confidence_level": level, "chi2_threshold": T,
         "observations": [{"name": o.name, "observable": o.observable, "unit": o.unit, "seed": o.describe(),
+                          "value": o.value, "range": [o.lo, o.hi] if o.kind == "interval" else None,
                           "epoch": f"{o.epoch:%Y-%m-%d}", "source": o.source,
                           "nominal": nom.values[o.name], "nominal_residual": float(nom.residuals[i]),
                           "reconciled": ev.values[o.name], "reconciled_residual": float(best.residuals[i])}

@@ -18,7 +18,10 @@ def _val(v: float, unit: str, start: str) -> str:
 def _observation_table(rep: dict[str, Any]) -> list[str]:
     lines = [f"{'observation':<20} {'seed':<28} {'nominal':>16} {'(sigma)':>8} {'reconciled':>16} {'(sigma)':>8}"]
     for o in rep["observations"]:
-        lines.append(f"{o['name']:<20} {o['seed']:<28} {_val(o['nominal'], o['unit'], rep['mission_start']):>16} "
+        seed = o["seed"]
+        if o["unit"] == "date" and o.get("range"):
+            seed = " .. ".join(_val(v, "date", rep["mission_start"]) for v in o["range"])
+        lines.append(f"{o['name']:<20} {seed:<28} {_val(o['nominal'], o['unit'], rep['mission_start']):>16} "
                      f"{o['nominal_residual']:>+8.2f} {_val(o['reconciled'], o['unit'], rep['mission_start']):>16} "
                      f"{o['reconciled_residual']:>+8.2f}")
     return lines
