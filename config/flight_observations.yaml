@@ -15,6 +15,7 @@
 #                                   unit; days for a date) is the residual
 #   epoch        the date whose mean orbit the model is evaluated on (inside the mission, 1979-11-02..1980-06-11)
 #   span         the dates the statement refers to (for the record; inside the mission)
+#   psi_altitude trim_point_deg only: "mean" (default, the paper's row) or "perigee" (psi* where the drag acts)
 #   source       where in the seed the statement is
 #
 # Probes: observations that were not (or not quantitatively) reported but could have been made; they are never fitted.
@@ -93,6 +94,13 @@ probes:
     accuracy: 0.5
     epoch: "1980-03-13"
     source: "the trim point two months later, lower (the super-rotation ratio depends on height, a density scale does not); accuracy as the flight's 'about 5 deg'"
+  - name: trim_point_psi_at_perigee
+    observable: trim_point_deg
+    psi_altitude: perigee
+    unit: deg
+    accuracy: 0.5
+    epoch: "1980-01-22"
+    source: "the flight's trim point as the model gives it with the wind angle psi* taken at perigee, where the drag acts (the paper's row takes it at the mean altitude, where Eq. 1 sub-rotates); accuracy as 'about 5 deg'"
   - name: long_period_march
     observable: long_motion_period_days
     unit: d

@@ -45,9 +45,11 @@ def long_motion_sense(params: Mapping[str, Any], a_m: float, e: float, L_m: floa
     return "counterclockwise" if c.omega3 > c.w0 else "clockwise"
 
 
-def trim_point_deg(params: Mapping[str, Any], a_m: float, e: float, L_m: float) -> float:
-    """delta_f (Eq. 36): the trim point's declination above NON on the mean orbit (a, e), deg."""
-    return math.degrees(S.rollyaw_conditions(params, a_m, e, L_m).delta_f)
+def trim_point_deg(params: Mapping[str, Any], a_m: float, e: float, L_m: float, psi_at_perigee: bool = False
+                   ) -> float:
+    """delta_f (Eq. 36): the trim point's declination above NON on the mean orbit (a, e), deg; psi* taken at the
+    mean altitude (the paper's row) or at perigee."""
+    return math.degrees(S.rollyaw_conditions(params, a_m, e, L_m, psi_at_perigee).delta_f)
 
 
 def orbital_loop_radius_deg(params: Mapping[str, Any], a_m: float, e: float, L_m: float) -> float:

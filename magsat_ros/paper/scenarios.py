@@ -163,12 +163,14 @@ def circular_params(params: Params, period_min: float) -> Params:
                           orbit_mean_anomaly_deg=0.0, orbit_j2_enabled=False, orbit_drag_decay_enabled=False)
 
 
-def rollyaw_conditions(params: Mapping[str, Any], a_m: float, e: float, L_m: float) -> paper.RollYawCoefficients:
+def rollyaw_conditions(params: Mapping[str, Any], a_m: float, e: float, L_m: float,
+                       psi_at_perigee: bool = False) -> paper.RollYawCoefficients:
     """Eqs. 29-30 coefficients for an orbit (a, e): w0 the mean motion, P_d orbit-averaged, psi* amplitude at
-    the mean altitude a - R_e, inclination from config."""
+    the mean altitude a - R_e (or at the perigee altitude a (1 - e) - R_e, where the drag acts), inclination from
+    config."""
     mu = paper._mu_m3_s2(params)
     w0 = float(paper.orbit_rate_rad_s(a_m, mu))
     P_d = orbit_averaged_dynamic_pressure_Pa(a_m, e, params)
-    h_km = a_m / 1e3 - float(params["earth_radius_km"])
+    h_km = a_m * ((1.0 - e) if psi_at_perigee else 1.0) / 1e3 - float(params["earth_radius_km"])
     psi_amp = psi_star_at_ascending_node_rad(h_km, params)
     return paper.rollyaw_coefficients(params, L_m, P_d, w0, psi_amp, math.radians(float(params["orbit_inclination_deg"])))

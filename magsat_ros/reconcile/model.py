@@ -105,7 +105,7 @@ class ReconcileModel:
         if name == "long_motion_period_days":
             return O.long_motion_period_days(p, a, e, L)
         if name == "trim_point_deg":
-            return O.trim_point_deg(p, a, e, L)
+            return O.trim_point_deg(p, a, e, L, extra.get("psi_altitude") == "perigee")
         if name == "orbital_loop_radius_deg":
             return O.orbital_loop_radius_deg(p, a, e, L)
         if name == "theta_e_deg":

@@ -50,7 +50,7 @@ class Observation:
     epoch_sigma_days: float = 0.0
     span: tuple[datetime, datetime] | None = None
     source: str = ""
-    extra: Mapping[str, float] = field(default_factory=dict)   # boom_offset_m / boom_length_m of the model side
+    extra: Mapping[str, Any] = field(default_factory=dict)   # boom_offset_m / boom_length_m / psi_altitude
 
     def residual(self, model: float, slope_per_day: float = 0.0) -> float:
         """The model's miss in units of the uncertainty (signed; 0 inside an interval)."""
@@ -94,7 +94,7 @@ class Probe:
     accuracy: float
     epoch: datetime
     source: str = ""
-    extra: Mapping[str, float] = field(default_factory=dict)
+    extra: Mapping[str, Any] = field(default_factory=dict)
 
 
 @dataclass(frozen=True)
@@ -132,7 +132,7 @@ def _num(v: Any, where: str, positive: bool = False) -> float:
     return float(v)
 
 
-def _common(spec: Any, where: str, lo: datetime, hi: datetime) -> tuple[str, str, datetime, dict[str, float]]:
+def _common(spec: Any, where: str, lo: datetime, hi: datetime) -> tuple[str, str, datetime, dict[str, Any]]:
     if not isinstance(spec, dict):
         raise ParameterError(f"{where}: expected a mapping")
     obs = spec.get("observable")
@@ -144,7 +144,12 @@ def _common(spec: Any, where: str, lo: datetime, hi: datetime) -> tuple[str, str
     if "epoch" not in spec:
         raise ParameterError(f"{where}: needs an epoch (the date whose orbit the model is evaluated on)")
     epoch = _date(spec["epoch"], f"{where}: epoch", lo, hi)
-    extra = {k: _num(spec[k], f"{where}: {k}") for k in ("boom_offset_m", "boom_length_m") if k in spec}
+    extra: dict[str, Any] = {k: _num(spec[k], f"{where}: {k}") for k in ("boom_offset_m", "boom_length_m")
+                             if k in spec}
+    if "psi_altitude" in spec:
+        if obs != "trim_point_deg" or spec["psi_altitude"] not in ("mean", "perigee"):
+            raise ParameterError(f"{where}: psi_altitude is 'mean' or 'perigee', and only for trim_point_deg")
+        extra["psi_altitude"] = spec["psi_altitude"]
     return obs, unit, epoch, extra
 
 
