@@ -78,21 +78,25 @@ def mission_history(params: Params, step_days: float = 0.25) -> MissionHistory:
 def calibrated_decay_params(params: Params) -> tuple[Params, float]:
     """``params`` with ``orbit_cd_area_over_mass_m2_kg`` chosen so that the env's mission replay re-enters at
     ``paper_reentry_utc`` (brentq on the lifetime; the ref's 0.014 m^2/kg is a cruder fit). Returns the
-    parameters and the lifetime miss in hours (|replay - reentry|)."""
+    parameters and the lifetime miss in hours (|replay - reentry|). The decay depends on the density only through
+    atmosphere_density_scale x Cd A/m (``core.orbit.drag_decay_rates``): the calibration is made at scale 1 and
+    its Cd A/m divided by the configured scale, so any scale keeps the bracket."""
     from scipy.optimize import brentq
 
     from ..core import orbit
     from ..core.params import parse_utc
 
     target_days = (parse_utc(params["paper_reentry_utc"]) - params.epoch).total_seconds() / 86400.0
+    s = float(params["atmosphere_density_scale"])
+    unit = params.replace(atmosphere_density_scale=1.0)
 
     def miss(b: float) -> float:
-        return float(orbit.mission_replay(params.replace(orbit_cd_area_over_mass_m2_kg=b),
+        return float(orbit.mission_replay(unit.replace(orbit_cd_area_over_mass_m2_kg=b),
                                           sample_step_days=10.0).lifetime_days) - target_days
 
-    b = brentq(miss, 0.002, 0.05, xtol=1e-7)
-    out = params.replace(orbit_cd_area_over_mass_m2_kg=round(b, 7))
-    return out, abs(miss(round(b, 7))) * 24.0
+    b = round(brentq(miss, 0.002, 0.05, xtol=1e-7), 7)
+    out = params.replace(orbit_cd_area_over_mass_m2_kg=b / s)
+    return out, abs(miss(b)) * 24.0
 
 
 def elements_on(hist: MissionHistory, when: datetime) -> tuple[float, float, float]:

@@ -120,3 +120,13 @@ def test_replay_depends_on_density_only_through_its_product_with_cd_a_over_m():
                               sample_step_days=10.0)
     assert r2.lifetime_days == pytest.approx(r1.lifetime_days, abs=1e-6)
     assert np.allclose(r1.history.a_m, r2.history.a_m, rtol=1e-9, atol=1e-3)
+
+
+def test_decay_calibration_at_a_low_density_scale_keeps_the_product():
+    from magsat_ros.paper.scenarios import calibrated_decay_params
+
+    p = load_params()
+    one, _ = calibrated_decay_params(p)
+    low, miss_h = calibrated_decay_params(p.replace(atmosphere_density_scale=0.435))
+    assert low["orbit_cd_area_over_mass_m2_kg"] * 0.435 == pytest.approx(one["orbit_cd_area_over_mass_m2_kg"], rel=1e-12)
+    assert miss_h < 1.0
