@@ -172,7 +172,7 @@ def _run(base: Params, obs: ObservationSet, chosen: list[FitParam], profiles: bo
     progress("screening which parameters move an observation")
     moving, idle = F.screen(m)
     m = m.restricted([chosen[k] for k in moving])
-    nom = m.evaluate(m.start(), probes=True)
+    nom = m.evaluate(m.nominal(), probes=True)
     progress(f"fitting {len(m.fit)} parameters to {len(obs.observations)} observations")
     best = F.fit(m, starts=starts, max_nfev=nfev)
     ev = m.evaluate(best.x, probes=True)
@@ -186,7 +186,7 @@ def _run(base: Params, obs: ObservationSet, chosen: list[FitParam], profiles: bo
                           "nominal": nom.values[o.name], "nominal_residual": float(nom.residuals[i]),
                           "reconciled": ev.values[o.name], "reconciled_residual": float(best.residuals[i])}
                          for i, o in enumerate(obs.observations)],
-        "parameters": [{"name": q.name, "effect": q.effect, "nominal": q.start, "prior": [q.lo, q.hi],
+        "parameters": [{"name": q.name, "effect": q.effect, "nominal": float(m.nominal()[k]), "prior": [q.lo, q.hi],
                         "best": float(best.x[k]), "on_bound": bool(min(best.x[k] - q.lo, q.hi - best.x[k])
                                                                    <= 5e-3 * q.width), "source": q.source}
                        for k, q in enumerate(m.fit)],

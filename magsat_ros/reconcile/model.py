@@ -153,7 +153,12 @@ class ReconcileModel:
         return Evaluation(p, values, np.asarray(res, dtype=float))
 
     def start(self) -> np.ndarray:
+        """The fit's starting point: the configured values clipped into the priors."""
         return np.array([q.start for q in self.fit], dtype=float)
+
+    def nominal(self) -> np.ndarray:
+        """The configured values themselves (possibly outside a prior): what the nominal column shows."""
+        return np.array([q.start if np.isnan(q.nominal) else q.nominal for q in self.fit], dtype=float)
 
     def bounds(self) -> tuple[np.ndarray, np.ndarray]:
         return np.array([q.lo for q in self.fit]), np.array([q.hi for q in self.fit])

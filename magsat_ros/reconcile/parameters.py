@@ -36,6 +36,7 @@ class FitParam:
     lo: float
     hi: float
     source: str
+    nominal: float = float("nan")   # the configured value (the start is it clipped into the prior)
 
     @property
     def width(self) -> float:
@@ -54,11 +55,13 @@ def library_parameters(base: Params, library: Mapping[str, Any] | None = None) -
             continue
         for k in eff.keys:
             v = min(max(float(base[k.key]), k.prior[0]), k.prior[1])
-            out.append(FitParam(k.key, eff.name, k.key, None, v, k.prior[0], k.prior[1], eff.source))
+            out.append(FitParam(k.key, eff.name, k.key, None, v, k.prior[0], k.prior[1], eff.source,
+                                float(base[k.key])))
     for name, key, idx, prior_key, why in ROW_PARAMETERS:
         lo, hi = (float(x) for x in base[prior_key])
         v = min(max(float(base[key][idx]), lo), hi)
-        out.append(FitParam(name, name, key, idx, v, lo, hi, f"{why}; prior {prior_key} (config/tools.yaml)"))
+        out.append(FitParam(name, name, key, idx, v, lo, hi, f"{why}; prior {prior_key} (config/tools.yaml)",
+                            float(base[key][idx])))
     return out
 
 
