@@ -78,21 +78,25 @@ def mission_history(params: Params, step_days: float = 0.25) -> MissionHistory:
 def calibrated_decay_params(params: Params) -> tuple[Params, float]:
     """``params`` with ``orbit_cd_area_over_mass_m2_kg`` chosen so that the env's mission replay re-enters at
     ``paper_reentry_utc`` (brentq on the lifetime; the ref's 0.014 m^2/kg is a cruder fit). Returns the
-    parameters and the lifetime miss in hours (|replay - reentry|)."""
+    parameters and the lifetime miss in hours (|replay - reentry|). The decay depends on the density only through
+    atmosphere_density_scale x Cd A/m (``core.orbit.drag_decay_rates``): the calibration is made at scale 1 and
+    its Cd A/m divided by the configured scale, so any scale keeps the bracket."""
     from scipy.optimize import brentq
 
     from ..core import orbit
     from ..core.params import parse_utc
 
     target_days = (parse_utc(params["paper_reentry_utc"]) - params.epoch).total_seconds() / 86400.0
+    s = float(params["atmosphere_density_scale"])
+    unit = params.replace(atmosphere_density_scale=1.0)
 
     def miss(b: float) -> float:
-        return float(orbit.mission_replay(params.replace(orbit_cd_area_over_mass_m2_kg=b),
+        return float(orbit.mission_replay(unit.replace(orbit_cd_area_over_mass_m2_kg=b),
                                           sample_step_days=10.0).lifetime_days) - target_days
 
-    b = brentq(miss, 0.002, 0.05, xtol=1e-7)
-    out = params.replace(orbit_cd_area_over_mass_m2_kg=round(b, 7))
-    return out, abs(miss(round(b, 7))) * 24.0
+    b = round(brentq(miss, 0.002, 0.05, xtol=1e-7), 7)
+    out = params.replace(orbit_cd_area_over_mass_m2_kg=b / s)
+    return out, abs(miss(b)) * 24.0
 
 
 def elements_on(hist: MissionHistory, when: datetime) -> tuple[float, float, float]:
@@ -163,12 +167,14 @@ def circular_params(params: Params, period_min: float) -> Params:
                           orbit_mean_anomaly_deg=0.0, orbit_j2_enabled=False, orbit_drag_decay_enabled=False)
 
 
-def rollyaw_conditions(params: Mapping[str, Any], a_m: float, e: float, L_m: float) -> paper.RollYawCoefficients:
+def rollyaw_conditions(params: Mapping[str, Any], a_m: float, e: float, L_m: float,
+                       psi_at_perigee: bool = False) -> paper.RollYawCoefficients:
     """Eqs. 29-30 coefficients for an orbit (a, e): w0 the mean motion, P_d orbit-averaged, psi* amplitude at
-    the mean altitude a - R_e, inclination from config."""
+    the mean altitude a - R_e (or at the perigee altitude a (1 - e) - R_e, where the drag acts), inclination from
+    config."""
     mu = paper._mu_m3_s2(params)
     w0 = float(paper.orbit_rate_rad_s(a_m, mu))
     P_d = orbit_averaged_dynamic_pressure_Pa(a_m, e, params)
-    h_km = a_m / 1e3 - float(params["earth_radius_km"])
+    h_km = a_m * ((1.0 - e) if psi_at_perigee else 1.0) / 1e3 - float(params["earth_radius_km"])
     psi_amp = psi_star_at_ascending_node_rad(h_km, params)
     return paper.rollyaw_coefficients(params, L_m, P_d, w0, psi_amp, math.radians(float(params["orbit_inclination_deg"])))
