@@ -1020,8 +1020,17 @@ parameters:
     unit: "s"
     range: [0.0, 600.0]
     source: assumed
+    users: [fsw, ir_scanner, gyro]
+    note: "*assumed*: without a recorder in the graph, a node waits at most this long before its first lockstep message for its publishers to match every reader in the graph, then goes on with a warning"
+    group: "simulation and graph"
+  recorder_match_timeout_s:
+    type: number
+    default: 60.0
+    unit: "s"
+    range: [0.5, 600.0]
+    source: assumed
     users: [plant, fsw, ir_scanner, gyro]
-    note: "*assumed*: a node waits at most this long before its first lockstep message for its publishers to match every reader in the graph"
+    note: "*assumed*: with a recorder in the graph (--record), the longest the plant holds step 0 for the recorder's matches, and a sensor or the fsw its first message for its writers' matches; past it the run stops with a line naming the unmatched topics (a bag never silently lacks the run's first steps)"
     group: "simulation and graph"
   lockstep_timeout_s:
     type: number

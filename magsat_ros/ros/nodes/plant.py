@@ -119,8 +119,7 @@ class PlantNode(MagsatNode):
         self._rec_sub: Any = None
         self._rec_counts: dict[str, int] | None = None
         self._recorder_seen_s: float | None = None
-        self._rec_wait0: float | None = None
-        self._rec_counts_ok = False
+        self._rec_wait0 = 0.0                     # wall time the recorder wait began (_recorder_ready)
         # run control
         self.budget: int | None = 0 if bool(self.param("start_paused")) else None
         self.create_service(Trigger, "/magsat/plant/pause", self._srv_pause)
@@ -431,64 +430,69 @@ class PlantNode(MagsatNode):
 
     def _recorder_ready(self, now: float) -> bool:
         """With ``wait_for_recorder`` (the launcher's --record), the bag must hold the run from step 0. Ready when
-        (1) the recorder's latched /magsat/recorder/status says its subscription on every topic of the interface
-        table that has publishers has matched all of them (the reader's side of each match), (2) every publisher
-        of this plant has matched every subscription the graph shows on its topic (the writer's side; the
-        sensors and the fsw check theirs before their first message, ``MagsatNode.await_readers``), then
-        ``recorder_settle_s`` more."""
-        if not bool(self.param("wait_for_recorder")) or self._rec_counts_ok:
+        every match with the recorder is seen from both sides (``_recorder_unmatched``), then ``recorder_settle_s``
+        more. Bounded: ``recorder_match_timeout_s`` after the rest of the graph is complete, the run stops with a
+        line naming the unmatched topics (it never starts without them: that would lose its first steps)."""
+        if not bool(self.param("wait_for_recorder")):
             return True
-        from ..runtime.interface import NOT_RECORDED, STATUS_TOPIC, TOPIC_TABLE
-        from .recorder import STATUS_QOS
-
         if self._rec_sub is None:
             from diagnostic_msgs.msg import DiagnosticArray
+
+            from ..runtime.interface import STATUS_TOPIC
+            from .recorder import STATUS_QOS
 
             def on_status(msg: Any) -> None:
                 if msg.status:
                     self._rec_counts = {kv.key: int(kv.value) for kv in msg.status[0].values if kv.value.isdigit()}
 
             self._rec_sub = self.create_subscription(DiagnosticArray, STATUS_TOPIC, on_status, STATUS_QOS)
-        ok = self._rec_counts is not None
-        if ok:
-            up = {n for n, _ in self.get_node_names_and_namespaces()}
-            for row in TOPIC_TABLE:
-                t = row["topic"]
-                if row.get("kind") != "topic" or t in NOT_RECORDED:
-                    continue
-                if not any(i.node_name == "recorder" for i in self.get_subscriptions_info_by_topic(t)):
-                    ok = False
-                    break
-                # publishers the plant has discovered, and at least the table's publisher once its node is up
-                # (a node seen before its endpoints must not make its topic look publisher-less)
-                n_pub = max(self.count_publishers(t), int(row["publisher"].split()[0] in up))
-                if n_pub and self._rec_counts.get(t, 0) < n_pub:
-                    ok = False
-                    break
-        if ok:
-            ok = all(pub.get_subscription_count() >= self.readers_to_match(pub)
-                     for pub in self.publishers if pub.topic_name.startswith("/magsat/") or pub.topic_name == "/clock")
-        if not ok:
+            self._rec_wait0 = now
+        missing = self._recorder_unmatched()
+        if missing:
             self._recorder_seen_s = None
-            # bounded: a match that never completes (a reader gone from the graph but not from discovery) costs
-            # start_match_timeout_s after the recorder is up, then the run starts anyway, with a warning
-            if self._rec_counts is not None:
-                if self._rec_wait0 is None:
-                    self._rec_wait0 = now
-                elif now - self._rec_wait0 > float(self.params["start_match_timeout_s"]):
-                    self.get_logger().warning("recorder: not every match seen within start_match_timeout_s; "
-                                              "starting anyway (the bag's missed_before_subscribe counts tell)")
-                    self._rec_counts_ok = True
-                    return True
+            limit = float(self.params["recorder_match_timeout_s"])
+            if now - self._rec_wait0 > limit:
+                raise NodeFailure(f"recorder: not matched within recorder_match_timeout_s = {limit:g} s on "
+                                  f"{', '.join(missing)}; the run does not start without the recorder (its bag "
+                                  f"would lack the first steps)", failed_node="recorder")
             return False
         if self._recorder_seen_s is None:
             self._recorder_seen_s = now
         return now - self._recorder_seen_s >= float(self.params["recorder_settle_s"])
 
+    def _recorder_unmatched(self) -> list[str]:
+        """The topics whose match with the recorder is not yet seen from both sides: (1) the recorder's latched
+        /magsat/recorder/status says its subscription on every topic of the interface table that has publishers
+        has matched all of them (the reader's side of each match), (2) every publisher of this plant has matched
+        every subscription the graph shows on its topic (the writer's side; the sensors and the fsw check theirs
+        before their first message, ``MagsatNode.await_readers``)."""
+        from ..runtime.interface import NOT_RECORDED, STATUS_TOPIC, TOPIC_TABLE
+
+        if self._rec_counts is None:
+            return [f"{STATUS_TOPIC} (no counts received)"]
+        up = {n for n, _ in self.get_node_names_and_namespaces()}
+        missing = []
+        for row in TOPIC_TABLE:
+            t = row["topic"]
+            if row.get("kind") != "topic" or t in NOT_RECORDED:
+                continue
+            if not any(i.node_name == "recorder" for i in self.get_subscriptions_info_by_topic(t)):
+                missing.append(t)
+                continue
+            # publishers the plant has discovered, and at least the table's publisher once its node is up
+            # (a node seen before its endpoints must not make its topic look publisher-less)
+            n_pub = max(self.count_publishers(t), int(row["publisher"].split()[0] in up))
+            if n_pub and self._rec_counts.get(t, 0) < n_pub:
+                missing.append(t)
+        return missing + [pub.topic_name for pub in self.publishers
+                          if (pub.topic_name.startswith("/magsat/") or pub.topic_name == "/clock")
+                          and pub.topic_name not in missing
+                          and pub.get_subscription_count() < self.readers_to_match(pub)]
+
     def _check_ready(self, now: float) -> None:
-        if (self.count_subscribers(TOPICS["truth"]) >= 2 and self.count_publishers(TOPICS["cmd_joints"]) >= 1
-                and self.count_publishers(TOPICS["cmd_coil"]) >= 1 and not self._missing_partners()
-                and self._recorder_ready(now)):
+        complete = (self.count_subscribers(TOPICS["truth"]) >= 2 and self.count_publishers(TOPICS["cmd_joints"]) >= 1
+                    and self.count_publishers(TOPICS["cmd_coil"]) >= 1 and not self._missing_partners())
+        if complete and self._recorder_ready(now):
             self.ready = True
             self.cpu_at_first = time.process_time()
             self.k_first = self.k
@@ -498,7 +502,7 @@ class PlantNode(MagsatNode):
             if not self._paused():
                 self._publish_step()
             self._publish_status()
-        elif now - self.t_start > self.graph_wait_s:
+        elif not complete and now - self.t_start > self.graph_wait_s:
             missing = self._missing_partners() or list(PARTNERS)
             raise NodeFailure(f"graph not complete after graph_wait_s = {self.graph_wait_s:g} s: "
                               f"missing node(s) {', '.join(missing)}", failed_node=missing[-1])

@@ -161,12 +161,14 @@ class MagsatNode(Node):
             self.await_readers()
 
     def await_readers(self) -> list[str]:
-        """Before a node's first lockstep message: wait, at most ``start_match_timeout_s``, until each of its
-        /magsat publishers has matched every subscription the graph shows on that topic (the writer's side of
-        the match: a reader the writer has not matched yet gets nothing, e.g. a recorder's first samples).
-        Returns the topics still unmatched at the timeout (also logged)."""
+        """Before a node's first lockstep message: wait until each of its /magsat publishers has matched every
+        subscription the graph shows on that topic (the writer's side of the match: a reader the writer has not
+        matched yet gets nothing, e.g. a recorder's first samples). With a recorder in the graph the wait is
+        bounded by ``recorder_match_timeout_s`` and its end raises ``NodeFailure`` naming the topics (a recorded
+        run never goes on without them); without one, by ``start_match_timeout_s``, and the topics still
+        unmatched then are logged and returned."""
         pubs = [pb for pb in self.publishers if pb.topic_name.startswith("/magsat/")]
-        deadline = time.monotonic() + float(self.params["start_match_timeout_s"])
+        t0 = time.monotonic()
 
         def unmatched(pb: Any, recorder_up: bool) -> bool:
             # a recorder in the graph records every topic of the run: until this node has discovered the
@@ -178,12 +180,17 @@ class MagsatNode(Node):
 
         while True:
             recorder_up = any(n == "recorder" for n, _ in self.get_node_names_and_namespaces())
+            key = "recorder_match_timeout_s" if recorder_up else "start_match_timeout_s"
             missing = [pb.topic_name for pb in pubs if unmatched(pb, recorder_up)]
-            if not missing or time.monotonic() > deadline:
+            if not missing or time.monotonic() - t0 > float(self.params[key]):
                 break
             time.sleep(0.01)
+        if missing and recorder_up:
+            raise NodeFailure(f"readers not matched within {key} = {float(self.params[key]):g} s on "
+                              f"{', '.join(missing)}; a recorded run does not go on without them (its bag would "
+                              f"lack the first steps)", failed_node="recorder")
         if missing:
-            self.get_logger().warning(f"readers not matched within start_match_timeout_s on {', '.join(missing)}")
+            self.get_logger().warning(f"readers not matched within {key} on {', '.join(missing)}")
         return missing
 
     def hot_subscription(self, msg_type: Any, topic: str, callback: Callable[[Any], None], qos: Any,

@@ -221,8 +221,6 @@ def _fsw_verdicts(bag: Path) -> list[dict[str, str]]:
     return out
 
 
-@pytest.mark.xfail(strict=False, reason="open: on a loaded host the recorded run can miss step 0 when the plant's "
-                   "start-up outlasts start_match_timeout_s (it then starts without every match: 'starting anyway')")
 def test_bad_messages_on_the_command_topics_are_rejected_and_change_nothing(tmp_path: Path, procs,
                                                                             ros_domains) -> None:
     """A foreign node publishes NaN, +-inf, out-of-range floats and unknown mode strings onto the ground topics.
