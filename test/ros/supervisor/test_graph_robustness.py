@@ -20,7 +20,7 @@ import pytest
 
 from magsat_ros.bag.info import bag_info
 from magsat_ros.core.params import load_params
-from magsat_ros.ros.supervisor.soak import child_processes, predicted_counts
+from magsat_ros.ros.supervisor.soak import TELEMETRY_TOPICS, child_processes, predicted_counts
 
 PY = sys.executable
 DT = float(load_params()["control_period_s"])
@@ -208,6 +208,23 @@ TRAJECTORY_TOPICS = ("/magsat/truth/odom", "/magsat/truth/joints", "/magsat/trut
                      "/magsat/sensors/wheel_tach", "/magsat/cmd/joints", "/magsat/cmd/coil_dipole")
 
 
+def _missing_steps(bag: Path, n: int) -> dict[str, list[int]]:
+    """Per trajectory topic, the steps 0..n (telemetry: those it is sent at) whose header stamp is not in the bag."""
+    import struct
+
+    from mcap.reader import make_reader
+
+    every = int(load_params()["telemetry_every_n_steps"])
+    seen: dict[str, set[int]] = {t: set() for t in TRAJECTORY_TOPICS}
+    with open(next(bag.glob("*.mcap")), "rb") as f:
+        for _s, ch, m in make_reader(f).iter_messages(topics=list(TRAJECTORY_TOPICS)):
+            sec, nsec = struct.unpack_from("<iI", m.data, 4)
+            seen[ch.topic].add(int(round((sec + nsec * 1e-9) / DT)))
+    telemetry = set(range(0, n, every))
+    return {t: sorted((telemetry if t in TELEMETRY_TOPICS else set(range(n + 1))) - got)[:20]
+            for t, got in seen.items()}
+
+
 def _fsw_verdicts(bag: Path) -> list[dict[str, str]]:
     from diagnostic_msgs.msg import DiagnosticArray
     from rclpy.serialization import deserialize_message
@@ -256,8 +273,12 @@ def test_bad_messages_on_the_command_topics_are_rejected_and_change_nothing(tmp_
             assert pub.returncode == 0, perr[-2000:]
         assert code == 0, err[-3000:]
         d = bag_digest(bag, exclude=())["topics"]
-        # the recording holds every step from step 0 (no rerun of an incomplete one)
-        got = {t: d[t]["count"] - d[t]["repeats"] if t in d else 0 for t in TRAJECTORY_TOPICS}
+        # the recording holds every step from step 0 through the final one (no rerun of an incomplete one), each
+        # once: bag_digest's counts are of distinct messages (a lockstep re-send, a byte-identical repeat of the
+        # previous message on its topic, is counted in "repeats" instead)
+        missing = _missing_steps(bag, n)
+        assert not any(missing.values()), (label, {t: ks for t, ks in missing.items() if ks})
+        got = {t: d[t]["count"] if t in d else 0 for t in TRAJECTORY_TOPICS}
         assert got == {t: want[t] for t in TRAJECTORY_TOPICS}, label
         digests[label] = {t: d[t]["sha256"] for t in TRAJECTORY_TOPICS}
         if label == "bad":
