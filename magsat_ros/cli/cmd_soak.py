@@ -12,7 +12,7 @@ def run(args: argparse.Namespace) -> int:
     from ..ros.supervisor.soak import SoakOptions, format_soak, soak
 
     rep = soak(SoakOptions(days=args.days, domain=args.domain, bag=args.bag, config=args.config,
-                           sample_period_s=args.sample_s))
+                           sample_period_s=args.sample_s, progress=not args.json))
     emit(rep, args.json, format_soak(rep))
     ok = rep["code"] == 0 and rep["all_predicted_match"] and rep["bag_complete"]
     return 0 if ok else 1

@@ -44,6 +44,11 @@ class Progress:
             self._live.start()
             self._task = self._live.add_task(label, total=total, text="")
 
+    @property
+    def live(self) -> bool:
+        """True while the rich live line is shown (a terminal): other output should go through ``note``."""
+        return self._live is not None
+
     # ---------------------------------------------------------------- updates
     def update(self, done: float | None = None, text: str = "", total: float | None = None) -> None:
         """Set the amount done (of ``total``, which may be given or changed here) and/or the text shown."""

@@ -3,8 +3,9 @@
 ``soak(SoakOptions) -> dict`` runs ``supervisor.launch`` (every node its own process, the recorder on a bag in a
 temporary or given directory) and, meanwhile, samples ``VmRSS`` from ``/proc/PID/status`` of every child of
 this process (the four graph nodes and the recorder) plus this process (the launcher) every
-``sample_period_s`` of wall time. Each sample is tagged with the plant's simulated time, read from the
-launcher's progress line (one a wall second).
+``sample_period_s`` of wall time. Each sample is tagged with the plant's simulated time, from the plant's
+statistics records (about one a wall second) as the launcher receives them (``LaunchOptions.on_record``). The
+run's progress is the launcher's (``core.progress.Progress``; off with ``progress=False``, ``--json``).
 
 Reported:
 - per process: peak RSS over the run (kB), and the peak in the first and in the last ``window_s`` of
@@ -99,32 +100,17 @@ def child_processes(ppid: int) -> dict[int, str]:
     return out
 
 
-class _Progress:
-    """A text stream for the launcher: keeps the latest simulated time / step of its progress line."""
-
-    isatty_value = True                      # progress once a wall second (launcher: tty cadence)
-    _T = re.compile(r"t = ([\d,\.]+) s .*?steps ([\d,]+)")
+class _SimClock:
+    """The plant's latest simulated time and step, from its statistics records (``LaunchOptions.on_record``)."""
 
     def __init__(self) -> None:
         self.t_s = 0.0
         self.step = 0
-        self.lines: list[str] = []
 
-    def isatty(self) -> bool:
-        return self.isatty_value
-
-    def write(self, s: str) -> int:
-        for part in re.split(r"[\r\n]", s):
-            m = self._T.search(part)
-            if m:
-                self.t_s = float(m.group(1).replace(",", ""))
-                self.step = int(m.group(2).replace(",", ""))
-            elif part.strip():
-                self.lines = (self.lines + [part.strip()])[-50:]
-        return len(s)
-
-    def flush(self) -> None:
-        pass
+    def on_record(self, rec: dict[str, Any]) -> None:
+        if rec.get("node") == "plant" and "step" in rec and "failure" not in rec:
+            self.t_s = float(rec.get("t_s", 0.0))
+            self.step = int(rec["step"])
 
 
 @dataclass
@@ -135,6 +121,7 @@ class SoakOptions:
     config: str | None = None
     sample_period_s: float = 1.0             # wall seconds between /proc samples
     window_s: float = 3600.0                 # simulated seconds of the first / last window
+    progress: bool = True                    # the launcher's progress line (core.progress.Progress)
 
 
 def soak(opt: SoakOptions) -> dict[str, Any]:
@@ -159,7 +146,7 @@ def soak(opt: SoakOptions) -> dict[str, Any]:
     else:
         tmp = tempfile.mkdtemp(prefix="magsat_soak_")
         bag = Path(tmp) / "bag"
-    prog = _Progress()
+    prog = _SimClock()
     samples: list[tuple[float, float, dict[str, int]]] = []       # (wall s, sim s, {name: rss kB})
     done = threading.Event()
     me = os.getpid()
@@ -183,7 +170,7 @@ def soak(opt: SoakOptions) -> dict[str, Any]:
     t_wall0 = time.monotonic()
     try:
         res = launch(LaunchOptions(days=opt.days, lockstep=True, record=str(bag), config=opt.config,
-                                   domain=opt.domain, progress=True, stream=prog))  # type: ignore[arg-type]
+                                   domain=opt.domain, progress=opt.progress, on_record=prog.on_record))
     finally:
         done.set()
         th.join(5.0)

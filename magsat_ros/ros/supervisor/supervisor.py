@@ -11,8 +11,11 @@ summary; the restart policy is ``restart.RestartPolicy``):
   (the plant then starts paused and the script drives it with run-until, so scripted runs stay deterministic);
 - a lockstep graph's processes (the recorder included) run under SCHED_BATCH where the OS has it
   (``lockstep_sched_batch``, ``spawn_policy``): throughput, not wake-up latency, is what a lockstep run needs;
-- progress on stderr about once a second: sim time, real-time factor, steps, messages (from the nodes'
-  statistics records on /magsat/stats, which a small rclpy node of this process subscribes to: ``stats.py``);
+- progress through ``core.progress.Progress`` (a live line on a terminal, a plain line every few seconds
+  otherwise): sim time, real-time factor, steps, messages, from the nodes' statistics records on /magsat/stats,
+  which a small rclpy node of this process subscribes to (``stats.py``); ``LaunchOptions.on_record`` gets each
+  record as it comes (``magsat soak`` tags its memory samples with the plant's simulated time that way); the
+  children's output and the restart lines are printed above the live line;
 - the end: the plant finishing its ``days`` ends the run; Ctrl-C / SIGTERM stop it early. Every child then
   gets SIGINT, then SIGKILL after ``stop_timeout_s``; the recorder is stopped last so its bag is finalized;
 - a node that dies (or a plant that stops on a lockstep timeout) ends the run with a non-zero status and a
@@ -39,10 +42,11 @@ import threading
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Iterator, TextIO
+from typing import Any, Callable, Iterator, TextIO
 
 from ...core.errors import MagsatError
 from ...core.params import default_config_path, load_params
+from ...core.progress import Progress
 from ..runtime.domains import VALID_TEXT, default_domain, is_valid_domain
 from .restart import RESTARTABLE, RestartPolicy
 from .stats import StatsListener
@@ -78,6 +82,7 @@ class LaunchOptions:
     foxglove: int | None = None             # --foxglove [PORT]: the Foxglove bridge on this port (0: foxglove_port)
     foxglove_host: str | None = None        # None: foxglove_host
     foxglove_commands: bool = False         # accept ground commands published by a Foxglove client
+    on_record: Callable[[dict[str, Any]], None] | None = None   # each node's statistics record as it comes
 
 
 @dataclass
@@ -148,8 +153,25 @@ def spawn_policy(batch: bool) -> Iterator[None]:
         os.sched_setscheduler(0, old_policy, old_param)
 
 
+class _Echo:
+    """The launcher's stream for lines that stay (the children's output, restarts): above the live progress
+    line while there is one (``bar``), else straight to ``out``."""
+
+    def __init__(self, out: TextIO) -> None:
+        self.out = out
+        self.bar: Progress | None = None
+
+    def write(self, s: str) -> None:
+        bar = self.bar
+        if bar is not None and bar.live:
+            bar.note(s.rstrip("\n"))
+        else:
+            self.out.write(s)
+            self.out.flush()
+
+
 class _Child:
-    def __init__(self, name: str, cmd: list[str], env: dict[str, str], echo: TextIO, batch: bool = False) -> None:
+    def __init__(self, name: str, cmd: list[str], env: dict[str, str], echo: Any, batch: bool = False) -> None:
         self.name = name
         with spawn_policy(batch):
             self.proc = subprocess.Popen(cmd, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
@@ -231,6 +253,7 @@ class Supervisor:
     def __init__(self, opt: LaunchOptions) -> None:
         self.opt = opt
         self.out = opt.stream or sys.stderr
+        self.echo = _Echo(self.out)
         self.config = str(Path(opt.config).resolve()) if opt.config else str(default_config_path())
         self.params = load_params(self.config)        # a bad config fails here, in one line, before any process
         if opt.faults:
@@ -272,6 +295,8 @@ class Supervisor:
                 self.failures[str(rec.get("node"))] = rec
             elif not self.policy.on_record(rec, time.monotonic() - self.t0):
                 self.stats[str(rec.get("node"))] = rec
+        if self.opt.on_record is not None:
+            self.opt.on_record(rec)
 
     # ---------------------------------------------------------------- spawn
     def spawn(self) -> None:
@@ -318,7 +343,7 @@ class Supervisor:
         self.start("foxglove", cmd)
 
     def start(self, name: str, cmd: list[str]) -> None:
-        self.children[name] = _Child(name, cmd, self.env, self.out, self.batch)
+        self.children[name] = _Child(name, cmd, self.env, self.echo, self.batch)
 
     def take_records(self, settle_s: float = 0.0) -> None:
         """Hand the statistics records received so far to ``on_stat``; ``settle_s``: go on until none has
@@ -360,25 +385,27 @@ class Supervisor:
     def watch(self) -> LaunchResult:
         """Poll the processes until the run ends (plant done, a death, a signal); restart per the policy."""
         next_progress = time.monotonic() + 1.0
-        tty = hasattr(self.out, "isatty") and self.out.isatty()
-        while True:
-            time.sleep(0.05)
-            self.take_records()
-            now = time.monotonic()
-            with self.lock:
-                ps = dict(self.stats.get("plant", {}))
-            if ps.get("step", 0) > 0 and "t" not in self.run_start:
-                self.run_start["t"] = now
-                self.run_start["step"] = ps.get("step", 0)
-                self.run_start["t_s0"] = float(ps.get("t_s", 0.0))     # a resumed run starts late
-            ended = self.check(now, ps)
-            if ended is not None:
-                break
-            if self.opt.progress and now >= next_progress:
-                next_progress = now + (1.0 if tty else 5.0)
-                self.progress(now, ps, tty)
-        if tty and self.opt.progress:
-            self.out.write("\n")
+        with Progress("magsat launch", total=max(self.n_steps, 1), enabled=self.opt.progress, stream=self.out) as bar:
+            self.echo.bar = bar
+            try:
+                while True:
+                    time.sleep(0.05)
+                    self.take_records()
+                    now = time.monotonic()
+                    with self.lock:
+                        ps = dict(self.stats.get("plant", {}))
+                    if ps.get("step", 0) > 0 and "t" not in self.run_start:
+                        self.run_start["t"] = now
+                        self.run_start["step"] = ps.get("step", 0)
+                        self.run_start["t_s0"] = float(ps.get("t_s", 0.0))     # a resumed run starts late
+                    ended = self.check(now, ps)
+                    if ended is not None:
+                        break
+                    if now >= next_progress:
+                        next_progress = now + 1.0
+                        self.progress(bar, now, ps)
+            finally:
+                self.echo.bar = None
         ended.run_wall_s = time.monotonic() - self.run_start["t"] if "t" in self.run_start else 0.0
         return ended
 
@@ -449,23 +476,20 @@ class Supervisor:
             p = self.policy.respawn_params(name, self.node_params[name], rec["restart_index"])
         self.start(name, node_command(name, self.config, p))
         at = rec["dying_at_step"] if rec["dying_at_step"] is not None else f"~{rec['plant_step']}"
-        self.out.write(f"magsat launch: node '{name}' died ({rec['exit']}) at step {at}; restarting it "
-                       f"(restart {rec['restart_index']} of at most {self.policy.max_per_node})\n")
-        self.out.flush()
+        self.echo.write(f"magsat launch: node '{name}' died ({rec['exit']}) at step {at}; restarting it "
+                        f"(restart {rec['restart_index']} of at most {self.policy.max_per_node})\n")
 
     # ---------------------------------------------------------------- progress and summary
-    def progress(self, now: float, ps: dict[str, Any], tty: bool) -> None:
-        """One progress line: sim time, real-time factor, steps, messages."""
+    def progress(self, bar: Progress, now: float, ps: dict[str, Any]) -> None:
+        """The progress line's text: sim time, real-time factor, steps, messages."""
         with self.lock:
             msgs = sum(int(s.get("pub", 0)) for s in self.stats.values())
         t_s = float(ps.get("t_s", 0.0))
         wall = now - self.run_start.get("t", now)
         rtf = (t_s - float(self.run_start.get("t_s0", 0.0))) / wall if wall > 0 else 0.0
-        line = (f"t = {t_s:,.0f} s ({t_s / 86400:.3f} d, {100.0 * ps.get('step', 0) / max(self.n_steps, 1):.1f} %)"
-                f"  real-time factor {rtf:,.0f}x  steps {ps.get('step', 0):,}  messages {msgs:,}"
-                f"{'  PAUSED' if ps.get('paused') else ''}")
-        self.out.write(("\r" + line + "   ") if tty else (line + "\n"))
-        self.out.flush()
+        step = int(ps.get("step", 0))
+        bar.update(done=min(step, self.n_steps), text=f"t = {t_s:,.0f} s ({t_s / 86400:.3f} d)  real-time factor "
+                   f"{rtf:,.0f}x  steps {step:,}  messages {msgs:,}{'  PAUSED' if ps.get('paused') else ''}")
 
     def note_restarts(self, result: LaunchResult) -> None:
         if self.policy.restarts:

@@ -54,8 +54,8 @@ def _finish(p: subprocess.Popen[str], timeout: float) -> tuple[int, dict, str]:
 
 
 # Memory bound of the short soak: no process may grow by more than 8 MiB between the first and the last window
-# of a 0.1-day run (8,640 steps: several wall seconds even at ~1,000 steps/s, so the launcher's once-per-wall-second
-# progress, which dates the samples, reaches both the first and the last window).
+# of a 0.1-day run (8,640 steps: several wall seconds even at ~1,000 steps/s, so the plant's once-per-wall-second
+# statistics records, which date the samples, reach both the first and the last window).
 # A leak of one 80-byte message per step would add ~0.35 MB between the halves here, so this short run cannot
 # see small leaks (the 5-day `magsat soak` figure in docs/ROBUSTNESS.md does); it catches a per-step leak of a
 # buffer-sized object (> ~2 kB a step) and unbounded queues in the recorder (a bag's worth of messages).
