@@ -1,10 +1,12 @@
-"""The lockstep graph as real processes: soak counts and memory, a node killed mid-run, two graphs side by side.
+"""The lockstep graph as real processes: soak counts and memory, the soak's bag diagnosed (`magsat diagnose
+--figures`), a node killed mid-run, two graphs side by side.
 
 Each graph on its own ROS domain from the conftest allocator (two for the side-by-side test), localhost
 discovery; every process is started through `magsat launch` / `magsat soak` in its own process group, which
 the conftest's teardown stops if anything is left.
 Independent truths: the message count the plant's publish schedule predicts from the step count (one
-message per step plus the step-0 state), the node we killed ourselves, the domain each graph was given.
+message per step plus the step-0 state), the node we killed ourselves, the domain each graph was given, the
+super-rotation scale the graph flew (King-Hele, seed Eq. 1) for the diagnosis of its bag.
 """
 from __future__ import annotations
 
@@ -54,7 +56,7 @@ def _finish(p: subprocess.Popen[str], timeout: float) -> tuple[int, dict, str]:
 
 
 # Memory bound of the short soak: no process may grow by more than 8 MiB between the first and the last window
-# of a 0.1-day run (8,640 steps: several wall seconds even at ~1,000 steps/s, so the plant's once-per-wall-second
+# of a 0.3-day run (25,920 steps: many wall seconds even at ~1,000 steps/s, so the plant's once-per-wall-second
 # statistics records, which date the samples, reach both the first and the last window).
 # A leak of one 80-byte message per step would add ~0.35 MB between the halves here, so this short run cannot
 # see small leaks (the 5-day `magsat soak` figure in docs/ROBUSTNESS.md does); it catches a per-step leak of a
@@ -62,10 +64,26 @@ def _finish(p: subprocess.Popen[str], timeout: float) -> tuple[int, dict, str]:
 RSS_GROWTH_BOUND_KB = 8 * 1024
 
 
-def test_soak_count_equals_the_step_prediction_and_memory_is_flat(tmp_path: Path, procs, ros_domains) -> None:
-    days = 0.1
-    n = int(round(days * 86400 / DT))
-    code, rep, err = _finish(_start(procs, ros_domains, "soak", "--days", str(days), "--sample-s", "0.25")[0], 300)
+# The soak flies the graph super-rotation scenario (default physics, boom at trim, loose roll-yaw bound) for the
+# diagnoser's shortest flight: two training arcs of 1.5 orbits (2 x 2.34 h) and one held out fit in 0.3 d.
+SOAK_DAYS = 0.3
+SCENARIO = Path(__file__).resolve().parents[3] / "config" / "scenario_graph_superrotation.yaml"
+PNG = b"\x89PNG\r\n\x1a\n"
+
+
+@pytest.fixture(scope="module")
+def soak_run(tmp_path_factory, module_procs, module_ros_domains) -> dict:
+    """One `magsat soak --bag DIR`: its report for the counts and memory, its bag for the diagnoser."""
+    bag = tmp_path_factory.mktemp("soak") / "bag"
+    p, _d = _start(module_procs, module_ros_domains, "soak", "--days", str(SOAK_DAYS), "--sample-s", "0.25",
+                   "--config", str(SCENARIO), "--bag", str(bag))
+    code, rep, err = _finish(p, 900)
+    return {"code": code, "report": rep, "stderr": err, "bag": bag}
+
+
+def test_soak_count_equals_the_step_prediction_and_memory_is_flat(soak_run) -> None:
+    n = int(round(SOAK_DAYS * 86400 / DT))
+    code, rep, err = soak_run["code"], soak_run["report"], soak_run["stderr"]
     assert rep, err[-3000:]
     assert rep["steps"] == n
     # every step-driven topic from step 0: a recording that missed its first step fails here
@@ -78,6 +96,42 @@ def test_soak_count_equals_the_step_prediction_and_memory_is_flat(tmp_path: Path
     for name, m in rep["memory"].items():
         assert m["growth_kB"] is not None and m["growth_kB"] <= RSS_GROWTH_BOUND_KB, (name, m)
         assert m["peak_rss_kB"] > 10_000                 # a real Python process was sampled
+
+
+def test_diagnose_with_figures_on_the_graphs_bag_names_the_superrotation_it_flew(soak_run, tmp_path: Path) -> None:
+    """`magsat diagnose BAG --figures DIR --json` on the bag the soak recorded from the graph (separate node
+    processes in lockstep, the recorder), against the default co-rotating prelaunch model (nominal_model.yaml).
+    Truth: the graph flew King-Hele super-rotation at scale 1 (seed Eq. 1, config/magsat.yaml). The verdict must
+    name it alone, the fit must find scale 1 within 0.05 with 1 inside its 90 % interval, the corrected model must
+    close the held-out RA and declination gap to a tenth, and the three figures must be PNG images matplotlib
+    decodes. (The graph diagnosed against its own configuration is not a clean null on this exact odometry: a
+    sub-arcsecond residual the per-arc restarts leave is reported as structure; see docs/DIAGNOSIS.md 4b.)"""
+    from matplotlib.image import imread
+
+    assert soak_run["code"] == 0, soak_run["stderr"][-3000:]
+    figs = tmp_path / "figures"
+    r = subprocess.run([PY, "-m", "magsat_ros.cli.main", "diagnose", str(soak_run["bag"]), "--train", "0.2",
+                        "--figures", str(figs), "--json"], capture_output=True, text=True, timeout=600)
+    assert r.returncode == 0, r.stderr[-3000:]
+    rep = json.loads(r.stdout)
+    assert {"flight", "noise", "where", "which", "verdict", "shrinkage", "cost", "model", "figures"} <= set(rep)
+    fl = rep["flight"]
+    assert fl["span_days"] == pytest.approx(SOAK_DAYS) and fl["arcs_train"] == 2 and fl["arcs_holdout"] == 1, fl
+    assert Path(rep["model"]).name == "nominal_model.yaml"
+    assert rep["verdict"] == {"verdict": "effect superrotation", "kind": "single", "effects": ["superrotation"]}
+    fit = rep["which"]["fit"]["superrotation"]
+    assert fit["params"] == ["atmosphere_superrotation_scale"]
+    (value,), ((lo, hi),) = fit["value"], fit["ci90"]
+    assert abs(value - 1.0) < 0.05 and lo <= 1.0 <= hi, fit
+    for ch in ("ra_deg", "dec_deg"):
+        c = rep["shrinkage"]["channels"][ch]
+        assert c["rms_after"] < 0.1 * c["rms_before"], (ch, c)
+    files = [Path(f) for f in rep["figures"]]
+    assert sorted(f.name for f in files) == ["pitch_axis_trace.png", "residual_spectrum.png", "residual_vs_phase.png"]
+    for f in files:
+        assert f.parent == figs and f.read_bytes()[:8] == PNG
+        img = imread(f)
+        assert img.ndim == 3 and img.shape[0] > 200 and img.shape[1] > 200 and img.std() > 0.01, (f, img.shape)
 
 
 def _wait_stepping(bag: Path, proc: subprocess.Popen[str], timeout: float) -> None:
