@@ -116,6 +116,27 @@ def module_ros_domains() -> Iterator[Domains]:
     doms.close()
 
 
+@pytest.fixture(scope="session")
+def recorded_lockstep_runs(tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, dict[str, Any]]:
+    """Two recorded lockstep runs of the default graph for 0.001 d (86 steps), ``magsat launch --record`` as the
+    CLI runs it (``launch``), into ``DIR/a`` and ``DIR/b``: (DIR, {"a": LaunchResult, "b": LaunchResult}).
+    Started once per session: the bag tests (test/bag/test_bag_lockstep.py) check them, and the composed
+    graph's test (test/ros/supervisor/test_composed.py) compares its own bag with ``a``."""
+    from magsat_ros.ros.supervisor.supervisor import LaunchOptions, launch
+
+    tmp = tmp_path_factory.mktemp("lockstep")
+    doms = Domains(_ALLOCATOR)
+    try:
+        runs = {name: launch(LaunchOptions(days=LOCKSTEP_RUN_DAYS, domain=doms.new(), record=str(tmp / name),
+                                           progress=False)) for name in ("a", "b")}
+    finally:
+        doms.close()
+    return tmp, runs
+
+
+LOCKSTEP_RUN_DAYS = 0.001
+
+
 @pytest.fixture
 def ros_domain(ros_domains: Domains) -> int:
     """One private ROS domain for this test."""

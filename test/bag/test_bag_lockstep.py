@@ -17,20 +17,17 @@ from magsat_ros.bag.digest import bag_digest
 from magsat_ros.bag.reader import BagReader
 
 pytest.importorskip("magsat_ros.ros.supervisor.supervisor")
-from magsat_ros.ros.supervisor.supervisor import LaunchOptions, launch  # noqa: E402
 from magsat_ros.ros.runtime.interface import TOPIC_TABLE  # noqa: E402
 
-DAYS = 0.001            # 86 control steps of 1 s
 GRAPH_NODES = ("plant", "ir_scanner", "gyro", "fsw")
 IGNORED = {"/rosout", "/parameter_events"}
 CORE_TOPICS = {"/magsat/sensors/ir", "/magsat/sensors/gyro", "/magsat/sensors/wheel_tach", "/magsat/cmd/joints",
                "/magsat/cmd/coil_dipole", "/magsat/truth/odom"}
 
 
-def _run(bag: Path, domain: int) -> tuple[object, dict]:
-    """``magsat launch --record BAG`` as the CLI runs it (the launcher starts the recorder through
-    ``start_recorder``, pre-subscribed to the interface table by default)."""
-    res = launch(LaunchOptions(days=DAYS, domain=domain, record=str(bag), progress=False))
+def _checked(res) -> tuple[object, dict]:
+    """A run of ``magsat launch --record BAG`` as the CLI runs it (the launcher starts the recorder through
+    ``start_recorder``, pre-subscribed to the interface table by default): ended well, with its counters."""
     assert res.code == 0, res.message
     assert res.recorder is not None
     return res, res.recorder
@@ -46,11 +43,11 @@ def _complete(stats: dict) -> bool:
                if n not in IGNORED and n not in WALL_CLOCK_STATUS)
 
 
-def _run_complete(tmp: Path, name: str, domain: int) -> tuple[object, dict]:
+def _run_complete(res) -> tuple[object, dict]:
     """One recorded lockstep run; its recording must be complete from step 0 (the start-up handshake of
     docs/BAGS.md: the plant holds step 0 until the recorder has matched every publisher and every writer has
     matched the recorder). A step-driven message sent before the recorder matched fails here: no rerun."""
-    res, stats = _run(tmp / name, domain)
+    res, stats = _checked(res)
     missed = {n: s["missed_before_subscribe"] for n, s in stats["topics"].items()
               if n not in IGNORED and n not in WALL_CLOCK_STATUS and s["missed_before_subscribe"]}
     lost = {n: s["lost"] for n, s in stats["topics"].items() if n not in IGNORED and s["lost"]}
@@ -60,11 +57,10 @@ def _run_complete(tmp: Path, name: str, domain: int) -> tuple[object, dict]:
 
 
 @pytest.fixture(scope="module")
-def runs(tmp_path_factory, module_ros_domains):
-    tmp = tmp_path_factory.mktemp("lockstep")
-    a = _run_complete(tmp, "a", module_ros_domains.new())
-    b = _run_complete(tmp, "b", module_ros_domains.new())
-    return tmp, a, b
+def runs(recorded_lockstep_runs):
+    """The session's two recorded runs (test/conftest.py), each checked complete."""
+    tmp, res = recorded_lockstep_runs
+    return tmp, _run_complete(res["a"]), _run_complete(res["b"])
 
 
 def test_lockstep_bag_fully_deserializes_with_rosbags_and_mcap(runs) -> None:

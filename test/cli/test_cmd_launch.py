@@ -85,14 +85,14 @@ def test_an_out_of_range_ros_parameter_is_one_line_exit_2(ros_domains) -> None:
 
 
 # ---------------------------------------------------------------------------------------------- free running
-RTF = 5.0
-SPAN_S = 300.0                 # simulated seconds: 60 s of wall time at RTF 5 (the console commands go in it)
+RTF = 10.0
+SPAN_S = 400.0                 # simulated seconds: 40 s of wall time at RTF 10 (the console commands go in it)
 FSW_BOOM_MAX_M = 5.0           # the graph's boom limit (the console's, from config/magsat.yaml, is 12 m)
 
 
 @pytest.fixture(scope="module")
 def free_run(tmp_path_factory, module_ros_domains, module_procs):
-    """A free-running recorded graph at RTF 5 and, while it runs, three one-shot console commands."""
+    """A free-running recorded graph at RTF 10 and, while it runs, three one-shot console commands."""
     tmp = tmp_path_factory.mktemp("free")
     cfg = tmp / "graph.yaml"
     cfg.write_text(f"/**:\n  ros__parameters:\n    trim_boom_length_max_m: {FSW_BOOM_MAX_M}\n")

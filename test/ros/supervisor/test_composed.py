@@ -1,7 +1,9 @@
 """``magsat launch --composed``: every node in one process, the same DDS graph.
 
 Each graph on its own ROS domain from the test suite's allocator (test/conftest.py), localhost discovery. The truth: the separate-process graph's bag, its digest and its
-truth samples (what another process receives on the truth topic).
+truth samples (what another process receives on the truth topic). The separate-process bag is the session's
+recorded lockstep run ``a`` (``recorded_lockstep_runs``, test/conftest.py; also checked by test/bag/), so that
+graph is started once for both.
 """
 from __future__ import annotations
 
@@ -19,7 +21,7 @@ from magsat_ros.core.params import load_params
 HERE = Path(__file__).resolve().parent
 PROBE = HERE.parent / "nodes" / "probe.py"
 PY = sys.executable
-DAYS = 0.003                          # 259 lockstep steps
+DAYS = 0.001                          # 86 lockstep steps, the span of the session's recorded runs
 
 
 def _launch(ros_domains, domain: int, *extra: str) -> subprocess.CompletedProcess:
@@ -27,8 +29,8 @@ def _launch(ros_domains, domain: int, *extra: str) -> subprocess.CompletedProces
                            *extra], env=ros_domains.env(domain), capture_output=True, text=True, timeout=300)
 
 
-def test_composed_bag_digest_equals_separate_processes_and_another_process_receives_the_truth(tmp_path,
-                                                                                              ros_domains):
+def test_composed_bag_digest_equals_separate_processes_and_another_process_receives_the_truth(
+        tmp_path, ros_domains, recorded_lockstep_runs):
     from magsat_ros.bag import bag_digest
 
     n = int(round(DAYS * 86400 / load_params()["control_period_s"]))
@@ -41,9 +43,10 @@ def test_composed_bag_digest_equals_separate_processes_and_another_process_recei
     _pout, perr = probe.communicate(timeout=90)
     assert composed.returncode == 0, composed.stderr[-3000:]
     assert probe.returncode == 0, perr[-3000:]
-    separate = _launch(ros_domains, ros_domains.new(), "--record", str(tmp_path / "separate"))
-    assert separate.returncode == 0, separate.stderr[-3000:]
-    a, b = bag_digest(tmp_path / "separate"), bag_digest(tmp_path / "composed")
+    sep_dir, sep_runs = recorded_lockstep_runs
+    separate = sep_dir / "a"
+    assert sep_runs["a"].code == 0 and sep_runs["a"].steps == n, (sep_runs["a"].message, sep_runs["a"].steps)
+    a, b = bag_digest(separate), bag_digest(tmp_path / "composed")
     assert a["topics"]["/magsat/truth/odom"]["count"] == n + 1
     assert a["sha256"] == b["sha256"], {t: (a["topics"].get(t), b["topics"].get(t)) for t in a["topics"]
                                          if a["topics"].get(t) != b["topics"].get(t)}
@@ -56,7 +59,7 @@ def test_composed_bag_digest_equals_separate_processes_and_another_process_recei
     from magsat_ros.ros.runtime import conversions as cv
 
     ref = {}
-    for m in BagReader(tmp_path / "separate").messages(["/magsat/truth/odom"]):
+    for m in BagReader(separate).messages(["/magsat/truth/odom"]):
         o = deserialize_message(m.data, Odometry)
         p, t = o.pose.pose, o.twist.twist
         ref[cv.step_of(o.header.stamp, 1.0)] = [p.orientation.x, p.orientation.y, p.orientation.z,
