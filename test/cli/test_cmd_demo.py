@@ -19,7 +19,7 @@ from magsat_ros.core.params import load_params
 pytest.importorskip("rclpy")
 
 DAYS = 0.001            # 86 lockstep steps of 1 s
-FLIGHT_DAYS = 0.5
+FLIGHT_DAYS = 0.35       # the diagnoser's shortest flight with the default 40 % held out: 2 training arcs + 1
 PNG = b"\x89PNG\r\n\x1a\n"
 
 
