@@ -46,29 +46,37 @@ def sourced_env(install: Path) -> dict[str, str]:
     return env
 
 
-def resolve(env: dict[str, str], package: str, exe: str) -> Path:
-    code = ("import os, sys; from ament_index_python.packages import get_package_prefix; "
-            "p = os.path.join(get_package_prefix(sys.argv[1]), 'lib', sys.argv[1], sys.argv[2]); "
-            "assert os.path.isfile(p) and os.access(p, os.X_OK), p; print(p)")
-    out = subprocess.run([sys.executable, "-c", code, package, exe], env=env, capture_output=True, text=True,
+def resolve(env: dict[str, str], package: str, *exes: str) -> list[Path]:
+    """Each executable as ros2run finds it, resolved in one process with the sourced environment."""
+    code = ("import os, sys; from ament_index_python.packages import get_package_prefix\n"
+            "for exe in sys.argv[2:]:\n"
+            "    p = os.path.join(get_package_prefix(sys.argv[1]), 'lib', sys.argv[1], exe)\n"
+            "    assert os.path.isfile(p) and os.access(p, os.X_OK), p\n"
+            "    print(p)")
+    out = subprocess.run([sys.executable, "-c", code, package, *exes], env=env, capture_output=True, text=True,
                          timeout=60)
     assert out.returncode == 0, out.stderr
-    return Path(out.stdout.strip())
+    paths = [Path(line) for line in out.stdout.splitlines()]
+    assert len(paths) == len(exes), out.stdout
+    return paths
 
 
-def test_every_node_resolves_through_the_ament_index_and_runs_from_the_install_space(install):
+def test_every_node_resolves_through_the_ament_index_and_runs_from_the_install_space(install, procs):
     env = sourced_env(install)
     share = install / "magsat_ros" / "share"
     assert (share / "ament_index" / "resource_index" / "packages" / "magsat_ros").is_file()
     assert (share / "magsat_ros" / "package.xml").is_file()
     assert (share / "magsat_ros" / "launch" / "magsat.launch.py").is_file()      # for `ros2 launch` users
     assert (share / "magsat_ros" / "foxglove" / "magsat.json").is_file()         # the Foxglove layout
-    for exe in NODES:
-        path = resolve(env, "magsat_ros", exe)
-        assert path.parent == install / "magsat_ros" / "lib" / "magsat_ros"
-        res = subprocess.run([str(path), "--help"], env=env, capture_output=True, text=True, timeout=120)
-        assert res.returncode == 0, (exe, res.stderr[-2000:])
-        assert "usage" in res.stdout.lower()
+    paths = resolve(env, "magsat_ros", *NODES)
+    assert all(path.parent == install / "magsat_ros" / "lib" / "magsat_ros" for path in paths), paths
+    # every executable's --help, all at once
+    runs = {exe: procs.popen([str(path), "--help"], env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                             text=True) for exe, path in zip(NODES, paths)}
+    for exe, proc in runs.items():
+        out, err = proc.communicate(timeout=120)
+        assert proc.returncode == 0, (exe, err[-2000:])
+        assert "usage" in out.lower(), exe
     # the installed package is the one that runs, not the source tree
     where = subprocess.run([sys.executable, "-c", "import magsat_ros; print(magsat_ros.__file__)"], env=env,
                            capture_output=True, text=True, timeout=60, cwd=install)
@@ -78,7 +86,7 @@ def test_every_node_resolves_through_the_ament_index_and_runs_from_the_install_s
 def test_resolved_plant_reads_the_installed_config_and_names_its_missing_partners(install, ros_domain):
     env = sourced_env(install)
     env.update(ROS_DOMAIN_ID=str(ros_domain), ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST")
-    plant = resolve(env, "magsat_ros", "plant")
+    (plant,) = resolve(env, "magsat_ros", "plant")
     cfg = install / "magsat_ros" / "share" / "magsat_ros" / "config" / "magsat.yaml"
     res = subprocess.run([str(plant), "--ros-args", "--params-file", str(cfg), "-p", "graph_wait_s:=2.0"], env=env,
                          capture_output=True, text=True, timeout=120, cwd=install)
