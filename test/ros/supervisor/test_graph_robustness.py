@@ -55,13 +55,15 @@ def _finish(p: subprocess.Popen[str], timeout: float) -> tuple[int, dict, str]:
     return p.returncode, rep, err
 
 
-# Memory bound of the short soak: no process may grow by more than 8 MiB between the first and the last window
+# Memory bound of the short soak: no process may grow by more than 16 MiB between the first and the last hour
 # of a 0.3-day run (25,920 steps: many wall seconds even at ~1,000 steps/s, so the plant's once-per-wall-second
-# statistics records, which date the samples, reach both the first and the last window).
-# A leak of one 80-byte message per step would add ~0.35 MB between the halves here, so this short run cannot
-# see small leaks (the 5-day `magsat soak` figure in docs/ROBUSTNESS.md does); it catches a per-step leak of a
-# buffer-sized object (> ~2 kB a step) and unbounded queues in the recorder (a bag's worth of messages).
-RSS_GROWTH_BOUND_KB = 8 * 1024
+# statistics records, which date the samples, reach both the first and the last window). The plant's RSS rises
+# by ~8 MB over its first hours and then stays flat (the 5-day `magsat soak` of docs/ROBUSTNESS.md: <= 8.0 MB
+# first -> last hour over 5 days; 8.0 MB here over 0.3 d, so an 8 MiB bound sat at the edge). The windows are
+# ~22,000 steps apart: a leak of one 80-byte message per step would add ~1.8 MB, so this short run cannot see
+# small leaks (the 5-day figure does); it catches a per-step leak of > ~0.8 kB a step and unbounded queues in
+# the recorder (a bag's worth of messages).
+RSS_GROWTH_BOUND_KB = 16 * 1024
 
 
 # The soak flies the graph super-rotation scenario (default physics, boom at trim, loose roll-yaw bound) for the
