@@ -1,10 +1,12 @@
-"""The lockstep graph as real processes: soak counts and memory, a node killed mid-run, two graphs side by side.
+"""The lockstep graph as real processes: soak counts and memory, the soak's bag diagnosed (`magsat diagnose
+--figures`), a node killed mid-run, two graphs side by side.
 
 Each graph on its own ROS domain from the conftest allocator (two for the side-by-side test), localhost
 discovery; every process is started through `magsat launch` / `magsat soak` in its own process group, which
 the conftest's teardown stops if anything is left.
 Independent truths: the message count the plant's publish schedule predicts from the step count (one
-message per step plus the step-0 state), the node we killed ourselves, the domain each graph was given.
+message per step plus the step-0 state), the node we killed ourselves, the domain each graph was given, the
+super-rotation scale the graph flew (King-Hele, seed Eq. 1) for the diagnosis of its bag.
 """
 from __future__ import annotations
 
@@ -20,7 +22,7 @@ import pytest
 
 from magsat_ros.bag.info import bag_info
 from magsat_ros.core.params import load_params
-from magsat_ros.ros.supervisor.soak import child_processes, predicted_counts
+from magsat_ros.ros.supervisor.soak import TELEMETRY_TOPICS, child_processes, predicted_counts
 
 PY = sys.executable
 DT = float(load_params()["control_period_s"])
@@ -53,19 +55,37 @@ def _finish(p: subprocess.Popen[str], timeout: float) -> tuple[int, dict, str]:
     return p.returncode, rep, err
 
 
-# Memory bound of the short soak: no process may grow by more than 8 MiB between the first and the last window
-# of a 0.1-day run (8,640 steps: several wall seconds even at ~1,000 steps/s, so the launcher's once-per-wall-second
-# progress, which dates the samples, reaches both the first and the last window).
-# A leak of one 80-byte message per step would add ~0.35 MB between the halves here, so this short run cannot
-# see small leaks (the 5-day `magsat soak` figure in docs/ROBUSTNESS.md does); it catches a per-step leak of a
-# buffer-sized object (> ~2 kB a step) and unbounded queues in the recorder (a bag's worth of messages).
-RSS_GROWTH_BOUND_KB = 8 * 1024
+# Memory bound of the short soak: no process may grow by more than 16 MiB between the first and the last hour
+# of a 0.3-day run (25,920 steps: many wall seconds even at ~1,000 steps/s, so the plant's once-per-wall-second
+# statistics records, which date the samples, reach both the first and the last window). The plant's RSS rises
+# by ~8 MB over its first hours and then stays flat (the 5-day `magsat soak` of docs/ROBUSTNESS.md: <= 8.0 MB
+# first -> last hour over 5 days; 8.0 MB here over 0.3 d, so an 8 MiB bound sat at the edge). The windows are
+# ~22,000 steps apart: a leak of one 80-byte message per step would add ~1.8 MB, so this short run cannot see
+# small leaks (the 5-day figure does); it catches a per-step leak of > ~0.8 kB a step and unbounded queues in
+# the recorder (a bag's worth of messages).
+RSS_GROWTH_BOUND_KB = 16 * 1024
 
 
-def test_soak_count_equals_the_step_prediction_and_memory_is_flat(tmp_path: Path, procs, ros_domains) -> None:
-    days = 0.1
-    n = int(round(days * 86400 / DT))
-    code, rep, err = _finish(_start(procs, ros_domains, "soak", "--days", str(days), "--sample-s", "0.25")[0], 300)
+# The soak flies the graph super-rotation scenario (default physics, boom at trim, loose roll-yaw bound) for the
+# diagnoser's shortest flight: two training arcs of 1.5 orbits (2 x 2.34 h) and one held out fit in 0.3 d.
+SOAK_DAYS = 0.3
+SCENARIO = Path(__file__).resolve().parents[3] / "config" / "scenario_graph_superrotation.yaml"
+PNG = b"\x89PNG\r\n\x1a\n"
+
+
+@pytest.fixture(scope="module")
+def soak_run(tmp_path_factory, module_procs, module_ros_domains) -> dict:
+    """One `magsat soak --bag DIR`: its report for the counts and memory, its bag for the diagnoser."""
+    bag = tmp_path_factory.mktemp("soak") / "bag"
+    p, _d = _start(module_procs, module_ros_domains, "soak", "--days", str(SOAK_DAYS), "--sample-s", "0.25",
+                   "--config", str(SCENARIO), "--bag", str(bag))
+    code, rep, err = _finish(p, 900)
+    return {"code": code, "report": rep, "stderr": err, "bag": bag}
+
+
+def test_soak_count_equals_the_step_prediction_and_memory_is_flat(soak_run) -> None:
+    n = int(round(SOAK_DAYS * 86400 / DT))
+    code, rep, err = soak_run["code"], soak_run["report"], soak_run["stderr"]
     assert rep, err[-3000:]
     assert rep["steps"] == n
     # every step-driven topic from step 0: a recording that missed its first step fails here
@@ -78,6 +98,42 @@ def test_soak_count_equals_the_step_prediction_and_memory_is_flat(tmp_path: Path
     for name, m in rep["memory"].items():
         assert m["growth_kB"] is not None and m["growth_kB"] <= RSS_GROWTH_BOUND_KB, (name, m)
         assert m["peak_rss_kB"] > 10_000                 # a real Python process was sampled
+
+
+def test_diagnose_with_figures_on_the_graphs_bag_names_the_superrotation_it_flew(soak_run, tmp_path: Path) -> None:
+    """`magsat diagnose BAG --figures DIR --json` on the bag the soak recorded from the graph (separate node
+    processes in lockstep, the recorder), against the default co-rotating prelaunch model (nominal_model.yaml).
+    Truth: the graph flew King-Hele super-rotation at scale 1 (seed Eq. 1, config/magsat.yaml). The verdict must
+    name it alone, the fit must find scale 1 within 0.05 with 1 inside its 90 % interval, the corrected model must
+    close the held-out RA and declination gap to a tenth, and the three figures must be PNG images matplotlib
+    decodes. (The graph diagnosed against its own configuration is not a clean null on this exact odometry: a
+    sub-arcsecond residual the per-arc restarts leave is reported as structure; see docs/DIAGNOSIS.md 4b.)"""
+    from matplotlib.image import imread
+
+    assert soak_run["code"] == 0, soak_run["stderr"][-3000:]
+    figs = tmp_path / "figures"
+    r = subprocess.run([PY, "-m", "magsat_ros.cli.main", "diagnose", str(soak_run["bag"]), "--train", "0.2",
+                        "--figures", str(figs), "--json"], capture_output=True, text=True, timeout=600)
+    assert r.returncode == 0, r.stderr[-3000:]
+    rep = json.loads(r.stdout)
+    assert {"flight", "noise", "where", "which", "verdict", "shrinkage", "cost", "model", "figures"} <= set(rep)
+    fl = rep["flight"]
+    assert fl["span_days"] == pytest.approx(SOAK_DAYS) and fl["arcs_train"] == 2 and fl["arcs_holdout"] == 1, fl
+    assert Path(rep["model"]).name == "nominal_model.yaml"
+    assert rep["verdict"] == {"verdict": "effect superrotation", "kind": "single", "effects": ["superrotation"]}
+    fit = rep["which"]["fit"]["superrotation"]
+    assert fit["params"] == ["atmosphere_superrotation_scale"]
+    (value,), ((lo, hi),) = fit["value"], fit["ci90"]
+    assert abs(value - 1.0) < 0.05 and lo <= 1.0 <= hi, fit
+    for ch in ("ra_deg", "dec_deg"):
+        c = rep["shrinkage"]["channels"][ch]
+        assert c["rms_after"] < 0.1 * c["rms_before"], (ch, c)
+    files = [Path(f) for f in rep["figures"]]
+    assert sorted(f.name for f in files) == ["pitch_axis_trace.png", "residual_spectrum.png", "residual_vs_phase.png"]
+    for f in files:
+        assert f.parent == figs and f.read_bytes()[:8] == PNG
+        img = imread(f)
+        assert img.ndim == 3 and img.shape[0] > 200 and img.shape[1] > 200 and img.std() > 0.01, (f, img.shape)
 
 
 def _wait_stepping(bag: Path, proc: subprocess.Popen[str], timeout: float) -> None:
@@ -208,6 +264,23 @@ TRAJECTORY_TOPICS = ("/magsat/truth/odom", "/magsat/truth/joints", "/magsat/trut
                      "/magsat/sensors/wheel_tach", "/magsat/cmd/joints", "/magsat/cmd/coil_dipole")
 
 
+def _missing_steps(bag: Path, n: int) -> dict[str, list[int]]:
+    """Per trajectory topic, the steps 0..n (telemetry: those it is sent at) whose header stamp is not in the bag."""
+    import struct
+
+    from mcap.reader import make_reader
+
+    every = int(load_params()["telemetry_every_n_steps"])
+    seen: dict[str, set[int]] = {t: set() for t in TRAJECTORY_TOPICS}
+    with open(next(bag.glob("*.mcap")), "rb") as f:
+        for _s, ch, m in make_reader(f).iter_messages(topics=list(TRAJECTORY_TOPICS)):
+            sec, nsec = struct.unpack_from("<iI", m.data, 4)
+            seen[ch.topic].add(int(round((sec + nsec * 1e-9) / DT)))
+    telemetry = set(range(0, n, every))
+    return {t: sorted((telemetry if t in TELEMETRY_TOPICS else set(range(n + 1))) - got)[:20]
+            for t, got in seen.items()}
+
+
 def _fsw_verdicts(bag: Path) -> list[dict[str, str]]:
     from diagnostic_msgs.msg import DiagnosticArray
     from rclpy.serialization import deserialize_message
@@ -221,8 +294,6 @@ def _fsw_verdicts(bag: Path) -> list[dict[str, str]]:
     return out
 
 
-@pytest.mark.xfail(strict=False, reason="open: on a loaded host the recorded run can miss step 0 when the plant's "
-                   "start-up outlasts start_match_timeout_s (it then starts without every match: 'starting anyway')")
 def test_bad_messages_on_the_command_topics_are_rejected_and_change_nothing(tmp_path: Path, procs,
                                                                             ros_domains) -> None:
     """A foreign node publishes NaN, +-inf, out-of-range floats and unknown mode strings onto the ground topics.
@@ -258,8 +329,12 @@ def test_bad_messages_on_the_command_topics_are_rejected_and_change_nothing(tmp_
             assert pub.returncode == 0, perr[-2000:]
         assert code == 0, err[-3000:]
         d = bag_digest(bag, exclude=())["topics"]
-        # the recording holds every step from step 0 (no rerun of an incomplete one)
-        got = {t: d[t]["count"] - d[t]["repeats"] if t in d else 0 for t in TRAJECTORY_TOPICS}
+        # the recording holds every step from step 0 through the final one (no rerun of an incomplete one), each
+        # once: bag_digest's counts are of distinct messages (a lockstep re-send, a byte-identical repeat of the
+        # previous message on its topic, is counted in "repeats" instead)
+        missing = _missing_steps(bag, n)
+        assert not any(missing.values()), (label, {t: ks for t, ks in missing.items() if ks})
+        got = {t: d[t]["count"] if t in d else 0 for t in TRAJECTORY_TOPICS}
         assert got == {t: want[t] for t in TRAJECTORY_TOPICS}, label
         digests[label] = {t: d[t]["sha256"] for t in TRAJECTORY_TOPICS}
         if label == "bad":
