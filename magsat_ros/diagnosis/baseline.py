@@ -87,7 +87,9 @@ def plan_arcs(flight: FlightData, channels_flight: Mapping[str, np.ndarray], t_b
     """Arcs of length arc_s covering [t_start, t_end) on the bin grid; initial state from the flight.
 
     ``channels_flight`` are the flight's binned channels on bin starts ``t_bins_s`` (roll/pitch/yaw give the
-    arc's initial 3-1-2 angles, from the first bin with data).
+    arc's initial 3-1-2 angles, from the first bin with data). An arc that starts inside a telemetry gap (no
+    definitive attitude within ``STATE_WINDOW_S`` of its start: ``estimate_state`` gives None) cannot be started
+    from the flight's state and is left out; the arcs kept are numbered consecutively.
     """
     n_bins_arc = max(int(round(arc_s / bin_s)), 4)
     i0 = int(np.searchsorted(t_bins_s, t_start_s - 1e-6))
@@ -115,6 +117,8 @@ def plan_arcs(flight: FlightData, channels_flight: Mapping[str, np.ndarray], t_b
         cmds = [(t - t0, name, value) for t, name, value in flight.commands if t0 < t < t0 + (b - a) * bin_s]
         edges = np.concatenate([t_bins_s[a:b], [t_bins_s[b - 1] + bin_s]])
         x0 = estimate_state(flight, t0, model, settings.get("trim_boom_length_initial_m"))
+        if x0 is None:
+            continue
         arcs.append(ArcPlan(k, t0, float(edges[-1]), edges, init, settings, cmds, x0))
         k += 1
     return arcs

@@ -33,6 +33,7 @@ from typing import Any, Callable, Mapping, Sequence
 
 import numpy as np
 
+from ..core.errors import MagsatError
 from .bagio import read_flight_bag, write_flight_bag
 from .effects import Effect, load_effects, load_settings, nominal_params
 from .flight import generate_flight
@@ -253,7 +254,8 @@ def _decision_inputs(rep: Any) -> dict[str, Any]:
 def score(results: Sequence[Mapping[str, Any]], library: Mapping[str, Effect],
           snr_edges: Sequence[float] = (0.0, 0.5, 2.0, math.inf)) -> dict[str, Any]:
     """Confusion matrix, top-1 by SNR, false positives, out-of-library flagging, parameters, shrinkage/oracle."""
-    labels = list(library) + ["none", "not explained"]
+    labels = list(library) + ["none", "not explained"] + (["error"] if any(r["predicted"] == "error"
+                                                                          for r in results) else [])
     conf = {t: {p: 0 for p in labels} for t in labels}
     for r in results:
         t = r["label"] if r["kind"] == "single" else ("none" if r["kind"] == "null" else
@@ -334,11 +336,22 @@ def read_results(path: str | Path) -> list[dict[str, Any]]:
 
 
 def _run_one(case: Mapping[str, Any], days: float) -> dict[str, Any]:
-    """One case in a fresh temporary directory (a worker process' entry point)."""
+    """One case in a fresh temporary directory (a worker process' entry point). A case whose diagnosis refuses
+    its data (``MagsatError``) is a result too: verdict "error: ...", scored as a miss, and the sweep goes on."""
     lib = load_effects()
     cfg = DiagnosisConfig.from_mapping(load_settings())
+    t0 = time.perf_counter()
     with tempfile.TemporaryDirectory(prefix="magsat_validate_") as tmp:
-        return run_case(case, days, cfg, lib, Path(tmp))
+        try:
+            return run_case(case, days, cfg, lib, Path(tmp))
+        except MagsatError as e:
+            return {"label": case["label"], "kind": case["kind"], "truth": case["truth"], "seed": case["seed"],
+                    "days": float(case.get("days", days)), "epoch_utc": case.get("epoch_utc"),
+                    "amplitude_fraction": case.get("amplitude_fraction"), "verdict": f"error: {e}",
+                    "verdict_kind": "error", "named": [], "beyond_prior": [], "predicted": "error", "selected": [],
+                    "snr": math.nan, "shrinkage": math.nan, "oracle_shrinkage": math.nan,
+                    "rms_after_noise_units": math.nan, "oracle_rms_after_noise_units": math.nan,
+                    "wall_s": time.perf_counter() - t0, "param_errors": []}
 
 
 def _json_line(r: Mapping[str, Any]) -> str:
