@@ -59,3 +59,22 @@ def test_state_estimate_recovers_attitude_rate_and_wheel_momentum():
     assert err < 2.0 * sig
     np.testing.assert_allclose(x[IW:IW + 3], w_B, atol=3e-6)
     assert x[IH] == p["wheel_inertia_kg_m2"] * (1510.0 / RPM_PER_RAD_S - x[IW + 1])
+
+
+def test_an_arc_starting_inside_a_telemetry_gap_is_left_out():
+    """Definitive attitude every 10 s over 12,000 s with a gap of +-1,500 s around t = 3,000 s: of the arcs of
+    3,000 s the one starting in the gap has no state to start from (no sample within +-60 s, the nearest beyond
+    the 20 windows ``estimate_state`` reaches for) and is left out; the others keep their starts and are
+    numbered 0, 1, 2."""
+    from magsat_ros.diagnosis.baseline import plan_arcs
+    t = np.arange(0.0, 12000.0, 10.0)
+    t = t[np.abs(t - 3000.0) > 1500.0]
+    q = np.tile([0.0, 0.0, 0.0, 1.0], (t.size, 1))
+    fd = FlightData(nominal_params().epoch, t, q, t, np.full(t.size, 1500.0), t, np.zeros((t.size, 3)), t,
+                    np.full(t.size, 6.9), [])
+    tb = np.arange(0.0, 12000.0, 60.0)
+    ch = {c: np.zeros(tb.size) for c in ("roll_deg", "pitch_deg", "yaw_deg")}
+    arcs = plan_arcs(fd, ch, tb, nominal_params(), 3000.0, 60.0, 0.0, 12000.0)
+    assert [a.t0_s for a in arcs] == [0.0, 6000.0, 9000.0]
+    assert [a.index for a in arcs] == [0, 1, 2]
+    assert all(a.x0 is not None for a in arcs)
