@@ -1,6 +1,7 @@
 """Deterministic test publisher (run as a subprocess by the recorder/replay tests; not a test module).
 
-``python rosgen.py STEPS [--late] [--period S]``: waits for a subscriber on every topic, then for each step k
+``python rosgen.py STEPS [--late] [--period S] [--float-subscribers N]``: waits for a subscriber on every topic
+(N on /gen/float, default 1: a second recorder of that topic alone), then for each step k
 publishes /clock = k * 0.5 s and one message on each topic, the values a function of k only (so two runs
 publish identical bytes). With --late, a topic /late/string appears only after half the steps. Prints the
 number sent per topic as JSON on stdout at the end.
@@ -59,8 +60,10 @@ def main() -> None:
     proto = make(0)
     pubs = {name: node.create_publisher(type(msg), name, qos_profile_sensor_data if name == "/gen/imu" else rel)
             for name, msg in proto.items()}
-    deadline = time.monotonic() + 20
-    while any(p.get_subscription_count() == 0 for p in pubs.values()) and time.monotonic() < deadline:
+    n_float = int(sys.argv[sys.argv.index("--float-subscribers") + 1]) if "--float-subscribers" in sys.argv else 1
+    need = {name: (n_float if name == "/gen/float" else 1) for name in pubs}
+    deadline = time.monotonic() + 60
+    while any(p.get_subscription_count() < need[n] for n, p in pubs.items()) and time.monotonic() < deadline:
         time.sleep(0.02)
     time.sleep(0.3)
     sent = {n: 0 for n in pubs}

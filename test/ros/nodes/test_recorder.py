@@ -31,9 +31,9 @@ def _env(domain: int) -> dict[str, str]:
     return env
 
 
-def _publish(env: dict[str, str]) -> dict[str, int]:
-    out = subprocess.run([sys.executable, str(GEN), str(STEPS), "--late"], env=env, capture_output=True, text=True,
-                         timeout=60)
+def _publish(env: dict[str, str], float_subscribers: int = 1) -> dict[str, int]:
+    cmd = [sys.executable, str(GEN), str(STEPS), "--late", "--float-subscribers", str(float_subscribers)]
+    out = subprocess.run(cmd, env=env, capture_output=True, text=True, timeout=120)
     assert out.returncode == 0, out.stderr[-500:]
     return json.loads([ln for ln in out.stdout.splitlines() if ln.startswith("{")][-1])
 
@@ -46,7 +46,7 @@ def runs(tmp_path_factory, module_ros_domains):
     p1 = start_recorder(tmp / "run1", env=env, expect=(), extra_args=["--expect", "/gen/imu:sensor_msgs/msg/Imu:best_effort"])
     pw = start_recorder(tmp / "wall", env=env, expect=(), extra_args=["--clock", "wall", "--topics", "^/gen/float$"])
     try:
-        sent1 = _publish(env)
+        sent1 = _publish(env, float_subscribers=2)    # both recorders matched before the first message
     finally:
         p1.send_signal(signal.SIGTERM)
         stats1 = stop_recorder(p1)
