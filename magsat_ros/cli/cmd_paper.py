@@ -8,25 +8,12 @@ from __future__ import annotations
 
 import argparse
 import time
-from pathlib import Path
 from typing import Any
 
-from ..core.errors import MagsatError
 from ..core.params import load_params
-from .main import emit
+from .main import emit, figure_dir
 
 __all__ = ["run_paper", "register"]
-
-
-def _check_out_dir(out: str) -> Path:
-    p = Path(out)
-    if p.exists() and not p.is_dir():
-        raise MagsatError(f"--out {out!r} exists and is not a directory (give a directory for the PNG figures)")
-    try:
-        p.mkdir(parents=True, exist_ok=True)
-    except OSError as exc:
-        raise MagsatError(f"--out {out!r}: cannot create the directory ({exc.strerror})") from None
-    return p
 
 
 def run_paper(out: str | None, quick: bool = False, params_path: str | None = None,
@@ -37,7 +24,7 @@ def run_paper(out: str | None, quick: bool = False, params_path: str | None = No
 
     t0 = time.perf_counter()
     params = load_params(params_path)
-    out_dir = _check_out_dir(out) if (out and figures) else None
+    out_dir = figure_dir(out, "--out") if (out and figures) else None
     ctx = T.Context(params, quick=quick, progress=progress)
     rows = T.build_table(ctx)
     report: dict[str, Any] = {"rows": [r.as_dict() for r in rows]}

@@ -5,24 +5,12 @@ fit the library's parameters to the seed's flight observations jointly (magsat_r
 from __future__ import annotations
 
 import argparse
-from pathlib import Path
 from typing import Any
 
 from ..core.errors import MagsatError
-from .main import emit
+from .main import emit, figure_dir
 
 __all__ = ["run_reconcile", "register"]
-
-
-def _figures_dir(path: str) -> Path:
-    p = Path(path)
-    if p.exists() and not p.is_dir():
-        raise MagsatError(f"--figures {path!r} exists and is not a directory (give a directory for the PNG figures)")
-    try:
-        p.mkdir(parents=True, exist_ok=True)
-    except OSError as exc:
-        raise MagsatError(f"--figures {path!r}: cannot create the directory ({exc.strerror})") from None
-    return p
 
 
 def run_reconcile(observations: str | None = None, effects: str | None = None, figures: str | None = None,
@@ -34,7 +22,7 @@ def run_reconcile(observations: str | None = None, effects: str | None = None, f
     from ..reconcile.analysis import reconcile
     from ..reconcile.report import format_report, write_figures
 
-    out_dir = _figures_dir(figures) if figures else None
+    out_dir = figure_dir(figures, "--figures") if figures else None
     names = [n.strip() for n in effects.split(",") if n.strip()] if effects else None
     if effects is not None and not names:
         raise MagsatError("--effects: give one or more effect names, e.g. density_scale,inertia_Ixz")

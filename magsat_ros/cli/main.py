@@ -11,6 +11,7 @@ import importlib
 import json
 import pkgutil
 import sys
+from pathlib import Path
 from typing import Any, Sequence
 
 from ..core.errors import MagsatError
@@ -34,6 +35,19 @@ def build_parser() -> argparse.ArgumentParser:
     for mod in sorted(m.name for m in pkgutil.iter_modules(pkg.__path__) if m.name.startswith("cmd_")):
         importlib.import_module(f"magsat_ros.cli.{mod}").register(sub)
     return parser
+
+
+def figure_dir(path: str, option: str) -> Path:
+    """The directory a command writes its PNG figures to (``option``: the flag that named it), created if need
+    be; a path that is a file, or cannot be created, is one line naming it."""
+    p = Path(path)
+    if p.exists() and not p.is_dir():
+        raise MagsatError(f"{option} {path!r} exists and is not a directory (give a directory for the PNG figures)")
+    try:
+        p.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise MagsatError(f"{option} {path!r}: cannot create the directory ({exc.strerror})") from None
+    return p
 
 
 def emit(report: Any, as_json: bool, text: str | None = None) -> None:

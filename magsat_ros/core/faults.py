@@ -44,6 +44,7 @@ import yaml
 
 from .schema import check_choice, check_number, fault_catalogue, fault_time_max_s
 from .errors import MagsatError
+from .yamlfile import read_yaml
 
 __all__ = ["FaultError", "Fault", "FaultSchedule", "FAULT_NAMES", "catalogue", "parse_fault", "parse_faults",
            "parse_fault_spec", "load_faults", "filter_commands", "VectorFaults"]
@@ -184,14 +185,7 @@ def parse_faults(doc: Any, source: str = "faults") -> "FaultSchedule":
 
 def load_faults(path: str | Path) -> "FaultSchedule":
     """Read a scenario YAML (``faults:`` list of entries) -> validated FaultSchedule."""
-    try:
-        with open(path, encoding="utf-8") as f:
-            doc = yaml.safe_load(f)
-    except FileNotFoundError:
-        raise FaultError(f"{path}: no such fault file") from None
-    except yaml.YAMLError as exc:
-        raise FaultError(f"{path}: not valid YAML ({str(exc).splitlines()[0]})") from None
-    return parse_faults(doc, str(path))
+    return parse_faults(read_yaml(path, FaultError, "fault file"), str(path))
 
 
 def parse_fault_spec(line: str, now_s: float = 0.0) -> Fault:

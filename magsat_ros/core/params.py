@@ -19,6 +19,7 @@ import yaml
 
 from .errors import MagsatError, ParameterError
 from .schema import check, config_dir, load_schema, parse_utc
+from .yamlfile import read_yaml
 
 __all__ = ["Params", "load_params", "config_dir", "default_config_path", "tools_config_path", "validate_value",
            "parse_utc", "read_param_file", "parse_overrides"]
@@ -127,13 +128,7 @@ def load_params(path: str | os.PathLike[str] | None = None, overrides: Mapping[s
 def read_param_file(path: Path) -> dict[str, Any]:
     """The keys of a ROS 2 parameter file, all sections merged (``/**``, ``/plant``, ...); a key given twice
     with different values is an error (the model has one value per key)."""
-    try:
-        with open(path, encoding="utf-8") as f:
-            doc = yaml.safe_load(f)
-    except FileNotFoundError:
-        raise ParameterError(f"{path}: no such parameter file") from None
-    except yaml.YAMLError as exc:
-        raise ParameterError(f"{path}: not valid YAML ({str(exc).splitlines()[0]})") from None
+    doc = read_yaml(path, ParameterError, "parameter file")
     form = "expected a ROS 2 parameter file ('/**: ros__parameters: ...', or '/<node>: ros__parameters: ...')"
     if not isinstance(doc, dict) or not doc:
         raise ParameterError(f"{path}: {form}")

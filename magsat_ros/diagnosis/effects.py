@@ -15,6 +15,7 @@ import yaml
 
 from ..core.errors import ParameterError
 from ..core.params import Params, config_dir, load_params, validate_value
+from ..core.yamlfile import read_yaml
 
 __all__ = ["Effect", "ParamKey", "load_effects", "nominal_params", "effects_config_path",
            "nominal_config_path", "load_settings", "apply_effects", "parse_effects_arg", "MODEL_FORM_PRIOR"]
@@ -94,11 +95,7 @@ def load_settings(path: str | Path | None = None) -> dict[str, Any]:
 def load_effects(path: str | Path | None = None) -> dict[str, Effect]:
     """Read and validate the effect library; returns {name: Effect} in file order."""
     p = Path(path) if path is not None else effects_config_path()
-    try:
-        with open(p, encoding="utf-8") as f:
-            doc = yaml.safe_load(f)
-    except FileNotFoundError:
-        raise ParameterError(f"{p}: no such effect library file") from None
+    doc = read_yaml(p, ParameterError, "effect library file")
     if not isinstance(doc, dict) or not isinstance(doc.get("effects"), dict):
         raise ParameterError(f"{p}: expected a mapping 'effects: {{name: ...}}'")
     out: dict[str, Effect] = {}

@@ -14,10 +14,10 @@ from datetime import datetime
 from pathlib import Path
 from typing import Any, Mapping
 
-import yaml
 
 from ..core.errors import ParameterError
 from ..core.params import Params, config_dir, parse_utc
+from ..core.yamlfile import read_yaml
 
 __all__ = ["Observation", "Probe", "ObservationSet", "load_observations", "observations_path", "OBSERVABLE_UNITS",
            "about_sigma"]
@@ -195,13 +195,7 @@ def _observation(spec: Any, where: str, lo: datetime, hi: datetime, settings: Ma
 def load_observations(path: str | Path | None, settings: Params) -> ObservationSet:
     """Read and validate the observation file (default config/flight_observations.yaml)."""
     p = Path(path) if path is not None else observations_path()
-    try:
-        with open(p, encoding="utf-8") as f:
-            doc = yaml.safe_load(f)
-    except FileNotFoundError:
-        raise ParameterError(f"{p}: no such observation file") from None
-    except yaml.YAMLError as exc:
-        raise ParameterError(f"{p}: not valid YAML ({str(exc).splitlines()[0]})") from None
+    doc = read_yaml(p, ParameterError, "observation file")
     if not isinstance(doc, dict) or not isinstance(doc.get("observations"), list) or not doc["observations"]:
         raise ParameterError(f"{p}: expected a mapping with a non-empty 'observations' list")
     lo, hi = parse_utc(settings["reconcile_mission_start_utc"]), parse_utc(settings["reconcile_mission_end_utc"])
