@@ -33,6 +33,7 @@ from magsat_ros.bag import load_bag  # noqa: E402
 PY = sys.executable
 MAGSAT = [PY, "-m", "magsat_ros.cli.main"]
 RTF = 20.0
+MIN_ODOM_FRAMES = 30    # the client listens until the command is accepted and this many odometry frames came
 SPAN_S = 300.0
 ODOM, TF, LOG, FSW = "/magsat/truth/odom", "/foxglove/tf", "/foxglove/log", "/magsat/fsw/status"
 
@@ -69,6 +70,7 @@ async def _client(port: int, commands: list[str] | None, until: str, timeout_s: 
     want = {ODOM: 1, TF: 2, LOG: 3, FSW: 4}
     topic_of: dict[int, str] = {}
     sent = False
+    seen_until = False
     async with websockets.connect(f"ws://127.0.0.1:{port}", subprotocols=["foxglove.sdk.v1"], max_size=None) as ws:
         deadline = time.monotonic() + timeout_s
         while time.monotonic() < deadline:
@@ -106,7 +108,9 @@ async def _client(port: int, commands: list[str] | None, until: str, timeout_s: 
                 rec = json.loads(payload)
                 out["logs"].append(rec)
                 if until in rec["message"]:
-                    deadline = min(deadline, time.monotonic() + 3.0)     # a few more seconds of data
+                    seen_until = True
+            if seen_until and len(out["frames"].get(ODOM, [])) >= MIN_ODOM_FRAMES:
+                deadline = min(deadline, time.monotonic() + 1.0)         # enough data: one more second
             if topic == FSW and commands is not None and not sent:
                 await ws.send(json.dumps({"op": "advertise", "channels": [
                     {"id": 9, "topic": "/magsat/ground/command", "encoding": "json", "schemaName": "magsat.Command"}]}))
