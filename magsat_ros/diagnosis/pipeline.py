@@ -36,7 +36,7 @@ from .priors import beyond_prior, beyond_prior_verdict
 from .refit import (confirm_second, current_values, fit_entry, interval_sigma, key_bounds, nonlinear_refit,
                     oracle_theta, subsystem, system_at, value_list)
 from .result import Cost, DiagnosisReport, FlightSummary, Verdict
-from .selection import nonlinear_selection
+from .selection import nonlinear_selection, penalized_cost
 from .shrinkage import holdout_shrinkage, misfit, stationary_sd, traces
 from .where import where_report
 
@@ -271,11 +271,9 @@ def _penalized(d: Diagnoser, name: str, alt: Mapping[str, Any], st_lr: float) ->
     """The nonlinear comparison's criterion for one refitted hypothesis: 2 cost + k ln n (BIC), plus the
     ambiguity gap for a fit beyond its prior (``selection``)."""
     rf = alt["refit"]
-    cost = rf.get("cost_end", math.inf)
-    n = max(int(rf.get("n_residuals", 2)), 2)
     e = d.library[name]
-    beyond = beyond_prior(alt, e) is not None
-    return 2.0 * cost + e.n_params * math.log(n) + (st_lr if beyond else 0.0)
+    return penalized_cost(rf.get("cost_end", math.inf), e.n_params, int(rf.get("n_residuals", 2)),
+                          beyond_prior(alt, e) is not None, st_lr)
 
 
 def _must_replicate(v: dict[str, Any], shrink: Mapping[str, Any] | None, sc: _Screen, d: Diagnoser,

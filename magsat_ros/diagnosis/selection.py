@@ -39,7 +39,7 @@ from .model import SelectionSettings
 if TYPE_CHECKING:
     from .model import ArcRun, Diagnoser, Theta
 
-__all__ = ["Candidate", "SelectionSettings", "candidate_bounds", "choose", "nonlinear_selection"]
+__all__ = ["Candidate", "SelectionSettings", "candidate_bounds", "choose", "nonlinear_selection", "penalized_cost"]
 
 
 @dataclass
@@ -211,6 +211,12 @@ def _iterate(d: "Diagnoser", plans: Sequence[ArcPlan], ar: Sequence[stats.ArMode
                     c.done = True
 
 
+def penalized_cost(cost: float, k: int, n: int, beyond_prior: bool, ambiguity_lr: float) -> float:
+    """The comparison's criterion: BIC, 2 cost + k ln n (n whitened residuals), plus ``ambiguity_lr`` for a fit
+    beyond its prior."""
+    return 2.0 * cost + k * math.log(max(n, 2)) + (ambiguity_lr if beyond_prior else 0.0)
+
+
 def choose(table: Sequence[Mapping[str, Any]], ambiguity_lr: float
            ) -> tuple[Mapping[str, Any] | None, Mapping[str, Any] | None]:
     """The best candidate and its rival from the comparison table (rows with cost, penalized_cost, credible,
@@ -281,7 +287,7 @@ def nonlinear_selection(d: "Diagnoser", ranking: Sequence[Any], ar: Sequence[sta
     for c in cands:
         lr = 2.0 * (cost0 - c.cost)
         crit = float(sst.chi2.ppf(1.0 - st.alpha / m, max(c.k, 1)))
-        score = 2.0 * c.cost + c.k * math.log(max(n, 2)) + (st.ambiguity_lr if c.beyond_prior else 0.0)
+        score = penalized_cost(c.cost, c.k, n, c.beyond_prior, st.ambiguity_lr)
         table.append({"effect": c.name, "params": list(c.keys), "value": [float(v) for v in c.x],
                       "prior": [[float(a), float(b)] for a, b in zip(c.prior_lo, c.prior_hi)],
                       "bounds": [[float(a), float(b)] for a, b in zip(c.lo, c.hi)], "k": c.k,
