@@ -23,6 +23,7 @@ from typing import Any, Mapping, Sequence
 
 import numpy as np
 
+from ..core.errors import ParameterError
 from . import stats
 from .effects import Effect
 from .linear import ArcSystem
@@ -49,7 +50,19 @@ class Settings:
     @classmethod
     def from_mapping(cls, m: Mapping[str, Any]) -> "Settings":
         keys = cls.__dataclass_fields__.keys()
-        return cls(**{k: type(getattr(cls(), k))(v) for k, v in m.items() if k in keys})
+        out = cls(**{k: type(getattr(cls(), k))(v) for k, v in m.items() if k in keys})
+        for k, (lo, hi) in _RANGES.items():
+            v = getattr(out, k)
+            if not lo <= v <= hi:
+                raise ParameterError(f"diagnosis setting {k} = {v!r} is outside its valid range [{lo:g}, {hi:g}] "
+                                     f"(config/effects.yaml, diagnosis:)")
+        return out
+
+
+#: valid ranges of the settings that are levels, shares or counts (config/effects.yaml's diagnosis: block)
+_RANGES = {"alpha": (1e-9, 0.5), "replication_alpha": (1e-9, 0.5), "min_library_share": (0.0, 1.0),
+           "min_library_share_beyond_prior": (0.0, 1.0), "min_second_share": (0.0, 1.0),
+           "pair_collinearity": (0.0, 1.0), "second_tries": (1, 10), "max_effects": (1, 2)}
 
 
 @dataclass

@@ -64,3 +64,14 @@ def test_a_fit_beyond_its_prior_must_explain_nearly_all_structure():
     assert _beyond_prior_must_explain_all(v, [], 0.5, st) is v      # no significant structure left: kept
     inside = {**v, "beyond_prior": None}
     assert _beyond_prior_must_explain_all(inside, rem, 0.80, st) is inside   # within its prior: the 70% rule
+
+
+def test_a_setting_outside_its_range_is_one_line_naming_it():
+    import pytest
+
+    from magsat_ros.core.errors import ParameterError
+    with pytest.raises(ParameterError, match=r"replication_alpha = 1.5 is outside its valid range \[1e-09, 0.5\]"):
+        Settings.from_mapping({"replication_alpha": 1.5})
+    with pytest.raises(ParameterError, match="second_tries = 0"):
+        Settings.from_mapping({"second_tries": 0})
+    assert Settings.from_mapping({"replication_alpha": 0.05}).replication_alpha == 0.05
