@@ -17,6 +17,10 @@ def format_validation(rep: dict) -> str:
     lines = [f"magsat validate-diagnosis: {rep['cases']} blind cases of {rep['days_per_case']} d, seed {rep['seed']} "
              f"({rep['counts']}), {rep['wall_s']:.0f} s"]
     lines.append(f"  top-1 accuracy at SNR >= 2: {_pct(rep['top1_at_snr_ge_2'])} (target >= 95%)")
+    if rep.get("truth_does_not_fit_at_snr_ge_2"):
+        lines.append(f"    without the {len(rep['truth_does_not_fit_at_snr_ge_2'])} case(s) the diagnoser's model cannot "
+                     f"follow even with the true values (oracle RMS above misfit_max): "
+                     f"{_pct(rep['top1_at_snr_ge_2_where_truth_fits'])}")
     lines.append(f"  confidently wrong (a named effect not in the truth, no ambiguity flag): "
                  f"{_pct(rep['confidently_wrong'])} of all cases (target <= 2%)")
     lines.append(f"  truth named or in an 'ambiguous between' pair at SNR >= 2: "

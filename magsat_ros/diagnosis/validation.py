@@ -252,8 +252,16 @@ def _decision_inputs(rep: Any) -> dict[str, Any]:
 
 
 def score(results: Sequence[Mapping[str, Any]], library: Mapping[str, Effect],
-          snr_edges: Sequence[float] = (0.0, 0.5, 2.0, math.inf)) -> dict[str, Any]:
-    """Confusion matrix, top-1 by SNR, false positives, out-of-library flagging, parameters, shrinkage/oracle."""
+          snr_edges: Sequence[float] = (0.0, 0.5, 2.0, math.inf), truth_fit_max: float | None = None
+          ) -> dict[str, Any]:
+    """Confusion matrix, top-1 by SNR, false positives, out-of-library flagging, parameters, shrinkage/oracle.
+
+    ``truth_fit_max`` (noise-floor units; default the diagnosis setting ``misfit_max``): a case whose oracle, the
+    diagnoser's own model run with the true values, leaves a larger RMS on the held-out arcs is one the model
+    cannot follow even knowing the truth; top-1 at SNR >= 2 is also given without those cases (the figure the
+    targets use stays the one over all cases)."""
+    if truth_fit_max is None:
+        truth_fit_max = float(load_settings().get("misfit_max", 1.5))
     labels = list(library) + ["none", "not explained"] + (["error"] if any(r["predicted"] == "error"
                                                                           for r in results) else [])
     conf = {t: {p: 0 for p in labels} for t in labels}
@@ -272,6 +280,7 @@ def score(results: Sequence[Mapping[str, Any]], library: Mapping[str, Effect],
         by_snr.append({"snr_range": [lo, hi], "cases": len(sel), "top1_correct": ok,
                        "top1_accuracy": ok / len(sel) if sel else float("nan")})
     hi_snr = [r for r in singles if math.isfinite(r["snr"]) and r["snr"] >= 2.0]
+    truth_fits = [r for r in hi_snr if r.get("oracle_rms_after_noise_units", math.nan) <= truth_fit_max]
 
     def named(r: Mapping[str, Any]) -> bool:
         """The truth is the verdict's effect, or one of the two of an "ambiguous between X and Y" verdict."""
@@ -293,6 +302,9 @@ def score(results: Sequence[Mapping[str, Any]], library: Mapping[str, Effect],
         "top1_by_snr": by_snr,
         "top1_at_snr_ge_2": (sum(1 for r in hi_snr if r["predicted"] == r["label"]) / len(hi_snr)) if hi_snr else
         float("nan"),
+        "truth_does_not_fit_at_snr_ge_2": sorted(int(r["seed"]) for r in hi_snr if r not in truth_fits),
+        "top1_at_snr_ge_2_where_truth_fits": (sum(1 for r in truth_fits if r["predicted"] == r["label"])
+                                              / len(truth_fits)) if truth_fits else float("nan"),
         "named_or_ambiguous_at_snr_ge_2": (sum(1 for r in hi_snr if named(r)) / len(hi_snr)) if hi_snr else
         float("nan"),
         "false_positive_rate": (sum(1 for r in nulls if r["predicted"] != "none") / len(nulls)) if nulls else

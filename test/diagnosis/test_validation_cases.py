@@ -9,7 +9,7 @@ from __future__ import annotations
 import json
 
 from magsat_ros.diagnosis.effects import load_effects
-from magsat_ros.diagnosis.validation import OUT_OF_LIBRARY, _confidently_wrong, make_cases, read_results
+from magsat_ros.diagnosis.validation import OUT_OF_LIBRARY, _confidently_wrong, make_cases, read_results, score
 
 LIB = load_effects()
 
@@ -53,3 +53,18 @@ def test_results_file_survives_a_truncated_last_line(tmp_path):
     p = tmp_path / "r.jsonl"
     p.write_text(json.dumps({"seed": 1}) + "\n" + '{"seed": 2, "lab')
     assert read_results(p) == [{"seed": 1}]
+
+
+def test_top1_where_the_true_model_fits_leaves_out_only_cases_the_oracle_cannot_follow():
+    def case(seed, label, pred, snr, oracle_rms):
+        return {"seed": seed, "kind": "single", "label": label, "predicted": pred, "verdict": f"effect {pred}",
+                "verdict_kind": "single", "named": [pred], "selected": [pred], "snr": snr,
+                "oracle_rms_after_noise_units": oracle_rms, "shrinkage": 0.9, "oracle_shrinkage": 0.9}
+    res = [case(1, "srp", "srp", 5.0, 1.0), case(2, "srp", "srp", 9.0, 1.4),
+           case(3, "igrf", "not explained", 30.0, 40.0),       # the true model leaves 40 noise units: cannot follow
+           case(4, "igrf", "srp", 3.0, 1.2),                   # a miss where the truth fits: counted in both
+           case(5, "srp", "none", 0.3, 9.0)]                   # below SNR 2: in neither
+    rep = score(res, load_effects(), truth_fit_max=1.5)
+    assert rep["top1_at_snr_ge_2"] == 2 / 4
+    assert rep["truth_does_not_fit_at_snr_ge_2"] == [3]
+    assert rep["top1_at_snr_ge_2_where_truth_fits"] == 2 / 3
