@@ -151,7 +151,9 @@ diagnosis:
                            # channel (arcs with the flight's coil decisions), else "not explained by the library"
   prior_margin: 1.5        # linear screening: values more than 1.5 prior widths outside the prior are not credible
                            # (the widened bound of prior_widen 4, centred on the prior)
-  select_candidates: 4     # the screening's leading effects refitted alone, nonlinearly, and compared (BIC)
+  select_candidates: 6     # the screening's leading effects refitted alone, nonlinearly, and compared (BIC)
+                           # (on the development seed 7703 the truth ranked 5th or 6th in the first-order screening in
+                           # 2 of 44 effect cases: a linear boom law behind the root offset it resembles, an Ixz)
   select_max_arcs: 8       # training arcs (evenly spaced) of that comparison (run time)
   select_max_iter: 5       # Levenberg-Marquardt iterations per stage (within the prior; widened)
   prior_widen: 4.0         # a fit on its prior bound is refitted within this many prior widths (centred on it)

@@ -39,7 +39,7 @@ from .model import SelectionSettings
 if TYPE_CHECKING:
     from .model import ArcRun, Diagnoser, Theta
 
-__all__ = ["Candidate", "SelectionSettings", "candidate_bounds", "choose", "nonlinear_selection", "penalized_cost"]
+__all__ = ["Candidate", "SelectionSettings", "arc_robust_lr", "candidate_bounds", "choose", "nonlinear_selection", "penalized_cost"]
 
 
 @dataclass
@@ -64,6 +64,7 @@ class Candidate:
     nfev: int = 0
     credible: bool = True
     history: list[float] = field(default_factory=list)
+    rows: tuple[int, ...] = ()        # whitened residuals per arc (r is their concatenation)
 
     @property
     def x(self) -> np.ndarray:
@@ -148,16 +149,16 @@ def _run_batched(d: "Diagnoser", plans: Sequence[ArcPlan], items: Sequence[tuple
 
 
 def _whitened(d: "Diagnoser", plans: Sequence[ArcPlan], runs: Sequence["ArcRun"], keys: Sequence[str],
-              ar: Sequence[stats.ArModel]) -> tuple[np.ndarray, np.ndarray]:
+              ar: Sequence[stats.ArModel]) -> tuple[np.ndarray, np.ndarray, tuple[int, ...]]:
     from .model import _whitened_vector
     arcs, _, _, _ = d.make_arcs(plans, runs, d.fit_idx, list(keys), struct=False)
     r, Ss = _whitened_vector(arcs, ar)
     J = -np.concatenate(Ss, axis=0) if keys else np.zeros((r.size, 0))
-    return r, J
+    return r, J, tuple(int(S.shape[0]) for S in Ss)
 
 
 def _evaluate(d: "Diagnoser", plans: Sequence[ArcPlan], ar: Sequence[stats.ArModel],
-              items: Sequence[tuple["Theta", list[str]]]) -> list[tuple[np.ndarray, np.ndarray]]:
+              items: Sequence[tuple["Theta", list[str]]]) -> list[tuple[np.ndarray, np.ndarray, tuple[int, ...]]]:
     runs = _run_batched(d, plans, items)
     return [_whitened(d, plans, runs[i], items[i][1], ar) for i in range(len(items))]
 
@@ -194,12 +195,12 @@ def _iterate(d: "Diagnoser", plans: Sequence[ArcPlan], ar: Sequence[stats.ArMode
             t = c.theta.copy()
             t.values.update({k: float(v) for k, v in zip(c.keys, xt)})
             items.append((t, c.keys))
-        for (c, _), (t, _), (r, J) in zip(trials, items, _evaluate(d, plans, ar, items)):
+        for (c, _), (t, _), (r, J, rows) in zip(trials, items, _evaluate(d, plans, ar, items)):
             c.nfev += 1
             cost = float(0.5 * r @ r)
             if cost < c.cost:
                 gain = c.cost - cost
-                c.theta, c.r, c.J, c.cost = t, r, J, cost
+                c.theta, c.r, c.J, c.cost, c.rows = t, r, J, cost, rows
                 c.lam = max(c.lam / 4.0, 1e-7)
                 c.history.append(cost)
                 if gain < 0.05:              # below a twentieth of a unit of the likelihood ratio: converged
@@ -217,7 +218,26 @@ def penalized_cost(cost: float, k: int, n: int, beyond_prior: bool, ambiguity_lr
     return 2.0 * cost + k * math.log(max(n, 2)) + (ambiguity_lr if beyond_prior else 0.0)
 
 
-def choose(table: Sequence[Mapping[str, Any]], ambiguity_lr: float
+def _arc_costs(c: Candidate) -> list[float]:
+    """Half the whitened sum of squares per arc of the comparison, at the candidate's end point."""
+    if c.r is None or not c.rows or sum(c.rows) != c.r.size:
+        return []
+    edges = np.cumsum((0,) + tuple(c.rows))
+    return [float(0.5 * c.r[a:b] @ c.r[a:b]) for a, b in zip(edges[:-1], edges[1:])]
+
+
+def arc_robust_lr(best_costs: Sequence[float], other_costs: Sequence[float]) -> float:
+    """The likelihood ratio in favour of the best without the arc that favours it most: sum_k d_k - max_k d_k,
+    d_k = 2 (cost_other,k - cost_best,k) per arc of the comparison. The noise model whitens within an arc; what it
+    misses (a stretch of the flight the model does not follow) is common to one arc's residuals, so a preference
+    must not rest on one arc. +inf when it cannot be formed (fewer than two arcs, or not the same arcs)."""
+    if len(best_costs) < 2 or len(best_costs) != len(other_costs):
+        return math.inf
+    dk = 2.0 * (np.asarray(other_costs, dtype=float) - np.asarray(best_costs, dtype=float))
+    return float(np.sum(dk) - np.max(dk))
+
+
+def choose(table: Sequence[Mapping[str, Any]], ambiguity_lr: float, by_arc: bool = False
            ) -> tuple[Mapping[str, Any] | None, Mapping[str, Any] | None]:
     """The best candidate and its rival from the comparison table (rows with cost, penalized_cost, credible,
     significant, beyond_prior): best = the lowest penalized cost among the credible, significant ones; rival = the
@@ -225,7 +245,9 @@ def choose(table: Sequence[Mapping[str, Any]], ambiguity_lr: float
     best: its penalized cost within ``ambiguity_lr`` of the best's, or its likelihood ratio to the best,
     2 (cost_rival - cost_best), below ``ambiguity_lr``. The second condition matters when the two differ in
     parameter count: the penalty then prefers the simpler one although the data fit both equally well (two
-    signatures alike on these data), and naming one would be a guess."""
+    signatures alike on these data), and naming one would be a guess. With ``by_arc`` (rows with per-arc costs,
+    ``arc_costs``), a rival is also one when the likelihood ratio without the arc that favours the best most is
+    below ``ambiguity_lr`` (``arc_robust_lr``): a preference that one arc carries is not replicated."""
     ok = sorted([t for t in table if t["credible"] and t["significant"]], key=lambda t: t["penalized_cost"])
     if not ok:
         return None, None
@@ -233,6 +255,8 @@ def choose(table: Sequence[Mapping[str, Any]], ambiguity_lr: float
     for t in ok[1:]:
         close = (t["penalized_cost"] - best["penalized_cost"] < ambiguity_lr
                  or 2.0 * (t["cost"] - best["cost"]) < ambiguity_lr)
+        if not close and by_arc:
+            close = arc_robust_lr(best.get("arc_costs", ()), t.get("arc_costs", ())) < ambiguity_lr
         if close and (not t["beyond_prior"] or best["beyond_prior"]):
             return best, t
     return best, None
@@ -250,7 +274,7 @@ def nonlinear_selection(d: "Diagnoser", ranking: Sequence[Any], ar: Sequence[sta
     t_wall, sims0 = time.perf_counter(), d.sims
     plans = _thin(list(d.train), sel_st.max_arcs)
     idx = [i for i, p in enumerate(d.train) if any(p is q for q in plans)]
-    r0, _ = _whitened(d, plans, [runs0[i] for i in idx], [], ar)
+    r0, _, _ = _whitened(d, plans, [runs0[i] for i in idx], [], ar)
     cost0 = float(0.5 * r0 @ r0)
     n = int(r0.size)
     names = [r.name for r in ranking[:sel_st.candidates]]
@@ -271,8 +295,8 @@ def nonlinear_selection(d: "Diagnoser", ranking: Sequence[Any], ar: Sequence[sta
         plo = np.array([k.prior[0] for k in e.keys]) if keys else np.zeros(0)
         phi = np.array([k.prior[1] for k in e.keys]) if keys else np.zeros(0)
         cands.append(Candidate(r.name, keys, e.n_params, t, plo, phi, lo, hi, hard[:, 0], hard[:, 1]))
-    for c, (r, J) in zip(cands, _evaluate(d, plans, ar, [(c.theta, c.keys) for c in cands])):
-        c.r, c.J, c.cost, c.nfev = r, J, float(0.5 * r @ r), 1
+    for c, (r, J, rows) in zip(cands, _evaluate(d, plans, ar, [(c.theta, c.keys) for c in cands])):
+        c.r, c.J, c.cost, c.nfev, c.rows = r, J, float(0.5 * r @ r), 1, rows
         c.history.append(c.cost)
     _iterate(d, plans, ar, cands, sel_st.max_iter)
     pinned = [c for c in cands if c.keys and c.at_bound()]
@@ -293,8 +317,8 @@ def nonlinear_selection(d: "Diagnoser", ranking: Sequence[Any], ar: Sequence[sta
                       "bounds": [[float(a), float(b)] for a, b in zip(c.lo, c.hi)], "k": c.k,
                       "cost": c.cost, "lr_vs_nominal": lr, "lr_crit": crit, "significant": bool(lr > crit),
                       "penalized_cost": score, "widened": c.widened, "beyond_prior": c.beyond_prior,
-                      "credible": c.credible, "nfev": c.nfev, "_cand": c})
-    best, rival = choose(table, st.ambiguity_lr)
+                      "credible": c.credible, "nfev": c.nfev, "arc_costs": _arc_costs(c), "_cand": c})
+    best, rival = choose(table, st.ambiguity_lr, by_arc=True)
     out = {"criterion": "BIC: 2 cost + k ln n (+ ambiguity_lr beyond the prior); significant: 2 (cost_nominal - "
                         "cost) > chi2(k) at 1 - alpha / m", "n_residuals": n, "arcs": len(plans),
            "cost_nominal": cost0, "candidates_refitted": names,

@@ -232,7 +232,7 @@ def _decision_inputs(rep: Any) -> dict[str, Any]:
     w = rep.which
     nl = w.get("nonlinear_selection") or {}
     keep = ("effect", "k", "value", "cost", "lr_vs_nominal", "lr_crit", "significant", "penalized_cost", "widened",
-            "beyond_prior", "credible")
+            "beyond_prior", "credible", "arc_costs")
     mf = w.get("misfit_training") or {}
     v = rep.verdict
     return {

@@ -12,7 +12,8 @@ import pytest
 from magsat_ros.diagnosis.effects import load_effects, load_settings, nominal_params
 from magsat_ros.diagnosis.flight import generate_flight
 from magsat_ros.diagnosis.pipeline import DiagnosisConfig, diagnose
-from magsat_ros.diagnosis.selection import choose
+import numpy as np
+from magsat_ros.diagnosis.selection import arc_robust_lr, choose
 
 LIB = load_effects()
 
@@ -46,6 +47,30 @@ def test_choose_follows_the_rule():
     # ... and with a likelihood ratio of 12 in favour of a, it is not
     best, rival = choose([_row("a", 100.0, cost=50.0), _row("c", 118.0, cost=56.0)], 10.8)
     assert rival is None
+
+
+def test_arc_robust_likelihood_ratio_leaves_out_the_arc_that_favours_the_best_most():
+    best = [500.0, 420.0, 610.0, 480.0]
+    other = [505.0, 440.0, 611.0, 530.0]                               # d = 10, 40, 2, 100
+    assert arc_robust_lr(best, other) == pytest.approx(52.0)
+    assert arc_robust_lr(best[:1], other[:1]) == np.inf               # one arc: nothing to replicate it
+    assert arc_robust_lr(best, other[:3]) == np.inf                   # not the same arcs
+
+
+def test_a_likelihood_ratio_carried_by_one_arc_leaves_a_rival():
+    """Both fit alike on every arc but one; that arc alone gives a likelihood ratio of 40 (> the gap of 10.8)."""
+    a = {**_row("a", 100.0, cost=4000.0), "arc_costs": [500.0] * 8}
+    c = {**_row("c", 140.0, cost=4020.0), "arc_costs": [500.0] * 7 + [520.0]}
+    assert choose([a, c], 10.8)[1] is None                            # without the arc rule: the data prefer a
+    assert choose([a, c], 10.8, by_arc=True)[1]["effect"] == "c"
+    # the same ratio of 40 spread over the arcs (5 each): 35 without the best arc, no rival
+    c2 = {**c, "arc_costs": [502.5] * 8}
+    assert choose([a, c2], 10.8, by_arc=True)[1] is None
+    # every arc prefers a, by very different amounts (80-1420): replicated, no rival
+    a4 = {**a, "arc_costs": [300.0] * 4}
+    c4 = {**c, "arc_costs": [340.0, 517.0, 377.5, 1010.0]}
+    assert choose([a4, c4], 10.8, by_arc=True)[1] is None
+
 
 
 def test_strong_effect_whose_linear_signature_misleads():
