@@ -153,7 +153,8 @@ diagnosis:
                            # (the widened bound of prior_widen 4, centred on the prior)
   select_candidates: 6     # the screening's leading effects refitted alone, nonlinearly, and compared (BIC)
                            # (on the development seed 7703 the truth ranked 5th or 6th in the first-order screening in
-                           # 2 of 44 effect cases: a linear boom law behind the root offset it resembles, an Ixz)
+                           # 2 of the 47 single-effect cases at SNR >= 0.5: a linear boom law behind the root offset it
+                           # resembles, an Ixz)
   select_max_arcs: 8       # training arcs (evenly spaced) of that comparison (run time)
   select_max_iter: 5       # Levenberg-Marquardt iterations per stage (within the prior; widened)
   prior_widen: 4.0         # a fit on its prior bound is refitted within this many prior widths (centred on it)
