@@ -17,6 +17,8 @@ from pathlib import Path
 
 import pytest
 
+from magsat_ros.core import kernel_cache
+
 REPO = Path(__file__).resolve().parents[1]
 NODES = ["plant", "ir_scanner", "gyro", "fsw", "ground", "recorder", "replay", "foxglove_bridge"]
 
@@ -59,6 +61,25 @@ def resolve(env: dict[str, str], package: str, *exes: str) -> list[Path]:
     paths = [Path(line) for line in out.stdout.splitlines()]
     assert len(paths) == len(exes), out.stdout
     return paths
+
+
+def test_the_install_space_carries_the_kernel_cache_and_keeps_it(install):
+    """The build ships numba's cache that ``make venv`` wrote beside the sources (setup.py's build_py), with a marker
+    of its own: the installed package accepts it, and importing its engine there drops none of the shipped entries
+    (a marker of modification times would not survive the copy, and every engine entry would be deleted)."""
+    src = REPO / "magsat_ros"
+    if not kernel_cache.cache_is_fresh(src):
+        pytest.skip("the source tree's kernel cache is not warm (python -m magsat_ros.sim.warm, run by make venv)")
+    site = next((install / "magsat_ros").glob("lib/python3*/site-packages")) / "magsat_ros"
+    shipped = sorted(str(p.relative_to(site)) for p in site.rglob("*.nbi"))
+    source = sorted(str(p.relative_to(src)) for p in src.rglob("*.nbi"))
+    assert shipped and set(shipped) <= set(source), set(shipped) ^ set(source)
+    assert any(n.startswith("sim/") for n in shipped) and any(n.startswith("core/__pycache__/dynamics.") for n in shipped)
+    assert kernel_cache.cache_is_fresh(site)
+    res = subprocess.run([sys.executable, "-c", "import magsat_ros.core.frames, magsat_ros.sim.plant"],
+                         env=sourced_env(install), capture_output=True, text=True, timeout=120, cwd=install)
+    assert res.returncode == 0, res.stderr[-2000:]
+    assert sorted(str(p.relative_to(site)) for p in site.rglob("*.nbi")) == shipped
 
 
 def test_every_node_resolves_through_the_ament_index_and_runs_from_the_install_space(install, procs):

@@ -26,6 +26,7 @@ from ..sim.batch import simulate, use_kernel
 
 __all__ = ["bench_core", "basilisk_steps_per_s"]
 
+PACKAGE = "magsat_ros"
 TARGET_SINGLE = 49_000.0
 TARGET_BATCH = 1_000_000.0
 BATCH = 256
@@ -82,20 +83,69 @@ def _clock_ghz() -> float | None:
         return None
 
 
-def first_step_s() -> dict[str, Any]:
+FIRST_STEP_CODE = ("import time, numpy as np; from magsat_ros.core.params import load_params; "
+                   "from magsat_ros.sim.plant import Plant; pl = Plant(load_params()); pl.measure(); "
+                   "pl.step(np.zeros(5)); print(time.time())")
+
+
+def first_step_s(env: dict[str, str] | None = None, cwd: str | None = None) -> dict[str, Any]:
     """Wall seconds from starting a fresh Python process to the plant's first control step (caches as installed)."""
     import subprocess
     import sys
 
-    code = ("import time, numpy as np; from magsat_ros.core.params import load_params; "
-            "from magsat_ros.sim.plant import Plant; pl = Plant(load_params()); pl.measure(); "
-            "pl.step(np.zeros(5)); print(time.time())")
     t0 = time.time()
-    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=600)
+    r = subprocess.run([sys.executable, "-c", FIRST_STEP_CODE], capture_output=True, text=True, timeout=600,
+                       env=env, cwd=cwd)
     if r.returncode != 0:
         return {"first_step_s": None, "error": r.stderr.strip().splitlines()[-1:]}
     return {"first_step_s": float(r.stdout.strip().splitlines()[-1]) - t0,
             "what": "fresh process: import, config, environment chunk, plant measure + one step (no ROS graph)"}
+
+
+def first_step_installed_s() -> dict[str, Any]:
+    """The same first start from a colcon install space built for the purpose (the package as `ros2 run` runs it:
+    the installed copy, its config, the kernel cache the build shipped)."""
+    import shutil
+    import subprocess
+    import sys
+    import tempfile
+    from pathlib import Path
+
+    repo = Path(__file__).resolve().parents[2]
+    colcon = shutil.which("colcon", path=str(Path(sys.executable).parent)) or shutil.which("colcon")
+    if colcon is None or not (repo / "setup.py").is_file():
+        return {"first_step_s": None, "error": "needs colcon and the source tree (setup.py)"}
+    with tempfile.TemporaryDirectory(prefix="magsat_first_start_") as tmp:
+        env = dict(os.environ, PATH=str(Path(sys.executable).parent) + os.pathsep + os.environ.get("PATH", ""))
+        t0 = time.perf_counter()
+        b = subprocess.run([colcon, "--log-base", f"{tmp}/log", "build", "--base-paths", str(repo), "--build-base",
+                            f"{tmp}/build", "--install-base", f"{tmp}/install"], cwd=tmp, env=env,
+                           capture_output=True, text=True, timeout=900)
+        build_s = time.perf_counter() - t0
+        if b.returncode != 0:
+            return {"first_step_s": None, "error": (b.stderr or b.stdout).strip().splitlines()[-1:]}
+        prefix = Path(tmp, "install", PACKAGE)
+        site = next(prefix.glob("lib/python3*/site-packages"))
+        env.update(PYTHONPATH=str(site), MAGSAT_CONFIG_DIR=str(prefix / "share" / PACKAGE / "config"))
+        shipped = sum(1 for _ in (site / PACKAGE).rglob("*.nbi"))
+        out = first_step_s(env, cwd=tmp)
+        out.update(colcon_build_s=build_s, kernel_cache_entries_shipped=shipped,
+                   what="colcon build, then a fresh process from the install space to the plant's first step")
+        return out
+
+
+def _first_start_lines(start: dict[str, Any], installed: dict[str, Any]) -> list[str]:
+    out = []
+    if start.get("first_step_s") is not None:
+        out.append(f"  first start (fresh process to the plant's first step): {start['first_step_s']:.1f} s "
+                   f"(target <= 10 s)")
+    if installed.get("first_step_s") is not None:
+        out.append(f"  first start from a colcon install space: {installed['first_step_s']:.1f} s "
+                   f"({installed['kernel_cache_entries_shipped']} kernel cache entries shipped by the build; "
+                   f"target <= 10 s)")
+    elif installed.get("error"):
+        out.append(f"  first start from a colcon install space: not measured ({installed['error']})")
+    return out
 
 
 def bench_core(args: Any) -> tuple[dict[str, Any], str]:
@@ -132,6 +182,7 @@ def bench_core(args: Any) -> tuple[dict[str, Any], str]:
 
     vec = soa.vector_width_report()
     start = first_step_s()
+    start_installed = first_step_installed_s()
     report: dict[str, Any] = {
         "control_period_s": 1.0, "days_single": days_single, "days_batch": days_batch, "quick": quick,
         "numba_compile_s": compile_s, "threads": int(os.environ.get("NUMBA_NUM_THREADS", 0)) or _threads(),
@@ -188,6 +239,7 @@ def bench_core(args: Any) -> tuple[dict[str, Any], str]:
             ("soa", batch["member_steps_per_s_kernel_only"]), ("scalar", batch_scalar["member_steps_per_s_kernel_only"]))},
         "vector": vec,
         "first_start": start,
+        "first_start_colcon_install": start_installed,
     }
     lines.append(f"  batch, scalar kernel: {batch_scalar['member_steps_per_s']:>12,.0f} member-steps/s (kernel only "
                  f"{batch_scalar['member_steps_per_s_kernel_only']:,.0f}); soa / scalar: kernel only "
@@ -202,9 +254,7 @@ def bench_core(args: Any) -> tuple[dict[str, Any], str]:
                      f"({n_cpu} cores at {ghz:.2f} GHz)")
     lines.append(f"  vector width used: {vec['vector_width_doubles']} doubles (packed share of the stage functions' "
                  f"static double arithmetic {100 * vec['packed_share_of_static_double_arith']:.0f} %)")
-    if start.get("first_step_s") is not None:
-        lines.append(f"  first start (fresh process to the plant's first step): {start['first_step_s']:.1f} s "
-                     f"(target <= 10 s)")
+    lines += _first_start_lines(start, start_installed)
     report["batch_member_steps_per_s_projected_idle_machine"] = batch["member_steps_per_cpu_s"] * min(
         n_cpu, report["threads"])
     lines.append(f"  per CPU-second (this process): single {single['member_steps_per_cpu_s']:,.0f}, batch "

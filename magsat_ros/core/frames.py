@@ -33,38 +33,15 @@ with our frames; the test checks the agreement to second order.
 from __future__ import annotations
 
 import math
-import os
 from pathlib import Path
 
 import numpy as np
 from numba import njit
 
-
-def _invalidate_stale_numba_caches() -> None:
-    """numba's on-disk cache checks only the source file of the cached function itself, not the functions it
-    calls in other modules. The engine's kernels call across core/ and sim/ (including the env layer's torque
-    kernels), so when any .py file there changes, drop the engine's cached machine code before it is loaded."""
-    pkg = Path(__file__).resolve().parents[1]
-    dirs = [pkg / "core", pkg / "sim"]
-    try:
-        stamp = "|".join(f"{f.name}:{f.stat().st_mtime_ns}:{f.stat().st_size}"
-                         for d in dirs for f in sorted(d.glob("*.py")))
-        marker = pkg / "core" / "__pycache__" / "engine_numba_deps.stamp"
-        if marker.is_file() and marker.read_text() == stamp:
-            return
-        for d, names in ((dirs[0], ("frames", "dynamics", "sensors", "flight_logic")), (dirs[1], ("*",))):
-            for n in names:
-                for f in (d / "__pycache__").glob(f"{n}.*.nb[ic]"):
-                    f.unlink(missing_ok=True)
-        marker.parent.mkdir(exist_ok=True)
-        tmp = marker.with_suffix(f".{os.getpid()}.tmp")
-        tmp.write_text(stamp)
-        tmp.replace(marker)
-    except OSError:        # read-only install: the caches there cannot go stale either
-        pass
+from .kernel_cache import invalidate_stale
 
 
-_invalidate_stale_numba_caches()
+invalidate_stale(Path(__file__).resolve().parents[1])   # before any kernel is loaded (core/kernel_cache.py)
 
 __all__ = [
     "quat_mul", "quat_hamilton", "dcm_from_quat", "quat_from_dcm", "quat_normalize",
