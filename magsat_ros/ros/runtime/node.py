@@ -212,15 +212,16 @@ class MagsatNode(Node):
         """True while this node holds some but not all hot messages of a step it has yet to answer."""
         return False
 
-    def report_stats(self, now: float, force: bool = False, **extra: Any) -> None:
-        """This node's statistics record on /magsat/stats, at most once a wall second unless ``force``."""
+    def report_stats(self, now: float, force: bool = False, wait_s: float = 0.0, **extra: Any) -> None:
+        """This node's statistics record on /magsat/stats, at most once a wall second unless ``force``; ``wait_s``
+        as in ``publish_record``."""
         if force or now >= self._stat_next:
             self._stat_next = now + 1.0
             rec = {"t_s": self.sim_time_s, "pub": self.n_pub, "sub": self.n_sub, "bad": self.n_bad,
                    "wake": self.n_wake, "cpu_s": time.process_time(), "cpu_s_at_first_step": self.cpu_at_first}
             rec.update(self.stat_fields())
             rec.update(extra)
-            self.publish_record(rec)
+            self.publish_record(rec, wait_s=wait_s)
 
     def publish_record(self, fields: dict[str, Any], error: bool = False, wait_s: float = 0.0) -> None:
         """One record on /magsat/stats: a status named after this node, each field a key with its JSON value;
@@ -250,6 +251,10 @@ class MagsatNode(Node):
 
     def finished(self) -> bool:
         return False
+
+
+#: how long a node's last statistics record waits for its reader to match, then to acknowledge it (s)
+FINAL_RECORD_WAIT_S = 2.0
 
 
 def wait_for_reader(pub: Any, timeout_s: float) -> bool:
@@ -433,8 +438,9 @@ def run_node(factory: Callable[[], MagsatNode], description: str, args: Sequence
     finally:
         if node is not None:
             try:
-                node.report_stats(time.monotonic(), force=True, final=True)
-                node._stats_pub.wait_for_all_acked(Duration(seconds=1))
+                # the final record: after its reader (the launcher) has matched, which a short run under load can
+                # end before; then acknowledged (bounded, so a node run alone does not wait longer)
+                node.report_stats(time.monotonic(), force=True, wait_s=FINAL_RECORD_WAIT_S, final=True)
                 node.destroy_node()
             except Exception:  # noqa: BLE001 - shutting down; the context may already be gone
                 pass
