@@ -23,9 +23,6 @@ console_scripts = ["magsat = magsat_ros.cli.main:main"]
 console_scripts += [f"{name} = {target}" for name, target in NODES.items()]
 console_scripts += [f"magsat-{name.replace('_', '-')} = {target}" for name, target in NODES.items()]
 
-KERNEL_CACHE = (".nbi", ".nbc")   # numba's on-disk cache: index and compiled code, in __pycache__ beside a module
-
-
 def _kernel_cache_module():
     """core/kernel_cache.py, loaded alone (importing the package would load numba and its kernels)."""
     import importlib.util
@@ -54,7 +51,7 @@ class build_py(_build_py):
         copied = 0
         for package in self.packages or []:
             cache = Path(self.get_package_dir(package)) / "__pycache__"
-            files = sorted(f for f in cache.glob("*") if f.suffix in KERNEL_CACHE and f.resolve() not in stale) \
+            files = sorted(f for f in cache.glob("*") if f.suffix in kc.CACHE_SUFFIXES and f.resolve() not in stale) \
                 if cache.is_dir() else []
             if not files:
                 continue

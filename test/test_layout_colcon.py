@@ -9,14 +9,13 @@ the domain, stops after graph_wait_s naming its missing partners (exit status 3)
 """
 from __future__ import annotations
 
-import os
-import shutil
 import subprocess
 import sys
 from pathlib import Path
 
 import pytest
 
+from magsat_ros.bench.core import colcon_build, install_env
 from magsat_ros.core import kernel_cache
 
 REPO = Path(__file__).resolve().parents[1]
@@ -25,27 +24,12 @@ NODES = ["plant", "ir_scanner", "gyro", "fsw", "ground", "recorder", "replay", "
 
 @pytest.fixture(scope="module")
 def install(tmp_path_factory):
-    colcon = shutil.which("colcon", path=str(Path(sys.executable).parent)) or shutil.which("colcon")
-    if colcon is None:
-        pytest.fail("colcon is not installed (requirements.txt pins colcon-core)")
     work = tmp_path_factory.mktemp("colcon")
-    env = dict(os.environ, PATH=str(Path(sys.executable).parent) + os.pathsep + os.environ.get("PATH", ""))
-    res = subprocess.run([colcon, "--log-base", str(work / "log"), "build", "--base-paths", str(REPO),
-                          "--build-base", str(work / "build"), "--install-base", str(work / "install")],
-                         cwd=work, env=env, capture_output=True, text=True, timeout=300)
+    res = colcon_build(REPO, work, timeout_s=300)
+    if res is None:
+        pytest.fail("colcon is not installed (requirements.txt pins colcon-core)")
     assert res.returncode == 0, res.stdout[-3000:] + res.stderr[-3000:]
     return work / "install"
-
-
-def sourced_env(install: Path) -> dict[str, str]:
-    """What sourcing install/setup.sh gives a ros2-run process (for this one ament_python package)."""
-    prefix = install / "magsat_ros"
-    site = next(prefix.glob("lib/python3*/site-packages"))
-    env = dict(os.environ)
-    env["AMENT_PREFIX_PATH"] = str(prefix)
-    env["PYTHONPATH"] = str(site)
-    env["MAGSAT_CONFIG_DIR"] = str(prefix / "share" / "magsat_ros" / "config")
-    return env
 
 
 def resolve(env: dict[str, str], package: str, *exes: str) -> list[Path]:
@@ -68,7 +52,7 @@ def test_the_install_space_carries_the_kernel_cache_and_keeps_it(install):
     of its own: the installed package accepts it, and importing its engine there drops none of the shipped entries
     (a marker of modification times would not survive the copy, and every engine entry would be deleted)."""
     src = REPO / "magsat_ros"
-    if not kernel_cache.cache_is_fresh(src):
+    if not (kernel_cache.cache_is_fresh(src) and kernel_cache.engine_cache_files(src)):
         pytest.skip("the source tree's kernel cache is not warm (python -m magsat_ros.sim.warm, run by make venv)")
     site = next((install / "magsat_ros").glob("lib/python3*/site-packages")) / "magsat_ros"
     shipped = sorted(str(p.relative_to(site)) for p in site.rglob("*.nbi"))
@@ -77,13 +61,13 @@ def test_the_install_space_carries_the_kernel_cache_and_keeps_it(install):
     assert any(n.startswith("sim/") for n in shipped) and any(n.startswith("core/__pycache__/dynamics.") for n in shipped)
     assert kernel_cache.cache_is_fresh(site)
     res = subprocess.run([sys.executable, "-c", "import magsat_ros.core.frames, magsat_ros.sim.plant"],
-                         env=sourced_env(install), capture_output=True, text=True, timeout=120, cwd=install)
+                         env=install_env(install), capture_output=True, text=True, timeout=120, cwd=install)
     assert res.returncode == 0, res.stderr[-2000:]
     assert sorted(str(p.relative_to(site)) for p in site.rglob("*.nbi")) == shipped
 
 
 def test_every_node_resolves_through_the_ament_index_and_runs_from_the_install_space(install, procs):
-    env = sourced_env(install)
+    env = install_env(install)
     share = install / "magsat_ros" / "share"
     assert (share / "ament_index" / "resource_index" / "packages" / "magsat_ros").is_file()
     assert (share / "magsat_ros" / "package.xml").is_file()
@@ -105,7 +89,7 @@ def test_every_node_resolves_through_the_ament_index_and_runs_from_the_install_s
 
 
 def test_resolved_plant_reads_the_installed_config_and_names_its_missing_partners(install, ros_domain):
-    env = sourced_env(install)
+    env = install_env(install)
     env.update(ROS_DOMAIN_ID=str(ros_domain), ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST")
     (plant,) = resolve(env, "magsat_ros", "plant")
     cfg = install / "magsat_ros" / "share" / "magsat_ros" / "config" / "magsat.yaml"

@@ -16,7 +16,11 @@ Wall time includes building the environment table; the figures without it are re
 from __future__ import annotations
 
 import os
+import shutil
+import subprocess
+import sys
 import time
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -90,9 +94,6 @@ FIRST_STEP_CODE = ("import time, numpy as np; from magsat_ros.core.params import
 
 def first_step_s(env: dict[str, str] | None = None, cwd: str | None = None) -> dict[str, Any]:
     """Wall seconds from starting a fresh Python process to the plant's first control step (caches as installed)."""
-    import subprocess
-    import sys
-
     t0 = time.time()
     r = subprocess.run([sys.executable, "-c", FIRST_STEP_CODE], capture_output=True, text=True, timeout=600,
                        env=env, cwd=cwd)
@@ -102,32 +103,44 @@ def first_step_s(env: dict[str, str] | None = None, cwd: str | None = None) -> d
             "what": "fresh process: import, config, environment chunk, plant measure + one step (no ROS graph)"}
 
 
+def colcon_build(repo: Path, work: Path, timeout_s: float = 900.0) -> subprocess.CompletedProcess[str] | None:
+    """`colcon build` of the source tree ``repo`` into ``work``/install (logs and build space beside it), with
+    this interpreter's bin directory first on PATH; None when colcon is not installed."""
+    colcon = shutil.which("colcon", path=str(Path(sys.executable).parent)) or shutil.which("colcon")
+    if colcon is None:
+        return None
+    env = dict(os.environ, PATH=str(Path(sys.executable).parent) + os.pathsep + os.environ.get("PATH", ""))
+    return subprocess.run([colcon, "--log-base", str(work / "log"), "build", "--base-paths", str(repo),
+                           "--build-base", str(work / "build"), "--install-base", str(work / "install")],
+                          cwd=work, env=env, capture_output=True, text=True, timeout=timeout_s)
+
+
+def install_env(install: Path) -> dict[str, str]:
+    """What sourcing a colcon install space gives a process for this one ament_python package."""
+    prefix = install / PACKAGE
+    site = next(prefix.glob("lib/python3*/site-packages"))
+    return dict(os.environ, AMENT_PREFIX_PATH=str(prefix), PYTHONPATH=str(site),
+                MAGSAT_CONFIG_DIR=str(prefix / "share" / PACKAGE / "config"))
+
+
 def first_step_installed_s() -> dict[str, Any]:
     """The same first start from a colcon install space built for the purpose (the package as `ros2 run` runs it:
     the installed copy, its config, the kernel cache the build shipped)."""
-    import shutil
-    import subprocess
-    import sys
     import tempfile
-    from pathlib import Path
 
     repo = Path(__file__).resolve().parents[2]
-    colcon = shutil.which("colcon", path=str(Path(sys.executable).parent)) or shutil.which("colcon")
-    if colcon is None or not (repo / "setup.py").is_file():
-        return {"first_step_s": None, "error": "needs colcon and the source tree (setup.py)"}
+    if not (repo / "setup.py").is_file():
+        return {"first_step_s": None, "error": "needs the source tree (setup.py)"}
     with tempfile.TemporaryDirectory(prefix="magsat_first_start_") as tmp:
-        env = dict(os.environ, PATH=str(Path(sys.executable).parent) + os.pathsep + os.environ.get("PATH", ""))
         t0 = time.perf_counter()
-        b = subprocess.run([colcon, "--log-base", f"{tmp}/log", "build", "--base-paths", str(repo), "--build-base",
-                            f"{tmp}/build", "--install-base", f"{tmp}/install"], cwd=tmp, env=env,
-                           capture_output=True, text=True, timeout=900)
+        b = colcon_build(repo, Path(tmp))
         build_s = time.perf_counter() - t0
+        if b is None:
+            return {"first_step_s": None, "error": "colcon is not installed"}
         if b.returncode != 0:
             return {"first_step_s": None, "error": (b.stderr or b.stdout).strip().splitlines()[-1:]}
-        prefix = Path(tmp, "install", PACKAGE)
-        site = next(prefix.glob("lib/python3*/site-packages"))
-        env.update(PYTHONPATH=str(site), MAGSAT_CONFIG_DIR=str(prefix / "share" / PACKAGE / "config"))
-        shipped = sum(1 for _ in (site / PACKAGE).rglob("*.nbi"))
+        env = install_env(Path(tmp, "install"))
+        shipped = sum(1 for _ in Path(env["PYTHONPATH"], PACKAGE).rglob("*.nbi"))
         out = first_step_s(env, cwd=tmp)
         out.update(colcon_build_s=build_s, kernel_cache_entries_shipped=shipped,
                    what="colcon build, then a fresh process from the install space to the plant's first step")

@@ -47,7 +47,7 @@ def cache_is_fresh(pkg: Path) -> bool:
     if not marker.is_file():
         return False
     text = marker.read_text()
-    return text == engine_sources_stamp(pkg) or text == _legacy_stamp(pkg)
+    return text == (engine_sources_stamp(pkg) if text.startswith("sha256:") else _legacy_stamp(pkg))
 
 
 def engine_cache_files(pkg: Path) -> list[Path]:

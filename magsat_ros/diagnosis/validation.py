@@ -281,7 +281,9 @@ def score(results: Sequence[Mapping[str, Any]], library: Mapping[str, Effect],
         by_snr.append({"snr_range": [lo, hi], "cases": len(sel), "top1_correct": ok,
                        "top1_accuracy": ok / len(sel) if sel else float("nan")})
     hi_snr = [r for r in singles if math.isfinite(r["snr"]) and r["snr"] >= 2.0]
-    truth_fits = [r for r in hi_snr if r.get("oracle_rms_after_noise_units", math.nan) <= truth_fit_max]
+    def truth_fits(r: Mapping[str, Any]) -> bool:
+        return bool(r.get("oracle_rms_after_noise_units", math.nan) <= truth_fit_max)
+    fitting = [r for r in hi_snr if truth_fits(r)]
 
     def named(r: Mapping[str, Any]) -> bool:
         """The truth is the verdict's effect, or one of the two of an "ambiguous between X and Y" verdict."""
@@ -303,9 +305,9 @@ def score(results: Sequence[Mapping[str, Any]], library: Mapping[str, Effect],
         "top1_by_snr": by_snr,
         "top1_at_snr_ge_2": (sum(1 for r in hi_snr if r["predicted"] == r["label"]) / len(hi_snr)) if hi_snr else
         float("nan"),
-        "truth_does_not_fit_at_snr_ge_2": sorted(int(r["seed"]) for r in hi_snr if r not in truth_fits),
-        "top1_at_snr_ge_2_where_truth_fits": (sum(1 for r in truth_fits if r["predicted"] == r["label"])
-                                              / len(truth_fits)) if truth_fits else float("nan"),
+        "truth_does_not_fit_at_snr_ge_2": sorted(int(r["seed"]) for r in hi_snr if not truth_fits(r)),
+        "top1_at_snr_ge_2_where_truth_fits": (sum(1 for r in fitting if r["predicted"] == r["label"])
+                                              / len(fitting)) if fitting else float("nan"),
         "named_or_ambiguous_at_snr_ge_2": (sum(1 for r in hi_snr if named(r)) / len(hi_snr)) if hi_snr else
         float("nan"),
         "false_positive_rate": (sum(1 for r in nulls if r["predicted"] != "none") / len(nulls)) if nulls else
