@@ -29,7 +29,7 @@ from .effects import Effect
 from .linear import ArcSystem
 
 __all__ = ["Settings", "Ranked", "Attribution", "rank_effects", "select_effects", "structure_tests",
-           "verdict", "canonical_correlation"]
+           "verdict", "canonical_correlation", "check_ranges"]
 
 
 @dataclass(frozen=True)
@@ -51,12 +51,17 @@ class Settings:
     def from_mapping(cls, m: Mapping[str, Any]) -> "Settings":
         keys = cls.__dataclass_fields__.keys()
         out = cls(**{k: type(getattr(cls(), k))(v) for k, v in m.items() if k in keys})
-        for k, (lo, hi) in _RANGES.items():
-            v = getattr(out, k)
-            if not lo <= v <= hi:
-                raise ParameterError(f"diagnosis setting {k} = {v!r} is outside its valid range [{lo:g}, {hi:g}] "
-                                     f"(config/effects.yaml, diagnosis:)")
+        check_ranges({k: getattr(out, k) for k in _RANGES}, _RANGES)
         return out
+
+
+def check_ranges(values: Mapping[str, float], ranges: Mapping[str, tuple[float, float]]) -> None:
+    """One line naming the first diagnosis setting (its config key) outside its valid range."""
+    for k, (lo, hi) in ranges.items():
+        v = values[k]
+        if not lo <= v <= hi:
+            raise ParameterError(f"diagnosis setting {k} = {v!r} is outside its valid range [{lo:g}, {hi:g}] "
+                                 f"(config/effects.yaml, diagnosis:)")
 
 
 #: valid ranges of the settings that are levels, shares or counts (config/effects.yaml's diagnosis: block)

@@ -13,7 +13,7 @@ from ..core.environment import build_environment
 from ..core.errors import MagsatError
 from ..core.params import Params, validate_value
 from . import stats
-from .attribution import Settings
+from .attribution import Settings, check_ranges
 from .baseline import NUISANCE_KEYS, ArcPlan, baseline_params, orbit_period_s, plan_arcs, run_arc_members
 from .channels import (CHANNELS, FIT_CHANNELS, SENSOR_CHANNELS, attitude_channels, attitude_pitch_rate, bin_average,
                        bin_edges, sensor_minus_attitude)
@@ -36,7 +36,14 @@ class SelectionSettings:
         keys = {"select_candidates": "candidates", "select_max_arcs": "max_arcs", "select_max_iter": "max_iter",
                 "prior_widen": "prior_widen"}
         kw = {f: type(getattr(cls(), f))(m[k]) for k, f in keys.items() if k in m}
-        return cls(**kw)
+        out = cls(**kw)
+        check_ranges({k: getattr(out, f) for k, f in keys.items()}, _SELECTION_RANGES)
+        return out
+
+
+#: valid ranges of the nonlinear comparison's settings (config keys of config/effects.yaml's diagnosis: block)
+_SELECTION_RANGES = {"select_candidates": (1, 16), "select_max_arcs": (2, 64), "select_max_iter": (1, 50),
+                     "prior_widen": (1.0, 100.0)}
 
 
 CH = {c: i for i, c in enumerate(CHANNELS)}

@@ -75,3 +75,15 @@ def test_a_setting_outside_its_range_is_one_line_naming_it():
     with pytest.raises(ParameterError, match="second_tries = 0"):
         Settings.from_mapping({"second_tries": 0})
     assert Settings.from_mapping({"replication_alpha": 0.05}).replication_alpha == 0.05
+
+
+def test_a_comparison_setting_outside_its_range_is_one_line_naming_its_key():
+    import pytest
+
+    from magsat_ros.core.errors import ParameterError
+    from magsat_ros.diagnosis.model import SelectionSettings
+    with pytest.raises(ParameterError, match=r"select_candidates = 0 is outside its valid range \[1, 16\]"):
+        SelectionSettings.from_mapping({"select_candidates": 0})
+    with pytest.raises(ParameterError, match="prior_widen = 0.5"):
+        SelectionSettings.from_mapping({"prior_widen": 0.5})
+    assert SelectionSettings.from_mapping({"select_candidates": 6}).candidates == 6
