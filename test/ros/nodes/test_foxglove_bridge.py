@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import asyncio
 import json
+import signal
 import socket
 import subprocess
 import sys
@@ -34,7 +35,7 @@ PY = sys.executable
 MAGSAT = [PY, "-m", "magsat_ros.cli.main"]
 RTF = 20.0
 MIN_ODOM_FRAMES = 30    # the client listens until the command is accepted and this many odometry frames came
-SPAN_S = 300.0
+SPAN_S = 3600.0   # long enough for a loaded host: the fixture stops the launch (SIGINT) once the client has its data
 ODOM, TF, LOG, FSW = "/magsat/truth/odom", "/foxglove/tf", "/foxglove/log", "/magsat/fsw/status"
 
 
@@ -78,6 +79,9 @@ async def _client(port: int, commands: list[str] | None, until: str, timeout_s: 
                 m = await asyncio.wait_for(ws.recv(), 0.5)
             except asyncio.TimeoutError:
                 continue
+            except websockets.ConnectionClosed as e:     # the server went away: keep what came, say why
+                out["closed"] = repr(e)
+                break
             if isinstance(m, str):
                 d = json.loads(m)
                 if d["op"] == "serverInfo":
@@ -132,8 +136,10 @@ def live(tmp_path_factory, module_ros_domains, module_procs) -> dict[str, Any]:
                            env=module_ros_domains.env(d), stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     _wait_for_line(p, "foxglove bridge ready", 120)
     got = asyncio.run(_client(port, ["boom 99", "boom 5.1"], "accepted by the fsw", 240))
+    if p.poll() is None:
+        p.send_signal(signal.SIGINT)       # the launcher stops the graph and finalizes the bag: exit 130
     out, err = p.communicate(timeout=300)
-    assert p.returncode == 0, err[-3000:]
+    assert p.returncode in (0, 130) and "closed" not in got, (p.returncode, got.get("closed"), err[-3000:])
     got["bag"] = load_bag(bag, [ODOM, "/magsat/ground/boom_length"])
     return got
 

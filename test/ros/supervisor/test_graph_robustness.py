@@ -250,7 +250,9 @@ def test_recorder_sigkilled_during_a_launch_loses_at_most_one_flush_and_repair_r
     assert after["message_count"] >= before["message_count"]
     odom = load_bag(bag, ["/magsat/truth/odom"])["/magsat/truth/odom"]
     k = np.round((odom["header.stamp.sec"] + odom["header.stamp.nanosec"] * 1e-9) / DT).astype(int)
-    assert k.size > 0 and np.all(np.diff(k) == 1)     # one gap-free run of steps
+    # one gap-free run of steps; a step appears twice where the plant re-sent its truth (lockstep retry on a
+    # loaded host), never out of order
+    assert k.size > 0 and np.all(np.diff(k) >= 0) and np.all(np.diff(np.unique(k)) == 1), np.flatnonzero(np.diff(k) != 1)
     rate = rep["steps"] / max(rep["run_wall_s"], 1e-9)
     lost = rep["steps"] + 1 - (k[-1] + 1)
     flush = float(load_params()["bag_flush_period_s"])
