@@ -68,6 +68,7 @@
     dynamics_substeps: 1                        # 1; setting: RK4 substeps per control period
     start_match_timeout_s: 5.0                  # s; assumed: *assumed*: without a recorder in the graph, a node waits at most this long before its first lockstep message for its publishers to match every reader in the graph, then goes on with a warning
     recorder_match_timeout_s: 60.0              # s; assumed: *assumed*: with a recorder in the graph (--record), the longest the plant holds step 0 for the recorder's matches, and a sensor or the fsw its first message for its writers' matches; past it the run stops with a line naming the unmatched topics (a bag never silently lacks the run's first steps)
+    final_record_wait_s: 2.0                    # s; assumed: *assumed*: a node's last statistics record waits at most this long for its reader (the launcher) to match, then as long for its acknowledgement, before the process ends (a short run under load can end before the launcher matched)
     # -------------------- restart (`magsat launch --restart`)
     restart_match_timeout_s: 20.0               # s; assumed: *assumed*: a restarted node waits at most this long for every reader of its topics to match
     restart_settle_s: 1.0                       # s; assumed: *assumed*: then this long more (wall s) for the readers' side of the match (best-effort readers)

@@ -1211,16 +1211,16 @@ parameters:
     range: [1, 100000]
     source: setting
     users: [foxglove]
-    note: "KEEP_LAST depth of the bridge's best-effort subscriptions: covers one batch period at the graph's fastest rate"
+    note: "KEEP_LAST depth of the bridge's best-effort subscriptions to the rare streams (events, statuses, ground commands; a per-step stream has depth 1, its newest sample)"
     group: "Foxglove bridge"
   foxglove_batch_period_s:
     type: number
-    default: 0.02
+    default: 0.033
     unit: "s"
     range: [0.0, 1.0]
     source: assumed
     users: [foxglove]
-    note: "*assumed*: the bridge sleeps this long after draining its queues (one wake-up per batch; 50 Hz is smooth on screen)"
+    note: "*assumed*: the bridge sleeps this long after draining its queues (one wake-up per batch, the newest sample of each per-step stream taken once: ~30 Hz, a screen's frame rate)"
     group: "Foxglove bridge"
   foxglove_max_rate_hz:
     type: number
@@ -1548,6 +1548,15 @@ parameters:
     users: [launch]
     note: "*assumed*: --restart gives up on a node (the run stops, naming it) after this many restarts of it"
     group: "restart (`magsat launch --restart`)"
+  final_record_wait_s:
+    type: number
+    default: 2.0
+    unit: "s"
+    range: [0.0, 60.0]
+    source: assumed
+    users: [plant, fsw, ir_scanner, gyro]
+    note: "*assumed*: a node's last statistics record waits at most this long for its reader (the launcher) to match, then as long for its acknowledgement, before the process ends (a short run under load can end before the launcher matched)"
+    group: "simulation and graph"
   restart_match_timeout_s:
     type: number
     default: 20.0

@@ -20,8 +20,8 @@
     foxglove_port: 8765                         # -; setting: TCP port of the Foxglove WebSocket server (magsat launch --foxglove [PORT]); 8765 is Foxglove's customary default
     foxglove_host: "127.0.0.1"                  # -; setting: address the server binds (--foxglove-host): loopback by default; 0.0.0.0 or :: serve every interface
     foxglove_discovery_period_s: 0.5            # s; setting: how often the bridge looks for new graph topics to advertise and for client subscriptions to follow
-    foxglove_subscription_depth: 100            # messages; setting: KEEP_LAST depth of the bridge's best-effort subscriptions: covers one batch period at the graph's fastest rate
-    foxglove_batch_period_s: 0.02               # s; assumed: *assumed*: the bridge sleeps this long after draining its queues (one wake-up per batch; 50 Hz is smooth on screen)
+    foxglove_subscription_depth: 100            # messages; setting: KEEP_LAST depth of the bridge's best-effort subscriptions to the rare streams (events, statuses, ground commands; a per-step stream has depth 1, its newest sample)
+    foxglove_batch_period_s: 0.033              # s; assumed: *assumed*: the bridge sleeps this long after draining its queues (one wake-up per batch, the newest sample of each per-step stream taken once: ~30 Hz, a screen's frame rate)
     foxglove_max_rate_hz: 30.0                  # Hz; assumed: *assumed*: at most this many messages a wall second per Foxglove channel (a screen shows ~30 frames/s; a lockstep graph steps at ~1,000/s); 0 forwards every message
     foxglove_backlog_messages: 1024             # messages; setting: messages queued per client before the oldest is dropped (foxglove-sdk's message_backlog_size; its default)
     # -------------------- paper reproduction (`magsat paper`)

@@ -9,11 +9,13 @@
   (frame transforms N -> B and N -> O, plot-ready attitude, wheel, environment and coil fields, events and
   command verdicts as foxglove.Log) are JSON.
 * Cost: a graph topic is subscribed only while a client subscribes to its channel or to a derived channel made
-  from it; with no client the bridge takes nothing from the graph. A channel gets at most
-  ``foxglove_max_rate_hz`` messages a wall second (the first of each interval; events and the fsw status every
-  one): a lockstep graph steps far faster than a screen shows. Subscriptions are best effort (a viewer
-  never holds a publisher back), depth ``foxglove_subscription_depth``; the loop drains every queue and then
-  sleeps ``foxglove_batch_period_s``, so it wakes once per batch, not once per message.
+  from it; with no client the bridge takes nothing from the graph. Subscriptions are best effort (a viewer
+  never holds a publisher back). The loop drains every queue and then sleeps ``foxglove_batch_period_s``, so it
+  wakes once per batch, not once per message. A per-step stream (``/clock`` and the interface table's "every
+  step" and telemetry topics) is subscribed with depth 1: the middleware keeps only its newest sample, the
+  bridge takes that one per batch, and a channel gets at most ``foxglove_max_rate_hz`` messages a wall second
+  (a lockstep graph steps far faster than a screen shows). The rare streams (events, statuses, ground
+  commands) keep depth ``foxglove_subscription_depth`` and every message is forwarded.
 * Times: the log time of a message is the sim time of the latest ``/clock`` taken before it (derived channels:
   the source message's header stamp); the server's time (Foxglove's playback clock) follows ``/clock``.
 * Commands (``--commands`` only; otherwise the server does not offer clientPublish and a client's publish is
@@ -38,6 +40,7 @@ from typing import Any, Sequence
 from ...bag import foxglove_views as fv
 from ...core.errors import CommandError, MagsatError
 from ...core.params import load_params
+from ..runtime.interface import PER_STEP_TOPICS
 
 __all__ = ["main", "COMMAND_TOPIC", "start_server"]
 
@@ -163,10 +166,19 @@ class Bridge:
             self.drains.pop(t, None)
         qos = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=self.depth,
                          reliability=ReliabilityPolicy.BEST_EFFORT, durability=DurabilityPolicy.VOLATILE)
+        # a per-step stream is shown at most foxglove_max_rate_hz: depth 1, the middleware keeps only the newest
+        # sample and the bridge takes it once per batch, instead of taking every step and dropping most of them
+        stream_qos = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1,
+                                reliability=ReliabilityPolicy.BEST_EFFORT, durability=DurabilityPolicy.VOLATILE)
         for t in sorted(want - set(self.subs)):
             cls = message_class(self.types[t])
-            self.subs[t] = self.node.create_subscription(cls, t, lambda _d: self.drain_all(), qos, raw=True)
+            q = qos if self._every(t) else stream_qos
+            self.subs[t] = self.node.create_subscription(cls, t, lambda _d: self.drain_all(), q, raw=True)
             self.drains[t] = (self.subs[t], cls, self._handler(t, cls))
+
+    def _every(self, topic: str) -> bool:
+        """Every message forwarded: the rare streams (events, statuses, ground commands), or with no rate cap."""
+        return self.min_interval_s <= 0.0 or (topic != CLOCK and topic not in PER_STEP_TOPICS)
 
     def _due(self, channel: str) -> bool:
         """At most ``foxglove_max_rate_hz`` messages a wall second on a channel (0: every message)."""
@@ -184,7 +196,7 @@ class Bridge:
         derive = {"/magsat/truth/odom": self._odom, "/magsat/truth/joints": self._joints,
                   "/magsat/environment/density": self._density, "/magsat/cmd/coil_dipole": self._coils,
                   "/magsat/events": self._events, "/magsat/fsw/status": self._fsw}.get(topic)
-        every = topic in ("/magsat/events", "/magsat/fsw/status")     # rare, and the verdicts need each one
+        every = self._every(topic)      # rare (the verdicts need each fsw status), else the newest, rate-capped
 
         def one(data: bytes) -> None:
             if topic == CLOCK:

@@ -63,7 +63,7 @@ from rclpy.signals import SignalHandlerOptions
 from ...bag.errors import BagError, BagExistsError
 from ...bag.writer import BagWriter, TopicInfo
 from ...core.errors import MagsatError
-from ..runtime.interface import NOT_RECORDED, STATUS_TOPIC, message_class
+from ..runtime.interface import NOT_RECORDED, PER_STEP_TOPICS, STATUS_TOPIC, message_class
 from ..runtime.qos import qos_to_dict
 from .recorder_process import (expect_specs, expect_specs_from_bag, expect_specs_from_interface,  # noqa: F401
                                start_recorder, stop_recorder)
@@ -76,14 +76,7 @@ __all__ = ["Recorder", "TopicCounters", "DECIMATED_TOPICS", "main", "build_parse
 STATS_KEY = "magsat_recorder"
 
 
-def _decimated_topics() -> frozenset[str]:
-    from ..runtime.interface import TOPIC_TABLE
-
-    return frozenset(r["topic"] for r in TOPIC_TABLE if r["kind"] == "topic"
-                     and r["rate"] in ("every step", "every telemetry_every_n_steps"))
-
-
-DECIMATED_TOPICS = _decimated_topics()
+DECIMATED_TOPICS = PER_STEP_TOPICS
 # types whose CDR starts with a time (Header.stamp or Clock.clock): int32 sec, uint32 nanosec after the 4-byte
 # encapsulation
 _STAMPED_TYPES = frozenset({"rosgraph_msgs/msg/Clock", "nav_msgs/msg/Odometry", "sensor_msgs/msg/JointState",

@@ -12,7 +12,7 @@ from typing import Any
 from ...bag.errors import BagTypeError
 from .qos import CLOCK, COMMAND, STATS, TELEMETRY, describe
 
-__all__ = ["TOPIC_TABLE", "render_markdown", "message_type", "message_class", "STATS_TOPIC", "STATS_READER",
+__all__ = ["TOPIC_TABLE", "PER_STEP_TOPICS", "render_markdown", "message_type", "message_class", "STATS_TOPIC", "STATS_READER",
            "STATUS_TOPIC", "NOT_RECORDED"]
 
 STATS_TOPIC = "/magsat/stats"                   # statistics and failure records of the nodes (the supervisor)
@@ -145,3 +145,13 @@ def render_markdown() -> str:
     for r in TOPIC_TABLE:
         lines.append("| " + " | ".join(r[c].replace("|", "\\|") for c in cols) + " |")
     return "\n".join(lines) + "\n"
+
+
+def _per_step_topics() -> frozenset[str]:
+    return frozenset(r["topic"] for r in TOPIC_TABLE if r["kind"] == "topic"
+                     and r["rate"] in ("every step", "every telemetry_every_n_steps"))
+
+
+# the streams sent every step or every telemetry_every_n_steps (truth, sensors, actuator commands, environment
+# and torque telemetry): the recorder's decimation and the Foxglove bridge's rate cap apply to these
+PER_STEP_TOPICS = _per_step_topics()

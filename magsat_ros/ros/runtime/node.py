@@ -253,10 +253,6 @@ class MagsatNode(Node):
         return False
 
 
-#: how long a node's last statistics record waits for its reader to match, then to acknowledge it (s)
-FINAL_RECORD_WAIT_S = 2.0
-
-
 def wait_for_reader(pub: Any, timeout_s: float) -> bool:
     """Wait (bounded) until ``pub`` has matched at least one reader: a volatile sample published before its
     reader matched is not delivered to it. True if a reader is there."""
@@ -440,7 +436,8 @@ def run_node(factory: Callable[[], MagsatNode], description: str, args: Sequence
             try:
                 # the final record: after its reader (the launcher) has matched, which a short run under load can
                 # end before; then acknowledged (bounded, so a node run alone does not wait longer)
-                node.report_stats(time.monotonic(), force=True, wait_s=FINAL_RECORD_WAIT_S, final=True)
+                node.report_stats(time.monotonic(), force=True, wait_s=float(node.params["final_record_wait_s"]),
+                                  final=True)
                 node.destroy_node()
             except Exception:  # noqa: BLE001 - shutting down; the context may already be gone
                 pass
