@@ -10,7 +10,9 @@ from .main import emit
 
 
 def _pct(x: float) -> str:
-    return "n/a" if not math.isfinite(x) else f"{100 * x:.0f}%"
+    """One decimal: a share of 120 cases moves in steps of 0.8%, so a whole-percent figure can hide a missed
+    target (3 of 120 is 2.5%, not 2%)."""
+    return "n/a" if not math.isfinite(x) else f"{100 * x:.1f}%"
 
 
 def format_validation(rep: dict) -> str:

@@ -39,7 +39,8 @@ from .model import SelectionSettings
 if TYPE_CHECKING:
     from .model import ArcRun, Diagnoser, Theta
 
-__all__ = ["Candidate", "SelectionSettings", "arc_robust_lr", "candidate_bounds", "choose", "nonlinear_selection", "penalized_cost"]
+__all__ = ["Candidate", "SelectionSettings", "arc_robust_lr", "candidate_bounds", "choose", "nonlinear_selection",
+           "penalized_cost", "vuong_z"]
 
 
 @dataclass
@@ -237,6 +238,21 @@ def arc_robust_lr(best_costs: Sequence[float], other_costs: Sequence[float]) -> 
     return float(np.sum(dk) - np.max(dk))
 
 
+def vuong_z(r_best: np.ndarray | None, r_other: np.ndarray | None) -> float:
+    """Vuong's statistic for two non-nested fits of the same data: z = sum_i d_i / (sqrt(n) sd(d_i)), d_i =
+    r_other,i^2 - r_best,i^2 the per-residual contributions to the likelihood ratio 2 (cost_other - cost_best)
+    (whitened residuals at each fit's optimum, the same residuals in the same order). Under "both fit alike" z is
+    standard normal. +inf when it cannot be formed (missing or different residual sets); 0 when the two fits
+    are identical."""
+    if r_best is None or r_other is None or len(r_best) != len(r_other) or len(r_best) < 2:
+        return math.inf
+    d = np.asarray(r_other, dtype=float) ** 2 - np.asarray(r_best, dtype=float) ** 2
+    sd = float(np.std(d, ddof=1))
+    if not sd > 0.0:
+        return 0.0 if not np.any(d) else math.inf
+    return float(np.sum(d) / (math.sqrt(d.size) * sd))
+
+
 def choose(table: Sequence[Mapping[str, Any]], ambiguity_lr: float, by_arc: bool = False
            ) -> tuple[Mapping[str, Any] | None, Mapping[str, Any] | None]:
     """The best candidate and its rival from the comparison table (rows with cost, penalized_cost, credible,
@@ -247,7 +263,10 @@ def choose(table: Sequence[Mapping[str, Any]], ambiguity_lr: float, by_arc: bool
     parameter count: the penalty then prefers the simpler one although the data fit both equally well (two
     signatures alike on these data), and naming one would be a guess. With ``by_arc`` (rows with per-arc costs,
     ``arc_costs``), a rival is also one when the likelihood ratio without the arc that favours the best most is
-    below ``ambiguity_lr`` (``arc_robust_lr``): a preference that one arc carries is not replicated."""
+    below ``ambiguity_lr`` (``arc_robust_lr``): a preference that one arc carries is not replicated. With rows
+    that carry their whitened residuals (``_r``), a rival is also one when Vuong's statistic for the two fits
+    (``vuong_z``) is below sqrt(``ambiguity_lr``), the normal quantile of the same p (chi2(1) = z^2): a likelihood
+    ratio that is not significant against its own spread over the residuals."""
     ok = sorted([t for t in table if t["credible"] and t["significant"]], key=lambda t: t["penalized_cost"])
     if not ok:
         return None, None
@@ -257,6 +276,8 @@ def choose(table: Sequence[Mapping[str, Any]], ambiguity_lr: float, by_arc: bool
                  or 2.0 * (t["cost"] - best["cost"]) < ambiguity_lr)
         if not close and by_arc:
             close = arc_robust_lr(best.get("arc_costs", ()), t.get("arc_costs", ())) < ambiguity_lr
+        if not close and "_r" in best and "_r" in t:
+            close = vuong_z(best["_r"], t["_r"]) < math.sqrt(ambiguity_lr)
         if close and (not t["beyond_prior"] or best["beyond_prior"]):
             return best, t
     return best, None
@@ -317,8 +338,10 @@ def nonlinear_selection(d: "Diagnoser", ranking: Sequence[Any], ar: Sequence[sta
                       "bounds": [[float(a), float(b)] for a, b in zip(c.lo, c.hi)], "k": c.k,
                       "cost": c.cost, "lr_vs_nominal": lr, "lr_crit": crit, "significant": bool(lr > crit),
                       "penalized_cost": score, "widened": c.widened, "beyond_prior": c.beyond_prior,
-                      "credible": c.credible, "nfev": c.nfev, "arc_costs": _arc_costs(c), "_cand": c})
+                      "credible": c.credible, "nfev": c.nfev, "arc_costs": _arc_costs(c), "_cand": c, "_r": c.r})
     best, rival = choose(table, st.ambiguity_lr, by_arc=True)
+    for t in table:       # each candidate's Vuong statistic against the best (the record of the comparison)
+        t["vuong_z_vs_best"] = (vuong_z(best["_r"], t["_r"]) if best is not None and t is not best else None)
     out = {"criterion": "BIC: 2 cost + k ln n (+ ambiguity_lr beyond the prior); significant: 2 (cost_nominal - "
                         "cost) > chi2(k) at 1 - alpha / m", "n_residuals": n, "arcs": len(plans),
            "cost_nominal": cost0, "candidates_refitted": names,
@@ -328,5 +351,5 @@ def nonlinear_selection(d: "Diagnoser", ranking: Sequence[Any], ar: Sequence[sta
            "_bounds": {t["effect"]: (t["_cand"].lo, t["_cand"].hi) for t in table}}
     out["wall_s"] = time.perf_counter() - t_wall
     out["simulator_calls"] = d.sims - sims0
-    out["candidates"] = [{k: v for k, v in t.items() if k != "_cand"} for t in table]
+    out["candidates"] = [{k: v for k, v in t.items() if k not in ("_cand", "_r")} for t in table]
     return out

@@ -42,12 +42,12 @@ from .pipeline import DiagnosisConfig, diagnose
 __all__ = ["make_cases", "run_case", "score", "validate", "OUT_OF_LIBRARY", "SMOKE_CASES", "DEV_SEED",
            "DEV_SEEDS", "HELD_OUT_SEED", "read_results"]
 
-#: the seeds the rules were developed on (9001 and 7703 were held-out sweeps of earlier rules; after their figures
+#: the seeds the rules were developed on (9001, 7703 and 4409 were held-out sweeps of earlier rules; after their figures
 #: were reported their cases were used to develop the rules), and the seed of the held-out sweep whose figures are
 #: reported
 DEV_SEED = 2
-DEV_SEEDS = (2, 9001, 7703)
-HELD_OUT_SEED = 4409
+DEV_SEEDS = (2, 9001, 7703, 4409)
+HELD_OUT_SEED = 6113
 #: single-effect magnitude: log-uniform between these fractions of the prior half-width (1.5 = beyond the prior)
 AMPLITUDE_RANGE = (0.02, 1.5)
 #: each effect of a pair: log-uniform in these fractions of its prior half-width
@@ -233,7 +233,7 @@ def _decision_inputs(rep: Any) -> dict[str, Any]:
     w = rep.which
     nl = w.get("nonlinear_selection") or {}
     keep = ("effect", "k", "value", "cost", "lr_vs_nominal", "lr_crit", "significant", "penalized_cost", "widened",
-            "beyond_prior", "credible", "arc_costs")
+            "beyond_prior", "credible", "arc_costs", "vuong_z_vs_best")
     mf = w.get("misfit_training") or {}
     v = rep.verdict
     return {

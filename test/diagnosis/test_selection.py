@@ -13,7 +13,7 @@ from magsat_ros.diagnosis.effects import load_effects, load_settings, nominal_pa
 from magsat_ros.diagnosis.flight import generate_flight
 from magsat_ros.diagnosis.pipeline import DiagnosisConfig, diagnose
 import numpy as np
-from magsat_ros.diagnosis.selection import arc_robust_lr, choose
+from magsat_ros.diagnosis.selection import arc_robust_lr, choose, vuong_z
 
 LIB = load_effects()
 
@@ -71,6 +71,45 @@ def test_a_likelihood_ratio_carried_by_one_arc_leaves_a_rival():
     c4 = {**c, "arc_costs": [340.0, 517.0, 377.5, 1010.0]}
     assert choose([a4, c4], 10.8, by_arc=True)[1] is None
 
+
+
+def test_vuong_statistic_is_standard_normal_when_two_fits_are_alike_and_grows_as_their_gap_does():
+    """Truth: Vuong (1989). Two fits whose whitened residuals are independent N(0, 1) samples fit alike: z is
+    standard normal (fraction of |z| > 1.96 within the binomial 99.9% band of 5% over 2,000 replicates). A fit
+    whose residuals are the other's shifted by delta: d_i = 2 delta r_i + delta^2, so z ~ N(sqrt(n) delta / 2, 1)
+    (closed form; the mean of 400 replicates within 4 of its standard errors)."""
+    rng = np.random.default_rng(5)
+    n, reps = 4000, 2000
+    z = np.array([vuong_z(rng.standard_normal(n), rng.standard_normal(n)) for _ in range(reps)])
+    frac = float(np.mean(np.abs(z) > 1.96))
+    half = 3.29 * np.sqrt(0.05 * 0.95 / reps)
+    assert abs(frac - 0.05) < half, frac
+    delta = 0.1
+    zs = [vuong_z(r, r + delta) for r in (rng.standard_normal(n) for _ in range(400))]
+    assert abs(np.mean(zs) - np.sqrt(n) * delta / 2.0) < 4.0 / np.sqrt(400)
+    r = rng.standard_normal(n)
+    assert vuong_z(r, r) == 0.0 and vuong_z(r, r[:-1]) == np.inf and vuong_z(None, r) == np.inf
+
+
+def test_a_likelihood_ratio_within_its_own_spread_leaves_a_rival():
+    """A likelihood ratio of 31 (> the gap of 10.8, spread over every arc alike) that is d_i = 2 delta r_i +
+    delta^2 over 6,800 residuals: z = 31 / sqrt(6800 var d) ~ sqrt(31) / 2 = 2.8 < sqrt(10.8) = 3.29 (p = 0.001):
+    not significant against its own spread, a rival. The same residual shift at 100x the likelihood ratio: none."""
+    rng = np.random.default_rng(7)
+    n = 6800
+    r = rng.standard_normal(n)
+    delta = np.sqrt(31.0 / n)
+    ro = r + delta
+    ro *= np.sqrt((np.sum(r ** 2) + 31.0) / np.sum(ro ** 2))        # exactly 31 more than the best's sum of squares
+    a = {**_row("a", 2 * 0.5 * float(r @ r), cost=0.5 * float(r @ r)), "_r": r}
+    c = {**_row("c", 2 * 0.5 * float(ro @ ro), cost=0.5 * float(ro @ ro)), "_r": ro}
+    assert 2 * (c["cost"] - a["cost"]) == pytest.approx(31.0)
+    assert choose([a, {k: v for k, v in c.items() if k != "_r"}], 10.8)[1] is None   # by the likelihood ratio alone
+    assert vuong_z(r, ro) < np.sqrt(10.8)
+    assert choose([a, c], 10.8)[1]["effect"] == "c"
+    ro10 = r + 10.0 * delta
+    c10 = {**_row("c", float(ro10 @ ro10), cost=0.5 * float(ro10 @ ro10)), "_r": ro10}
+    assert vuong_z(r, ro10) > 10.0 and choose([a, c10], 10.8)[1] is None
 
 
 def test_strong_effect_whose_linear_signature_misleads():
