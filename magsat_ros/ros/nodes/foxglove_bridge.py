@@ -25,6 +25,11 @@
   foxglove.Log error with its reason; a command that passes is published on its ground topic as the console
   does, and the fsw's verdict (accepted or rejected, with its reason, from /magsat/fsw/status) is logged when
   its ``command_count`` moves on. Run-control words (pause, fault, ...) stay the console's.
+* Hosted (``hosted``; ``magsat launch --record BAG --foxglove``, separate-process graph): the bridge runs in the
+  recorder's process and the recorder hands it every message it takes (``Bridge.offer``: the CDR bytes and the
+  sim time of the latest ``/clock``), so the graph's per-step samples reach no reader of the bridge's own; the
+  channels, derived channels, rate cap and commands are the same (``/magsat/stats``, which the recorder does not
+  take, is not offered). Without ``--record``, and in the composed graph, the bridge is a process of its own.
 * A port already in use: one line on stderr, exit 2.
 """
 from __future__ import annotations
@@ -40,9 +45,9 @@ from typing import Any, Sequence
 from ...bag import foxglove_views as fv
 from ...core.errors import CommandError, MagsatError
 from ...core.params import load_params
-from ..runtime.interface import PER_STEP_TOPICS
+from ..runtime.interface import NOT_RECORDED, PER_STEP_TOPICS
 
-__all__ = ["main", "COMMAND_TOPIC", "start_server"]
+__all__ = ["main", "COMMAND_TOPIC", "start_server", "hosted"]
 
 COMMAND_TOPIC = "/magsat/ground/command"
 CLOCK = "/clock"
@@ -89,7 +94,10 @@ class _Listener:
 class Bridge:
     """The ROS side: discovery, on-demand raw subscriptions, derived channels, client commands."""
 
-    def __init__(self, node: Any, server: Any, listener: _Listener, params: Any, commands: bool) -> None:
+    def __init__(self, node: Any, server: Any, listener: _Listener, params: Any, commands: bool,
+                 tap: bool = False) -> None:
+        """``tap``: hosted by the recorder (``offer`` hands it every message the recorder takes); no subscriptions
+        and no discovery of its own."""
         from foxglove import Channel, Schema
 
         self.node, self.server, self.listener, self.params = node, server, listener, params
@@ -123,6 +131,8 @@ class Bridge:
             self.cv = cv
             self.pubs = {name: node.create_publisher(mtype, topic, COMMAND)
                          for name, (topic, mtype, *_r) in cv.GROUND_COMMANDS.items()}
+        self.tap = tap
+        self.offered: dict[str, Any] = {}            # tap mode: graph topic -> its handler (None: not forwarded)
         node.create_timer(float(params["foxglove_discovery_period_s"]), self.discover)
 
     # ---------------------------------------------------------------- discovery and subscriptions
@@ -133,6 +143,8 @@ class Bridge:
         for name, types in self.node.get_topic_names_and_types():
             if name in self.channels or any(p.startswith("_") for p in name.split("/")) or len(types) != 1:
                 continue
+            if self.tap and name in NOT_RECORDED:      # hosted: what the recorder does not take never comes
+                continue
             if self.node.count_publishers(name) == 0:
                 continue
             try:
@@ -142,7 +154,12 @@ class Bridge:
             self.types[name] = types[0]
             self.channels[name] = self._Channel(name, schema=self._Schema(name=types[0], encoding=enc,
                                                                           data=text.encode()), message_encoding="cdr")
-        self.update_subscriptions()
+            if self.tap:
+                from ..runtime.interface import message_class
+
+                self.offered[name] = self._handler(name, message_class(types[0]))
+        if not self.tap:       # hosted: the recorder's subscriptions feed it (offer)
+            self.update_subscriptions()
 
     def wanted(self) -> set[str]:
         want = {t for t, ch in self.channels.items() if ch.has_sinks()}
@@ -176,6 +193,39 @@ class Bridge:
             self.subs[t] = self.node.create_subscription(cls, t, lambda _d: self.drain_all(), q, raw=True)
             self.drains[t] = (self.subs[t], cls, self._handler(t, cls))
 
+    # ---------------------------------------------------------------- hosted by the recorder
+    def offer(self, topic: str, type_name: str, data: bytes, t_ns: int) -> None:
+        """Tap mode: one message the recorder took (its CDR bytes, the sim time of the latest /clock)."""
+        h = self.offered.get(topic, False)
+        if h is False:       # a topic whose first message came before discovery saw its publisher
+            h = self.offered[topic] = self._tap_handler(topic, type_name)
+        self.t_ns = t_ns
+        if h is not None:
+            h(data)
+
+    def _tap_handler(self, topic: str, type_name: str) -> Any:
+        from ...bag.errors import BagError
+        from ...bag.msgdef import message_definition
+        from ..runtime.interface import message_class
+
+        if topic in self.channels or any(p.startswith("_") for p in topic.split("/")):
+            return None
+        try:
+            enc, text = message_definition(type_name)
+        except BagError:
+            return None
+        self.types[topic] = type_name
+        self.channels[topic] = self._Channel(topic, schema=self._Schema(name=type_name, encoding=enc,
+                                                                        data=text.encode()), message_encoding="cdr")
+        return self._handler(topic, message_class(type_name))
+
+    def tick(self) -> None:
+        """Tap mode, once per batch of the recorder: the wall time of the rate cap, the server's time."""
+        self.now = time.monotonic()
+        if self.now >= self._time_next:
+            self.server.broadcast_time(self.t_ns)
+            self._time_next = self.now + 0.05
+
     def _every(self, topic: str) -> bool:
         """Every message forwarded: the rare streams (events, statuses, ground commands), or with no rate cap."""
         return self.min_interval_s <= 0.0 or (topic != CLOCK and topic not in PER_STEP_TOPICS)
@@ -199,7 +249,7 @@ class Bridge:
         every = self._every(topic)      # rare (the verdicts need each fsw status), else the newest, rate-capped
 
         def one(data: bytes) -> None:
-            if topic == CLOCK:
+            if topic == CLOCK and not self.tap:     # hosted: the recorder has decoded it (offer's t_ns)
                 c = deserialize_message(data, cls).clock
                 self.t_ns = c.sec * 1_000_000_000 + c.nanosec
             if ch.has_sinks() and (every or self._due(topic)):
@@ -364,6 +414,15 @@ class Bridge:
             self.pending.append(line)
             pub.publish(self.cv.ground_to_msg(cmd.name, cmd.value))
             self._verdict("info", f"{line}: sent on {pub.topic_name}")
+
+
+def hosted(node: Any, params: Any, host: str, port: int, commands: bool) -> Bridge:
+    """The bridge in another node's process (the recorder's, ``magsat launch --record ... --foxglove``): its server
+    on ``host:port`` and a Bridge in tap mode on ``node`` (the host hands it every message it takes,
+    ``Bridge.offer``, and calls ``tick`` once per batch and ``handle_commands``); stop it with ``.server.stop()``."""
+    listener = _Listener()
+    server = start_server(host, port, commands, listener, int(params["foxglove_backlog_messages"]))
+    return Bridge(node, server, listener, params, commands, tap=True)
 
 
 def build_parser() -> argparse.ArgumentParser:

@@ -31,6 +31,9 @@
   and a resumed run writes the same messages; events, statuses and ground commands are written as they come.
   ``received`` counts every message taken, ``written`` those kept.
 * Readiness: after the first discovery pass it prints ``recorder ready`` on stdout (the launcher waits for it).
+* ``--foxglove HOST:PORT [--foxglove-commands]``: hosts the Foxglove bridge (``foxglove_bridge.hosted``) and hands
+  it every message it takes, before the message's log time is settled (the bridge's time is the latest
+  ``/clock`` taken); ``magsat launch --record BAG --foxglove`` does this.
 
 Throughput: the loop drains every subscription's queue with ``take_message`` (``/clock`` first), then sleeps
 ``bag_batch_period_s`` so the next batch accumulates in the middleware queues; only when every queue is empty
@@ -133,6 +136,7 @@ class Recorder(Node):
         self._clock_sim: list[int] = []       # their simulation times (ns)
         self._clock_holder: dict[str, Any] | None = None
         self._drains: list[Any] = []           # one queue-draining function per subscription
+        self.tap: Any = None                   # hosted Foxglove bridge: tap(topic, type, cdr, sim time ns)
         self._cpu_first: float | None = None   # process CPU time at the first message (benchmarks)
         # readiness for lockstep graphs: per recorded topic, how many publishers this recorder's subscription has
         # matched (reader side), on a latched topic the plant waits on before its first step
@@ -269,6 +273,9 @@ class Recorder(Node):
                 # processes but hands a reader in the publisher's own process the unpadded bytes; padded, a
                 # bag's bytes do not depend on where the recorder ran (composed or separate processes)
                 data = data + b"\x00" * (4 - (len(data) & 3))
+            tap = self.tap
+            if tap is not None and not is_clock:     # the hosted Foxglove bridge: the sim time of the last /clock
+                tap(name, type_name, data, clock_sim[-1] if clock_sim else 0)
             c.received += 1
             seq = mi.get("publication_sequence_number") or 0
             if seq:
@@ -295,6 +302,8 @@ class Recorder(Node):
                 log_ns = int(sec) * 1_000_000_000 + int(nsec)
                 clock_recv.append(recv)
                 clock_sim.append(log_ns)
+                if tap is not None:
+                    tap(name, type_name, data, log_ns)
                 if len(clock_recv) > 20000:
                     del clock_recv[:10000], clock_sim[:10000]
             elif sim and self._clock_holder is not None:
@@ -475,6 +484,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--duration", type=float, default=0.0, help="stop after this many wall seconds (0 = until signal)")
     p.add_argument("--max-messages", type=int, default=0, help="stop after this many messages (0 = no limit)")
     p.add_argument("--stats-json", action="store_true", help="print the final counters as JSON on stdout")
+    p.add_argument("--foxglove", default=None, metavar="HOST:PORT",
+                   help="host the Foxglove bridge in this process, fed by the recorder's own subscriptions")
+    p.add_argument("--foxglove-commands", action="store_true", help="the hosted bridge accepts client commands")
     return p
 
 
@@ -494,6 +506,13 @@ def run(argv: Sequence[str] | None = None) -> int:
     signal.signal(signal.SIGINT, on_signal)
     signal.signal(signal.SIGTERM, on_signal)
     node = Recorder(args.bag, params, include=args.topics, exclude=args.exclude, clock=args.clock)
+    bridge = None
+    if args.foxglove:
+        from . import foxglove_bridge
+
+        host, _, port = args.foxglove.rpartition(":")
+        bridge = foxglove_bridge.hosted(node, params, host.strip("[]"), int(port), bool(args.foxglove_commands))
+        node.tap = bridge.offer
     executor = SingleThreadedExecutor()
     executor.add_node(node)
     for spec in args.expect:
@@ -501,20 +520,29 @@ def run(argv: Sequence[str] | None = None) -> int:
     t_end = time.monotonic() + args.duration if args.duration > 0 else float("inf")
     try:
         node.discover()
+        if bridge is not None:
+            print(f"foxglove bridge ready on ws://{args.foxglove} (hosted by the recorder)", flush=True)
         print("recorder ready", flush=True)
         while not stop["flag"] and time.monotonic() < t_end:
             # busy: drain every queue, then let a batch accumulate (one wake-up per batch, not per message);
             # idle: block in the executor until something arrives (its callback drains everything too)
+            if bridge is not None:
+                bridge.tick()
             if node.drain_all():
                 time.sleep(node.batch_period_s)
             else:
                 executor.spin_once(timeout_sec=0.02)
             node.periodic()
+            if bridge is not None and bridge.commands:
+                bridge.handle_commands()
             if args.max_messages and node.writer.message_count >= args.max_messages:
                 break
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     finally:
+        if bridge is not None:
+            node.tap = None
+            bridge.server.stop()
         st = node.finalize()
         executor.remove_node(node)
         node.destroy_node()

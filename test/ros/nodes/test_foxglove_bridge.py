@@ -45,14 +45,14 @@ def _free_port() -> int:
         return int(s.getsockname()[1])
 
 
-def _wait_for_line(proc: subprocess.Popen[str], needle: str, timeout: float) -> None:
+def _wait_for_line(proc: subprocess.Popen[str], needle: str, timeout: float) -> str:
     assert proc.stderr is not None
     lines: list[str] = []
     deadline = time.monotonic() + timeout
     for line in proc.stderr:
         lines.append(line)
         if needle in line:
-            return
+            return line
         if time.monotonic() > deadline:
             break
     pytest.fail(f"no {needle!r} within {timeout} s: {''.join(lines)[-3000:]}")
@@ -134,7 +134,8 @@ def live(tmp_path_factory, module_ros_domains, module_procs) -> dict[str, Any]:
     p = module_procs.popen([*MAGSAT, "launch", "--rate", str(RTF), "--days", repr(SPAN_S / 86400.0), "--record",
                             str(bag), "--domain", str(d), "--foxglove", str(port), "--foxglove-commands"],
                            env=module_ros_domains.env(d), stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-    _wait_for_line(p, "foxglove bridge ready", 120)
+    ready = _wait_for_line(p, "foxglove bridge ready", 120)
+    assert ready.startswith("[recorder] ") and "hosted by the recorder" in ready, ready
     got = asyncio.run(_client(port, ["boom 99", "boom 5.1"], "accepted by the fsw", 240))
     if p.poll() is None:
         p.send_signal(signal.SIGINT)       # the launcher stops the graph and finalizes the bag: exit 130
@@ -234,3 +235,22 @@ def test_a_busy_port_is_one_line_exit_2(tmp_path: Path, ros_domains) -> None:
         r = subprocess.run([PY, "-m", "magsat_ros.ros.nodes.foxglove_bridge", "--port", str(port)],
                            env=ros_domains.env(d), capture_output=True, text=True, timeout=120)
         assert r.returncode == 2 and r.stderr.count("\n") == 1 and f"127.0.0.1:{port}" in r.stderr, r.stderr
+
+
+def test_a_bridge_of_its_own_without_a_recorder(tmp_path: Path, procs, ros_domains) -> None:
+    """Without --record the bridge is a process of its own (with --record the recorder's process hosts it, as in
+    the fixture above): the same odometry and frame transforms reach a client."""
+    d = ros_domains.new()
+    port = _free_port()
+    p = procs.popen([*MAGSAT, "launch", "--rate", str(RTF), "--days", repr(SPAN_S / 86400.0), "--domain", str(d),
+                     "--foxglove", str(port)], env=ros_domains.env(d), stdout=subprocess.PIPE,
+                    stderr=subprocess.PIPE, text=True)
+    ready = _wait_for_line(p, "foxglove bridge ready", 120)
+    got = asyncio.run(_client(port, None, "never", 15.0))
+    if p.poll() is None:
+        p.send_signal(signal.SIGINT)
+    _out, err = p.communicate(timeout=300)
+    assert p.returncode in (0, 130) and "closed" not in got, (p.returncode, got.get("closed"), err[-3000:])
+    assert ready.startswith("[foxglove] ") and "hosted" not in ready, ready
+    assert len(got["frames"].get(ODOM, [])) >= 20
+    test_frame_transforms_are_q_BN_and_the_orbit_frame(got)
