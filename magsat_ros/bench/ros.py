@@ -16,8 +16,8 @@ ceiling; composed >= 2.0); and the three-node ring in one process under the defa
 EventsExecutor and one shared wait set (what chose the composed graph's loop).
 ``--profile [FILE]``: one more composed run with its loop under cProfile (pstats FILE), summarized by where
 the time goes.
-``--foxglove``: instead, the cost of the Foxglove bridge: interleaved runs with the recorder, without and with
-``--foxglove`` and one WebSocket client (the ``websockets`` package, in a thread of this process) subscribed to
+``--foxglove [--repeats N]``: instead, the cost of the Foxglove bridge: N (3) interleaved runs with the recorder,
+without and with ``--foxglove`` and one WebSocket client (the ``websockets`` package, in a thread of this process) subscribed to
 every channel the bridge advertises; the figure is the ratio of the medians (target: >= 0.90, at most 10 %
 slower), with the messages the client received.
 """
@@ -185,9 +185,14 @@ def _profile_summary(path: str, top: int = 15) -> dict[str, Any]:
 
 def bench_foxglove(args: Any) -> tuple[dict[str, Any], str]:
     """Lockstep cycles/s with the recorder, without and with the Foxglove bridge and one client (interleaved)."""
+    from ..core.errors import MagsatError
+
     quick = getattr(args, "quick", False)
     days = 0.05 if quick else 0.1
-    repeats = 1 if quick else 3
+    repeats = getattr(args, "repeats", None)
+    repeats = (1 if quick else 3) if repeats is None else int(repeats)
+    if not 1 <= int(repeats) <= 50:
+        raise MagsatError(f"--repeats: {repeats} is out of range [1, 50]")
     domain = 30 + os.getpid() % 10
     load0 = os.getloadavg()[0]
     base, fox = [], []

@@ -45,4 +45,6 @@ def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
     p.add_argument("--foxglove", action="store_true",
                    help="ros: the Foxglove bridge's cost instead: cycles/s without and with --foxglove and one "
                         "client subscribed to every channel (interleaved runs, the ratio)")
+    p.add_argument("--repeats", type=int, default=None, metavar="N",
+                   help="ros --foxglove: interleaved runs of each kind (default 3, 1 with --quick; 1-50)")
     p.set_defaults(func=run)

@@ -120,6 +120,7 @@ class Bridge:
         self.next_due: dict[str, float] = {}
         self.now = time.monotonic()
         self.dump_band_rpm: float | None = None
+        self._fsw_next = 0.0
         self.commands = commands
         self.fsw_count: int | None = None
         self.pending: list[str] = []
@@ -252,7 +253,7 @@ class Bridge:
             if topic == CLOCK and not self.tap:     # hosted: the recorder has decoded it (offer's t_ns)
                 c = deserialize_message(data, cls).clock
                 self.t_ns = c.sec * 1_000_000_000 + c.nanosec
-            if ch.has_sinks() and (every or self._due(topic)):
+            if (every or self._due(topic)) and ch.has_sinks():     # the cheap test first: a step at ~1 kHz
                 ch.log(bytes(data), log_time=self.t_ns)
             if derive is not None:
                 derive(data, cls)
@@ -290,7 +291,7 @@ class Bridge:
             ch.log(json.dumps(msg).encode(), log_time=t_ns)
 
     def _wants(self, *channels: str) -> list[str]:
-        return [c for c in channels if self.derived[c].has_sinks() and self._due(c)]
+        return [c for c in channels if self._due(c) and self.derived[c].has_sinks()]
 
     def _odom(self, data: bytes, cls: Any) -> None:
         want = self._wants("/foxglove/tf", "/foxglove/attitude")
@@ -340,6 +341,10 @@ class Bridge:
         return deserialize_message(data, cls)
 
     def _fsw(self, data: bytes, cls: Any) -> None:
+        if not self.commands:       # only the dump band is needed: decoded at most once a wall second
+            if self.now < self._fsw_next:
+                return
+            self._fsw_next = self.now + 1.0
         m = self._decode(data, cls)
         kv = {x.key: x.value for x in m.status[0].values} if m.status else {}
         try:
