@@ -191,7 +191,7 @@ def bench_foxglove(args: Any) -> tuple[dict[str, Any], str]:
     days = 0.05 if quick else 0.1
     repeats = getattr(args, "repeats", None)
     repeats = (1 if quick else 3) if repeats is None else int(repeats)
-    if not 1 <= int(repeats) <= 50:
+    if not 1 <= repeats <= 50:
         raise MagsatError(f"--repeats: {repeats} is out of range [1, 50]")
     domain = 30 + os.getpid() % 10
     load0 = os.getloadavg()[0]

@@ -96,8 +96,8 @@ class Bridge:
 
     def __init__(self, node: Any, server: Any, listener: _Listener, params: Any, commands: bool,
                  tap: bool = False) -> None:
-        """``tap``: hosted by the recorder (``offer`` hands it every message the recorder takes); no subscriptions
-        and no discovery of its own."""
+        """``tap``: hosted by the recorder (``offer`` hands it every message the recorder takes); discovery only
+        advertises, it subscribes to nothing."""
         from foxglove import Channel, Schema
 
         self.node, self.server, self.listener, self.params = node, server, listener, params
@@ -138,9 +138,6 @@ class Bridge:
 
     # ---------------------------------------------------------------- discovery and subscriptions
     def discover(self) -> None:
-        from ...bag.errors import BagError
-        from ...bag.msgdef import message_definition
-
         for name, types in self.node.get_topic_names_and_types():
             if name in self.channels or any(p.startswith("_") for p in name.split("/")) or len(types) != 1:
                 continue
@@ -148,17 +145,9 @@ class Bridge:
                 continue
             if self.node.count_publishers(name) == 0:
                 continue
-            try:
-                enc, text = message_definition(types[0])
-            except BagError:
-                continue
-            self.types[name] = types[0]
-            self.channels[name] = self._Channel(name, schema=self._Schema(name=types[0], encoding=enc,
-                                                                          data=text.encode()), message_encoding="cdr")
-            if self.tap:
-                from ..runtime.interface import message_class
-
-                self.offered[name] = self._handler(name, message_class(types[0]))
+            h = self._advertise(name, types[0])
+            if self.tap and h is not None:
+                self.offered[name] = h
         if not self.tap:       # hosted: the recorder's subscriptions feed it (offer)
             self.update_subscriptions()
 
@@ -199,18 +188,18 @@ class Bridge:
         """Tap mode: one message the recorder took (its CDR bytes, the sim time of the latest /clock)."""
         h = self.offered.get(topic, False)
         if h is False:       # a topic whose first message came before discovery saw its publisher
-            h = self.offered[topic] = self._tap_handler(topic, type_name)
+            hidden = topic in self.channels or any(p.startswith("_") for p in topic.split("/"))
+            h = self.offered[topic] = None if hidden else self._advertise(topic, type_name)
         self.t_ns = t_ns
         if h is not None:
             h(data)
 
-    def _tap_handler(self, topic: str, type_name: str) -> Any:
+    def _advertise(self, topic: str, type_name: str) -> Any:
+        """The topic's cdr channel with its ROS 2 schema; returns its message handler (None: no definition)."""
         from ...bag.errors import BagError
         from ...bag.msgdef import message_definition
         from ..runtime.interface import message_class
 
-        if topic in self.channels or any(p.startswith("_") for p in topic.split("/")):
-            return None
         try:
             enc, text = message_definition(type_name)
         except BagError:
@@ -223,9 +212,13 @@ class Bridge:
     def tick(self) -> None:
         """Tap mode, once per batch of the recorder: the wall time of the rate cap, the server's time."""
         self.now = time.monotonic()
-        if self.now >= self._time_next:
+        self._broadcast_time(self.now)
+
+    def _broadcast_time(self, now: float) -> None:
+        """The server's time (Foxglove's playback clock) at most every 50 ms."""
+        if now >= self._time_next:
             self.server.broadcast_time(self.t_ns)
-            self._time_next = self.now + 0.05
+            self._time_next = now + 0.05
 
     def _every(self, topic: str) -> bool:
         """Every message forwarded: the rare streams (events, statuses, ground commands), or with no rate cap."""
@@ -274,10 +267,8 @@ class Bridge:
                         break
                     one(r[0])
                     n += 1
-        now = time.monotonic()
-        if n and now >= self._time_next:
-            self.server.broadcast_time(self.t_ns)
-            self._time_next = now + 0.05
+        if n:
+            self._broadcast_time(time.monotonic())
         return n
 
     # ---------------------------------------------------------------- derived channels

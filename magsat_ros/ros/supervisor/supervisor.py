@@ -310,13 +310,12 @@ class Supervisor:
                 # the bridge in the recorder's process, fed by its subscriptions: every per-step sample reaches
                 # one reader fewer (the cost of a bridge of its own, docs/FOXGLOVE.md)
                 host, port = self.foxglove
-                extra += ["--foxglove", f"[{host}]:{port}" if ":" in host else f"{host}:{port}"]
-                extra += ["--foxglove-commands"] if opt.foxglove_commands else []
+                address = f"[{host}]:{port}" if ":" in host else f"{host}:{port}"
+                extra += ["--foxglove", address] + (["--foxglove-commands"] if opt.foxglove_commands else [])
             with spawn_policy(self.batch):
                 self.recorder = rec_mod.start_recorder(opt.record, env=self.env, extra_args=extra)
-            if self.foxglove is not None:
-                host, port = self.foxglove
-                self.echo.write(f"[recorder] foxglove bridge ready on ws://{host}:{port} (hosted by the recorder)\n")
+            if self.foxglove is not None:    # the recorder's own line is read by start_recorder: say it here
+                self.echo.write(f"[recorder] foxglove bridge ready on ws://{address} (hosted by the recorder)\n")
         else:
             self.spawn_foxglove()
         common = dict(opt.ros_params)
