@@ -64,14 +64,16 @@ def _frame(m: bytes) -> tuple[int, int, bytes]:
     return int.from_bytes(m[1:5], "little"), int.from_bytes(m[5:13], "little"), m[13:]
 
 
-async def _client(port: int, commands: list[str] | None, until: str, timeout_s: float) -> dict[str, Any]:
+async def _client(port: int, commands: list[str] | None, until: str | None, timeout_s: float) -> dict[str, Any]:
     """Connect, subscribe to odom, the transforms, the log and the fsw status; send ``commands`` once the fsw
-    reports; collect until 3 s after a log message contains ``until`` (or the time runs out)."""
+    reports; collect until 1 s after a log message contains ``until`` (None: at once) and MIN_ODOM_FRAMES
+    odometry frames have come (or the time runs out)."""
     out: dict[str, Any] = {"info": None, "channels": {}, "frames": {}, "status": [], "logs": []}
     want = {ODOM: 1, TF: 2, LOG: 3, FSW: 4}
     topic_of: dict[int, str] = {}
     sent = False
-    seen_until = False
+    seen_until = until is None
+    retried: set[str] = set()
     async with websockets.connect(f"ws://127.0.0.1:{port}", subprotocols=["foxglove.sdk.v1"], max_size=None) as ws:
         deadline = time.monotonic() + timeout_s
         while time.monotonic() < deadline:
@@ -101,6 +103,15 @@ async def _client(port: int, commands: list[str] | None, until: str, timeout_s: 
                         await ws.send(json.dumps({"op": "subscribe", "subscriptions": subs}))
                 elif d["op"] == "status":
                     out["status"].append(d)
+                    # a channel advertised while this client was connecting can be refused once ("Unknown
+                    # channel ID"); a client such as Foxglove subscribes again, so this one does too, once
+                    cid = d["message"].rsplit(":", 1)[-1].strip() if "Unknown channel ID" in d["message"] else ""
+                    sub = next(({"id": want[t], "channelId": c["id"]} for t, c in out["channels"].items()
+                                if t in want and str(c["id"]) == cid), None)
+                    if sub is not None and cid not in retried:
+                        retried.add(cid)
+                        await asyncio.sleep(0.2)
+                        await ws.send(json.dumps({"op": "subscribe", "subscriptions": [sub]}))
                 continue
             if m[0] == 2:                       # the server's time (sim time)
                 out.setdefault("times", []).append(int.from_bytes(m[1:9], "little"))
@@ -111,7 +122,7 @@ async def _client(port: int, commands: list[str] | None, until: str, timeout_s: 
             if topic == LOG:
                 rec = json.loads(payload)
                 out["logs"].append(rec)
-                if until in rec["message"]:
+                if until is not None and until in rec["message"]:
                     seen_until = True
             if seen_until and len(out["frames"].get(ODOM, [])) >= MIN_ODOM_FRAMES:
                 deadline = min(deadline, time.monotonic() + 1.0)         # enough data: one more second
@@ -246,7 +257,7 @@ def test_a_bridge_of_its_own_without_a_recorder(tmp_path: Path, procs, ros_domai
                      "--foxglove", str(port)], env=ros_domains.env(d), stdout=subprocess.PIPE,
                     stderr=subprocess.PIPE, text=True)
     ready = _wait_for_line(p, "foxglove bridge ready", 120)
-    got = asyncio.run(_client(port, None, "never", 15.0))
+    got = asyncio.run(_client(port, None, None, 240.0))
     if p.poll() is None:
         p.send_signal(signal.SIGINT)
     _out, err = p.communicate(timeout=300)
