@@ -47,7 +47,7 @@ from ...core.errors import CommandError, MagsatError
 from ...core.params import load_params
 from ..runtime.interface import NOT_RECORDED, PER_STEP_TOPICS
 
-__all__ = ["main", "COMMAND_TOPIC", "start_server", "hosted"]
+__all__ = ["main", "COMMAND_TOPIC", "start_server", "hosted", "hosted_server"]
 
 COMMAND_TOPIC = "/magsat/ground/command"
 CLOCK = "/clock"
@@ -412,12 +412,21 @@ class Bridge:
             self._verdict("info", f"{line}: sent on {pub.topic_name}")
 
 
-def hosted(node: Any, params: Any, host: str, port: int, commands: bool) -> Bridge:
-    """The bridge in another node's process (the recorder's, ``magsat launch --record ... --foxglove``): its server
-    on ``host:port`` and a Bridge in tap mode on ``node`` (the host hands it every message it takes,
-    ``Bridge.offer``, and calls ``tick`` once per batch and ``handle_commands``); stop it with ``.server.stop()``."""
+def hosted_server(address: str, params: Any, commands: bool) -> tuple[Any, "_Listener"]:
+    """The server of a bridge hosted in another node's process, on ``address`` = HOST:PORT ([HOST]:PORT for IPv6),
+    started before that process creates anything (a bad address or a busy port: MagsatError, one line)."""
+    host, sep, port = address.rpartition(":")
+    if not sep or not host or not port.isdigit() or not 1 <= int(port) <= 65535:
+        raise MagsatError(f"--foxglove: expected HOST:PORT with PORT in [1, 65535], got {address!r}")
     listener = _Listener()
-    server = start_server(host, port, commands, listener, int(params["foxglove_backlog_messages"]))
+    return start_server(host.strip("[]"), int(port), commands, listener,
+                        int(params["foxglove_backlog_messages"])), listener
+
+
+def hosted(node: Any, params: Any, server: Any, listener: "_Listener", commands: bool) -> Bridge:
+    """The bridge in another node's process (the recorder's, ``magsat launch --record ... --foxglove``) on the
+    server of ``hosted_server``: a Bridge in tap mode on ``node`` (the host hands it every message it takes,
+    ``Bridge.offer``, and calls ``tick`` once per batch and ``handle_commands``); stop it with ``.server.stop()``."""
     return Bridge(node, server, listener, params, commands, tap=True)
 
 

@@ -497,6 +497,11 @@ def run(argv: Sequence[str] | None = None) -> int:
         raise BagExistsError(f"{args.bag} exists already, not overwriting")
     for spec in args.expect:
         parse_expect(spec)   # bad specs fail before the bag is created
+    fox = None
+    if args.foxglove:        # a bad address or a busy port fails before the bag is created too
+        from . import foxglove_bridge
+
+        fox = foxglove_bridge.hosted_server(args.foxglove, params, bool(args.foxglove_commands))
     stop = {"flag": False}
 
     def on_signal(signum: int, _frame: Any) -> None:
@@ -507,11 +512,8 @@ def run(argv: Sequence[str] | None = None) -> int:
     signal.signal(signal.SIGTERM, on_signal)
     node = Recorder(args.bag, params, include=args.topics, exclude=args.exclude, clock=args.clock)
     bridge = None
-    if args.foxglove:
-        from . import foxglove_bridge
-
-        host, _, port = args.foxglove.rpartition(":")
-        bridge = foxglove_bridge.hosted(node, params, host.strip("[]"), int(port), bool(args.foxglove_commands))
+    if fox is not None:
+        bridge = foxglove_bridge.hosted(node, params, fox[0], fox[1], bool(args.foxglove_commands))
         node.tap = bridge.offer
     executor = SingleThreadedExecutor()
     executor.add_node(node)

@@ -148,3 +148,21 @@ def test_recorder_refuses_to_overwrite_an_existing_bag(runs, ros_domain) -> None
                          capture_output=True, text=True, env=_env(ros_domain), timeout=60)
     assert out.returncode == 2
     assert out.stderr.strip().endswith("exists already, not overwriting") and out.stderr.count("\n") == 1
+
+
+@pytest.mark.parametrize("address, needle", [("abc", "expected HOST:PORT with PORT in [1, 65535], got 'abc'"),
+                                             ("127.0.0.1:0", "got '127.0.0.1:0'"), ("busy", "cannot serve on")])
+def test_a_bad_or_busy_foxglove_address_is_one_line_and_no_bag(tmp_path: Path, address: str, needle: str) -> None:
+    """`recorder BAG --foxglove HOST:PORT`: a malformed address, a port out of range or a port in use gets one
+    line naming it, exit 2, and the bag is not created."""
+    import socket
+
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        s.listen()
+        if address == "busy":
+            address = f"127.0.0.1:{s.getsockname()[1]}"
+        r = subprocess.run([sys.executable, "-m", "magsat_ros.ros.nodes.recorder", str(tmp_path / "bag"),
+                            "--foxglove", address], capture_output=True, text=True, timeout=120)
+    assert r.returncode == 2 and r.stderr.count("\n") == 1 and needle in r.stderr, r.stderr
+    assert "Traceback" not in r.stderr and not (tmp_path / "bag").exists()
