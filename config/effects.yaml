@@ -158,6 +158,9 @@ diagnosis:
   select_max_arcs: 8       # training arcs (evenly spaced) of that comparison (run time)
   select_max_iter: 5       # Levenberg-Marquardt iterations per stage (within the prior; widened)
   prior_widen: 4.0         # a fit on its prior bound is refitted within this many prior widths (centred on it)
+  interval_noise_replicates: 16  # replicate flights at the fit (noise through the closed loop) for each reported value's
+                           # bias and spread (parametric bootstrap); the bias is known to 1/4 of its spread at 16;
+                           # 0 = off (intervals from the noise model alone)
   refit_max_nfev: 8        # scipy least_squares evaluations in the nonlinear refit (each one batched simulator pass)
   holdout_fraction: 0.4    # default share of the span held out when --train/--holdout are not given
   max_fit_arcs: 16         # at most this many training arcs, evenly spaced, enter the batched passes (run time)

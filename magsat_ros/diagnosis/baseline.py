@@ -198,14 +198,15 @@ def _settings_params(p: Params, settings: Mapping[str, Any]) -> Params:
 
 def run_arc_members(simulate: SimulateFn, model: Params, arc: ArcPlan, members: Sequence[Mapping[str, float]],
                     record_every: int, global_overrides: Mapping[str, Any] | None = None,
-                    env_cache: dict[Any, Any] | None = None) -> np.ndarray:
+                    env_cache: dict[Any, Any] | None = None, x0s: Sequence[np.ndarray | None] | None = None
+                    ) -> np.ndarray:
     """Simulate every member on one arc; returns binned channels (B, n_bins, len(CHANNELS)).
 
     ``members``: per-member overrides (the arc's initial state is added to each). ``global_overrides`` (config
     keys) apply to all members of this call, e.g. a model-form switch. ``env_cache``: a dict kept by the caller
     for one flight; the arc's environment table (``sim.plant.EnvironmentChunks``) is built once per (arc, global
     overrides) and handed to ``simulate`` again on every later call (the passes simulate the same arcs many
-    times).
+    times). ``x0s``: one initial state per member instead of the arc's (each member's perturbations added).
     """
     p = arc_params(model, arc.t0_s)
     p = _settings_params(p, arc.settings)
@@ -218,7 +219,8 @@ def run_arc_members(simulate: SimulateFn, model: Params, arc: ArcPlan, members: 
     days = span_s / 86400.0
     if arc.x0 is None:
         raise MagsatError(f"arc at t = {arc.t0_s:.0f} s: no definitive attitude within reach to start from")
-    states = np.stack([perturbed_state(arc.x0, m) for m in members])
+    starts = [arc.x0 if x0s is None or x0s[i] is None else x0s[i] for i in range(B)]
+    states = np.stack([perturbed_state(x, m) for x, m in zip(starts, members)])
     kw: dict[str, Any] = {}
     if env_cache is not None:
         from ..sim.plant import EnvironmentChunks

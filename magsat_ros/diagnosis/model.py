@@ -30,11 +30,12 @@ class SelectionSettings:
     max_arcs: int = 8              # training arcs (evenly spaced) the comparison uses
     max_iter: int = 5              # Levenberg-Marquardt iterations per stage (within the prior, widened)
     prior_widen: float = 4.0       # widened bound: this many prior widths, centred on the prior
+    noise_replicates: int = 16     # noisy closed-loop replicates at the fit for its bias and spread (0 = off)
 
     @classmethod
     def from_mapping(cls, m: Mapping[str, Any]) -> "SelectionSettings":
         keys = {"select_candidates": "candidates", "select_max_arcs": "max_arcs", "select_max_iter": "max_iter",
-                "prior_widen": "prior_widen"}
+                "prior_widen": "prior_widen", "interval_noise_replicates": "noise_replicates"}
         kw = {f: type(getattr(cls(), f))(m[k]) for k, f in keys.items() if k in m}
         out = cls(**kw)
         check_ranges({k: getattr(out, f) for k, f in keys.items()}, _SELECTION_RANGES)
@@ -43,10 +44,12 @@ class SelectionSettings:
 
 #: valid ranges of the nonlinear comparison's settings (config keys of config/effects.yaml's diagnosis: block)
 _SELECTION_RANGES = {"select_candidates": (1, 16), "select_max_arcs": (2, 64), "select_max_iter": (1, 50),
-                     "prior_widen": (1.0, 100.0)}
+                     "prior_widen": (1.0, 100.0), "interval_noise_replicates": (0, 256)}
 
 
 CH = {c: i for i, c in enumerate(CHANNELS)}
+#: noise seeds of the closed-loop replicates: this times (arc index + 1) plus the replicate's number
+_REPLICATE_SEED = 7_919_003
 #: a channel's gap counts as "above the noise floor" when RMS_before^2 exceeds the floor^2 by this fraction
 GAP_ABOVE_FLOOR = 0.25
 FIT_IDX = [CH[c] for c in FIT_CHANNELS]
@@ -312,6 +315,51 @@ class Diagnoser:
             cols[pid] = (o2[0] - nom) * (-1.0 if on else 1.0)
         return ArcRun(nom, nuis, cols)
 
+    def replicates(self, theta: Theta, n: int) -> list[tuple[list[ArcPlan], list[np.ndarray]]]:
+        """``n`` replicate flights of the training span at ``theta``, made as the flight was (``flight.
+        generate_flight``: the closed loop with the model's sensor noise and quantization, the flight's ground
+        commands, the downlink's noise; the model's own numerical resolution, no telemetry gaps), one noise seed
+        per replicate (fixed). Per replicate: the training arcs re-planned on its telemetry (the initial state
+        estimated from it, as for the flight) and their binned channels (n_bins, len(CHANNELS))."""
+        import dataclasses
+
+        from .baseline import estimate_state
+        from .flight import flight_settings, generate_flight
+        effects: dict[str, Any] = dict(theta.values)
+        for name in theta.switches:
+            effects.update(self.library[name].switch)
+        st = {**flight_settings(), "record_every": self.cfg.record_every, "gaps_per_day": 0.0,
+              "dynamics_substeps": int(self.model["dynamics_substeps"]),
+              "magnetic_table_step_s": float(self.model["magnetic_table_step_s"])}
+        out = []
+        for b in range(n):
+            fd, _ = generate_flight(effects, self.t_train_s / 86400.0, epoch_utc=str(self.model["epoch_utc"]),
+                                    seed=_REPLICATE_SEED + b, model=self.model, commands=list(self.flight.commands),
+                                    settings=st, simulate=self.simulate)
+            self.member_steps += int(round(self.t_train_s / float(self.model["control_period_s"])))
+            fb = flight_binned(fd, self.model, self.edges)
+            plans, data = [], []
+            for plan in self.train:
+                x0 = estimate_state(fd, plan.t0_s, self.model, plan.settings.get("trim_boom_length_initial_m"))
+                plans.append(dataclasses.replace(plan, x0=plan.x0 if x0 is None else x0))
+                a = int(round(plan.t0_s / self.cfg.bin_s))
+                data.append(np.stack([fb[c][a:a + plan.edges.size - 1] for c in CHANNELS], axis=1))
+            out.append((plans, data))
+            self.progress(f"interval: replicate flight {b + 1}/{n}")
+        return out
+
+    def run_nominal(self, plans: Sequence[ArcPlan], theta: Theta) -> np.ndarray:
+        """The expected-value run at ``theta`` of one arc from several initial states (``plans``: the same arc,
+        each with its own ``x0``), in one batched call; binned (len(plans), n_bins, len(CHANNELS))."""
+        base = self._theta_members(theta)
+        out = run_arc_members(self.simulate, self.sim_model, plans[0], [dict(base) for _ in plans],
+                              self.cfg.record_every, self._global(theta), self.env_cache,
+                              x0s=[p.x0 for p in plans])
+        self.sims += 1
+        self.member_steps += len(plans) * int(round((plans[0].t1_s - plans[0].t0_s)
+                                                    / float(self.model["control_period_s"])))
+        return out
+
     # ------------------------------------------------------------------ arcs for the regression
     def flight_arc(self, arc: ArcPlan) -> dict[str, np.ndarray]:
         a = int(round(arc.t0_s / self.cfg.bin_s))
@@ -319,9 +367,10 @@ class Diagnoser:
         return {k: v[a:b] for k, v in self.fb.items() if isinstance(v, np.ndarray)}
 
     def make_arcs(self, plans: Sequence[ArcPlan], runs: Sequence[ArcRun], chan_idx: Sequence[int],
-                  col_ids: Sequence[str], struct: bool) -> tuple[list[Arc], list[str], dict[str, list[int]],
-                                                                 dict[str, list[int]]]:
-        """Arc objects on channels chan_idx: effect columns col_ids (+ band/phase columns if struct)."""
+                  col_ids: Sequence[str], struct: bool, data: Sequence[np.ndarray] | None = None
+                  ) -> tuple[list[Arc], list[str], dict[str, list[int]], dict[str, list[int]]]:
+        """Arc objects on channels chan_idx: effect columns col_ids (+ band/phase columns if struct). ``data``: per
+        plan, binned channels (n_bins, len(CHANNELS)) that stand in for the flight's (its gaps kept)."""
         arcs: list[Arc] = []
         labels: list[str] = list(col_ids)
         groups: dict[str, list[int]] = {}
@@ -343,11 +392,13 @@ class Diagnoser:
                         sgroups.setdefault(f"{CHANNELS[c]} phase-{ang}", []).append(pos + j)
                         labels.append(f"{CHANNELS[c]} {ang}-bin {j}")
                     pos += N_PHASE_BINS
-        for plan, run in zip(plans, runs):
+        for k, (plan, run) in enumerate(zip(plans, runs)):
             fa = self.flight_arc(plan)
             n = run.nominal.shape[0]
             sc = self.scale[list(chan_idx)]
             y = np.stack([fa[CHANNELS[c]] for c in chan_idx], axis=1)[:n]
+            if data is not None:
+                y = np.where(np.isfinite(y), data[k][:n][:, list(chan_idx)], np.nan)
             resid = (y - run.nominal[:, chan_idx]) / sc
             if "ra_deg" in [CHANNELS[c] for c in chan_idx]:
                 j = [CHANNELS[c] for c in chan_idx].index("ra_deg")

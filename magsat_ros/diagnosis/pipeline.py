@@ -33,8 +33,8 @@ from .flightdata import FlightData
 from .linear import build_system, fit_noise_models, general_residuals
 from .model import CH, ArcRun, Diagnoser, DiagnosisConfig, Theta, _theta_after, flight_binned
 from .priors import beyond_prior, beyond_prior_verdict
-from .refit import (confirm_second, current_values, fit_entry, interval_sigma, key_bounds, nonlinear_refit,
-                    oracle_theta, subsystem, system_at, value_list)
+from .refit import (confirm_second, current_values, fit_entry, interval_sigma, key_bounds, noise_bootstrap,
+                    nonlinear_refit, oracle_theta, subsystem, system_at, value_list)
 from .result import Cost, DiagnosisReport, FlightSummary, Verdict
 from .selection import nonlinear_selection, penalized_cost
 from .shrinkage import holdout_shrinkage, misfit, stationary_sd, traces
@@ -100,8 +100,9 @@ def diagnose(flight: FlightData, model: Params, library: Mapping[str, Effect], c
     misfit_train = misfit(d, d.train, d.run_all(d.train, ch.theta, [], "training corrected"), floor_t) \
         if v.get("kind") in ("single", "pair", "ambiguous") else None
     v = _lack_of_fit_check(v, misfit_train, st)
-    fits = alternatives or {n: fit_entry(d, n, ch.theta, ch.att.sigma.get(n), ch.sigma_df.get(n))
-                            for n in ch.att.selected}
+    boot = {} if alternatives else noise_bootstrap(d, ch.theta, ch.att.selected, ch.arF)
+    fits = alternatives or {n: fit_entry(d, n, ch.theta, ch.att.sigma.get(n), ch.sigma_df.get(n), boot.get(n),
+                                         ch.att.beta.get(n)) for n in ch.att.selected}
     v = beyond_prior_verdict(v, alternatives or {n: fit_entry(d, n, ch.theta, None) for n in ch.att.selected},
                              d.library)
     v = _beyond_prior_must_explain_all(v, remaining, library_share, st)
@@ -254,11 +255,12 @@ def _alternatives(d: Diagnoser, sc: _Screen, ch: _Choice, v: dict[str, Any]
             r0 = next(r for r in sc.att0.ranking if r.name == n)
             t_alone = _theta_after(d, Theta(), [n], {n: r0.beta})
         t_alone, rf, runs_alone = nonlinear_refit(d, t_alone, [n], sc.ar, bounds=key_bounds(d, [n], ch.nl_sel))
-        sys_a, _ = system_at(d, runs_alone, sc.runs0, sc.pids)
+        sys_a, ar_a = system_at(d, runs_alone, sc.runs0, sc.pids)
         sys_ae = subsystem(sys_a, sc.all_eff)
         f_a = sys_ae.fit(sc.eff_idx[n])
         sig_a, df_a = interval_sigma(f_a, sys_ae, sc.eff_idx[n], d)
-        alternatives[n] = {**fit_entry(d, n, t_alone, sig_a, df_a), "refit": rf, "_theta": t_alone}
+        boot = noise_bootstrap(d, t_alone, [n], ar_a).get(n)
+        alternatives[n] = {**fit_entry(d, n, t_alone, sig_a, df_a, boot, f_a.beta), "refit": rf, "_theta": t_alone}
     order = sorted(v["effects"], key=lambda n: _penalized(d, n, alternatives[n], st_lr=d.cfg.settings.ambiguity_lr))
     v = {**v, "effects": order, "verdict": f"ambiguous between {order[0]} and {order[1]}"}
     ch.theta = alternatives[order[0]].pop("_theta")

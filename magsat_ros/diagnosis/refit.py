@@ -16,7 +16,7 @@ from .model import ArcRun, Diagnoser, Theta, _limits, _whitened_vector
 from .selection import candidate_bounds
 
 __all__ = ["nonlinear_refit", "key_bounds", "system_at", "subsystem", "current_values", "value_list",
-           "interval_sigma", "fit_entry", "oracle_theta", "confirm_second"]
+           "interval_sigma", "noise_bootstrap", "fit_entry", "oracle_theta", "confirm_second"]
 
 
 def key_bounds(d: Diagnoser, names: Sequence[str], nl_sel: Mapping[str, Any]) -> dict[str, tuple[float, float]]:
@@ -133,18 +133,70 @@ def interval_sigma(fit: Any, system: Any, idx: Sequence[int], d: Diagnoser) -> t
     return sig, df
 
 
+def noise_bootstrap(d: Diagnoser, theta: Theta, names: Sequence[str], ar: Sequence[stats.ArModel]
+                    ) -> dict[str, dict[str, np.ndarray]]:
+    """The fit's bias and spread from the flight's noise, by a parametric bootstrap of the whole estimator.
+
+    The arcs are expected-value runs (noise off) restarted from states estimated on noisy telemetry, but the
+    flight's noise also acts through the closed loop: the flight logic steers on noisy sensors, and its
+    quantized, thresholded decisions do not average out. At the fitted point ``theta``, ``noise_replicates``
+    flights of the training span are made as the flight was (``Diagnoser.replicates``); each is fitted like the
+    flight: its arcs restarted from its own estimated states, the expected-value runs at ``theta`` from there, one
+    Gauss-Newton step with the signatures and nuisance at ``theta`` and the flight fit's noise models ``ar``. The
+    replicates' mean estimate is the estimator's bias at ``theta`` (bootstrap bias, Efron & Tibshirani 1993,
+    ch. 10), their standard deviation its spread. Returns, per parameter effect of ``names``: bias, sd (per
+    component) and n; {} when off or when none of ``names`` is a parameter effect.
+    """
+    n_rep = int(d.cfg.selection.noise_replicates)
+    par = [n for n in names if d.library[n].kind == "parameter"]
+    if n_rep < 2 or not par:
+        return {}
+    pids = [k.key for n in par for k in d.library[n].keys]
+    runs = d.run_all(d.train, theta, pids, "interval: signatures at the fit")
+    reps = d.replicates(theta, n_rep)
+    nominal = [d.run_nominal([r[0][k] for r in reps], theta) for k in range(len(d.train))]
+    betas = []
+    for b, (_, data) in enumerate(reps):
+        runs_b = [ArcRun(nominal[k][b], r.nuisance, r.columns) for k, r in enumerate(runs)]
+        arcs, labels, _, _ = d.make_arcs(d.train, runs_b, d.fit_idx, pids, struct=False, data=data)
+        betas.append(build_system(arcs, ar, labels).fit(list(range(len(pids)))).beta)
+    B = np.asarray(betas)
+    out, pos = {}, 0
+    for n in par:
+        k = d.library[n].n_params
+        out[n] = {"bias": B[:, pos:pos + k].mean(axis=0), "sd": B[:, pos:pos + k].std(axis=0, ddof=1),
+                  "n": np.array([n_rep])}
+        pos += k
+    return out
+
+
 def fit_entry(d: Diagnoser, name: str, theta: Theta, sigma: np.ndarray | None,
-               df: np.ndarray | None = None) -> dict[str, Any]:
+               df: np.ndarray | None = None, boot: Mapping[str, np.ndarray] | None = None,
+               step: np.ndarray | None = None) -> dict[str, Any]:
+    """A fitted effect's report entry. ``boot`` (``noise_bootstrap``'s entry for it): the value is the estimator
+    the replicates were fitted with, ``theta`` plus the Gauss-Newton ``step`` of the regression at ``theta``,
+    corrected for its bias, and the standard error is the larger of ``sigma`` and the replicates' spread (times
+    sqrt(1 + 1/n) for the bias estimate's own error, with n - 1 degrees of freedom)."""
     from scipy import stats as sst
     e = d.library[name]
     cur = current_values(d, theta)[name]
     sig = [float(s) for s in (sigma if sigma is not None else np.full(e.n_params, np.nan))]
     dfs = [float(x) for x in (df if df is not None else np.full(e.n_params, np.inf))]
+    extra: dict[str, Any] = {}
+    if boot:
+        nb = int(boot["n"][0])
+        sd = np.asarray(boot["sd"], dtype=float) * math.sqrt(1.0 + 1.0 / nb)
+        extra = {"value_at_optimum": [float(x) for x in cur], "noise_bias": [float(x) for x in boot["bias"]],
+                 "noise_sigma": [float(x) for x in sd], "noise_replicates": nb}
+        cur = cur + (0.0 if step is None else np.asarray(step, dtype=float)) - np.asarray(boot["bias"], dtype=float)
+        wider = [bool(np.isfinite(b) and not (b <= s)) for b, s in zip(sd, sig)]
+        sig = [float(b) if w else s for b, s, w in zip(sd, sig, wider)]
+        dfs = [float(nb - 1) if w else f for f, w in zip(dfs, wider)]
     zs = [float(sst.t.ppf(0.95, f)) if math.isfinite(f) else 1.6448536269514722 for f in dfs]  # two-sided 90%
     entry: dict[str, Any] = {"params": e.param_names, "value": [float(x) for x in cur], "sigma": sig,
                              "sigma_dof": dfs,
                              "ci90": [[float(c - z * s), float(c + z * s)] for c, s, z in zip(cur, sig, zs)],
-                             "prior": [list(p) for p in e.priors], "title": e.title}
+                             "prior": [list(p) for p in e.priors], "title": e.title, **extra}
     if e.report == "lambda_at_perigee":
         from ..core.atmosphere import rotation_lambda
         h_p = float(d.model["orbit_perigee_altitude_km"])

@@ -42,12 +42,12 @@ from .pipeline import DiagnosisConfig, diagnose
 __all__ = ["make_cases", "run_case", "score", "validate", "OUT_OF_LIBRARY", "SMOKE_CASES", "DEV_SEED",
            "DEV_SEEDS", "HELD_OUT_SEED", "read_results"]
 
-#: the seeds the rules were developed on (9001, 7703 and 4409 were held-out sweeps of earlier rules; after their figures
-#: were reported their cases were used to develop the rules), and the seed of the held-out sweep whose figures are
-#: reported
+#: the seeds the rules were developed on (9001, 7703, 4409 and 6113 were held-out sweeps of earlier rules; after their
+#: figures were reported their cases were used to develop the rules), and the seed of the held-out sweep whose figures
+#: are reported
 DEV_SEED = 2
-DEV_SEEDS = (2, 9001, 7703, 4409)
-HELD_OUT_SEED = 6113
+DEV_SEEDS = (2, 9001, 7703, 4409, 6113)
+HELD_OUT_SEED = 8231
 #: single-effect magnitude: log-uniform between these fractions of the prior half-width (1.5 = beyond the prior)
 AMPLITUDE_RANGE = (0.02, 1.5)
 #: each effect of a pair: log-uniform in these fractions of its prior half-width
@@ -215,12 +215,13 @@ def run_case(case: Mapping[str, Any], days: float, cfg: DiagnosisConfig, library
         eff = library[name]
         if fit is None or eff.kind != "parameter":
             continue
-        for p, val, ci in zip(fit["params"], fit["value"], fit["ci90"]):
+        for p, val, ci, sg in zip(fit["params"], fit["value"], fit["ci90"], fit["sigma"]):
             if p in case["truth"]:
                 tv = float(case["truth"][p])
                 lo, hi = eff.priors[[k.key for k in eff.keys].index(p)]
                 errs.append({"param": p, "true": tv, "fitted": float(val), "error": float(val) - tv,
                              "error_over_prior_width": (float(val) - tv) / (hi - lo),
+                             "sigma": float(sg), "ci90": [float(ci[0]), float(ci[1])],
                              "covered": bool(ci[0] <= tv <= ci[1])})
     res["param_errors"] = errs
     res["decision"] = _decision_inputs(rep)
