@@ -55,6 +55,10 @@ def format_report(rep: DiagnosisReport) -> str:
             f"{p} = {_f(val, '.5g')} +- {_f(s, '.2g')} (90% [{_f(ci[0], '.4g')}, {_f(ci[1], '.4g')}], prior "
             f"[{_f(pr[0], '.3g')}, {_f(pr[1], '.3g')}])"
             for p, val, s, ci, pr in zip(f["params"], f["value"], f["sigma"], f["ci90"], f["prior"])))
+        if "noise_bias" in f:
+            lines.append(f"    noise bootstrap ({f['noise_replicates']} replicate flights at the fit): bias "
+                         + ", ".join(_f(x, '.2g') for x in f["noise_bias"]) + " removed, spread "
+                         + ", ".join(_f(x, '.2g') for x in f["noise_sigma"]))
         if "lambda_at_perigee" in f:
             lines.append(f"    Lambda at perigee ({f['perigee_altitude_km']:.0f} km) = "
                          f"{_f(f['lambda_at_perigee'], '.4f')} +- {_f(f['lambda_at_perigee_sigma'], '.2g')}")
