@@ -317,14 +317,21 @@ class Diagnoser:
 
     def replicates(self, theta: Theta, n: int) -> list[tuple[list[ArcPlan], list[np.ndarray]]]:
         """``n`` replicate flights of the training span at ``theta``, made as the flight was (``flight.
-        generate_flight``: the closed loop with the model's sensor noise and quantization, the flight's ground
-        commands, the downlink's noise; the model's own numerical resolution, no telemetry gaps), one noise seed
+        generate_flight``: the closed loop with the model's sensor noise and quantization, the flight's power-on
+        settings and ground commands, the downlink's noise; the model's own numerical resolution, no telemetry gaps), one noise seed
         per replicate (fixed). Per replicate: the training arcs re-planned on its telemetry (the initial state
         estimated from it, as for the flight) and their binned channels (n_bins, len(CHANNELS))."""
         import dataclasses
 
-        from .baseline import estimate_state
+        from .baseline import COMMAND_KEYS, _settings_params, estimate_state
         from .flight import flight_settings, generate_flight
+        # the flight's power-on settings: the ground commands at t = 0 and the boom it telemetered then (a graph's
+        # bag carries its boom length as telemetry, not as a command)
+        power_on = {COMMAND_KEYS[n]: v for t, n, v in self.flight.commands if t <= 0.0 and n in COMMAND_KEYS}
+        boom = self.flight.boom_at(0.0)
+        if np.isfinite(boom):
+            power_on["trim_boom_length_initial_m"] = float(boom)
+        model = _settings_params(self.model, power_on)
         effects: dict[str, Any] = dict(theta.values)
         for name in theta.switches:
             effects.update(self.library[name].switch)
@@ -334,7 +341,7 @@ class Diagnoser:
         out = []
         for b in range(n):
             fd, _ = generate_flight(effects, self.t_train_s / 86400.0, epoch_utc=str(self.model["epoch_utc"]),
-                                    seed=_REPLICATE_SEED + b, model=self.model, commands=list(self.flight.commands),
+                                    seed=_REPLICATE_SEED + b, model=model, commands=list(self.flight.commands),
                                     settings=st, simulate=self.simulate)
             self.member_steps += int(round(self.t_train_s / float(self.model["control_period_s"])))
             fb = flight_binned(fd, self.model, self.edges)
