@@ -335,7 +335,10 @@ class Diagnoser:
         effects: dict[str, Any] = dict(theta.values)
         for name in theta.switches:
             effects.update(self.library[name].switch)
-        st = {**flight_settings(), "record_every": self.cfg.record_every, "gaps_per_day": 0.0,
+        # telemetry at the flight's own cadence (a graph's bag has every control step, a downlink every 10 s)
+        dt = float(np.median(np.diff(self.flight.t_s))) if self.flight.t_s.size > 1 else 0.0
+        cadence = max(int(round(dt / float(self.model["control_period_s"]))), 1) if dt > 0 else self.cfg.record_every
+        st = {**flight_settings(), "record_every": cadence, "gaps_per_day": 0.0,
               "dynamics_substeps": int(self.model["dynamics_substeps"]),
               "magnetic_table_step_s": float(self.model["magnetic_table_step_s"])}
         out = []
