@@ -25,7 +25,7 @@ from ..core.params import Params
 from .channels import CHANNELS, attitude_pitch_rate, bin_average
 from .flightdata import FlightData
 
-__all__ = ["ArcPlan", "plan_arcs", "arc_params", "run_arc_members", "NUISANCE_KEYS", "baseline_params",
+__all__ = ["ArcPlan", "plan_arcs", "settings_at", "arc_params", "run_arc_members", "NUISANCE_KEYS", "baseline_params",
            "COMMAND_KEYS", "orbit_period_s"]
 
 #: initial-state perturbations re-estimated per arc (the nuisance) and their finite-difference steps: small body
@@ -107,13 +107,7 @@ def plan_arcs(flight: FlightData, channels_flight: Mapping[str, np.ndarray], t_b
             x = channels_flight[ch][a:b]
             j = np.flatnonzero(np.isfinite(x))
             init[key] = float(x[j[0]]) if j.size else 0.0
-        settings: dict[str, Any] = {}
-        for t, name, value in flight.commands:
-            if t <= t0 and name in COMMAND_KEYS:
-                settings[COMMAND_KEYS[name]] = value
-        boom = flight.boom_at(t0)
-        if np.isfinite(boom):
-            settings["trim_boom_length_initial_m"] = boom
+        settings = settings_at(flight, t0)
         cmds = [(t - t0, name, value) for t, name, value in flight.commands if t0 < t < t0 + (b - a) * bin_s]
         edges = np.concatenate([t_bins_s[a:b], [t_bins_s[b - 1] + bin_s]])
         x0 = estimate_state(flight, t0, model, settings.get("trim_boom_length_initial_m"))
@@ -122,6 +116,19 @@ def plan_arcs(flight: FlightData, channels_flight: Mapping[str, np.ndarray], t_b
         arcs.append(ArcPlan(k, t0, float(edges[-1]), edges, init, settings, cmds, x0))
         k += 1
     return arcs
+
+
+def settings_at(flight: FlightData, t_s: float) -> dict[str, Any]:
+    """The flight-logic settings in force at t_s (config keys): the ground commands up to it, and the boom length
+    the flight telemetered then (a graph's bag carries its boom as telemetry, not as a command)."""
+    settings: dict[str, Any] = {}
+    for t, name, value in flight.commands:
+        if t <= t_s and name in COMMAND_KEYS:
+            settings[COMMAND_KEYS[name]] = value
+    boom = flight.boom_at(t_s)
+    if np.isfinite(boom):
+        settings["trim_boom_length_initial_m"] = boom
+    return settings
 
 
 SimulateFn = Callable[..., Any]

@@ -48,7 +48,7 @@ _SELECTION_RANGES = {"select_candidates": (1, 16), "select_max_arcs": (2, 64), "
 
 
 CH = {c: i for i, c in enumerate(CHANNELS)}
-#: noise seeds of the closed-loop replicates: this times (arc index + 1) plus the replicate's number
+#: noise seed of the first closed-loop replicate flight (the others follow it: + 1, + 2, ...)
 _REPLICATE_SEED = 7_919_003
 #: a channel's gap counts as "above the noise floor" when RMS_before^2 exceeds the floor^2 by this fraction
 GAP_ABOVE_FLOOR = 0.25
@@ -318,20 +318,15 @@ class Diagnoser:
     def replicates(self, theta: Theta, n: int) -> list[tuple[list[ArcPlan], list[np.ndarray]]]:
         """``n`` replicate flights of the training span at ``theta``, made as the flight was (``flight.
         generate_flight``: the closed loop with the model's sensor noise and quantization, the flight's power-on
-        settings and ground commands, the downlink's noise; the model's own numerical resolution, no telemetry gaps), one noise seed
-        per replicate (fixed). Per replicate: the training arcs re-planned on its telemetry (the initial state
-        estimated from it, as for the flight) and their binned channels (n_bins, len(CHANNELS))."""
+        settings, ground commands and telemetry cadence, the downlink's noise; the model's own numerical
+        resolution, no telemetry gaps), one fixed noise seed per replicate. Per replicate: the training arcs
+        re-planned on its telemetry (the initial state estimated from it, as for the flight) and their binned
+        channels (n_bins, len(CHANNELS))."""
         import dataclasses
 
-        from .baseline import COMMAND_KEYS, _settings_params, estimate_state
+        from .baseline import _settings_params, estimate_state, settings_at
         from .flight import flight_settings, generate_flight
-        # the flight's power-on settings: the ground commands at t = 0 and the boom it telemetered then (a graph's
-        # bag carries its boom length as telemetry, not as a command)
-        power_on = {COMMAND_KEYS[n]: v for t, n, v in self.flight.commands if t <= 0.0 and n in COMMAND_KEYS}
-        boom = self.flight.boom_at(0.0)
-        if np.isfinite(boom):
-            power_on["trim_boom_length_initial_m"] = float(boom)
-        model = _settings_params(self.model, power_on)
+        model = _settings_params(self.model, settings_at(self.flight, 0.0))     # the flight's power-on settings
         effects: dict[str, Any] = dict(theta.values)
         for name in theta.switches:
             effects.update(self.library[name].switch)
