@@ -144,9 +144,11 @@ diagnosis:
   pair_collinearity: 0.98  # signatures this collinear (canonical correlation) on the data: "ambiguous between X and Y"
   min_second_share: 0.05   # a second effect must explain >= 5% of the whitened residual left by the refitted first
   replication_alpha: 0.05  # a named effect must improve the held-out arcs (out-of-sample likelihood ratio, one-sided at
-                           # this level), else the verdict is the one without an effect: an independent confirmation
-  second_tries: 2          # second-effect proposals tried when one's joint refit ends on its widened prior bound (not
-                           # credible): each costs one joint nonlinear refit
+                           # this level), else the verdict is the one without an effect: an independent
+                           # confirmation; of two ambiguous rivals, one alone that does is named
+  second_tries: 2          # second-effect proposals tried when one is not kept (its joint refit not confirmed, or on
+                           # its widened prior bound); each after the first at alpha / second_tries (Bonferroni), each
+                           # costs one joint nonlinear refit
   misfit_max: 1.5          # the corrected model must fit its training arcs to <= 1.5 x the noise floor (RMS) in every fit
                            # channel (arcs with the flight's coil decisions), else "not explained by the library"
   prior_margin: 1.5        # linear screening: values more than 1.5 prior widths outside the prior are not credible

@@ -141,19 +141,25 @@ def estimate_state(flight: FlightData, t0_s: float, model: Params, boom_m: float
     vector of dcm_B0N dcm_BN(t)^T, body-0 components), is fitted by a + omega tau + alpha tau^2 / 2 (least
     squares); q_BN(t0) is the reference turned by phi(t0), omega_BN_B(t0) = omega + alpha (t0 - t_ref).
     The wheel momentum follows from the tachometer (speed relative to the body, docs/INTERFACES.md):
-    h = J_w (Omega_rel - omega_y). Returns None with fewer than 4 samples near t0.
+    h = J_w (Omega_rel - omega_y). Where fewer than 4 samples lie in the window (a sparse cadence) the 8 nearest
+    are used. Returns None when t0 lies inside a telemetry gap (no sample within STATE_WINDOW_S of it, or within
+    one median sample spacing where that is longer): a state extrapolated across a gap of minutes starts the arc
+    degrees away from the flight (the fit is one-sided there), and the arc diverges for any model.
     """
     from scipy.spatial.transform import Rotation
 
     from ..core.dynamics import IH, IL, IQ, IW, NX, RPM_PER_RAD_S
     from ..core.frames import dcm_from_quat, quat_from_dcm
 
-    sel = np.flatnonzero(np.abs(flight.t_s - t0_s) <= STATE_WINDOW_S)
-    if sel.size < 4:
-        sel = np.argsort(np.abs(flight.t_s - t0_s))[:8]
-        if sel.size < 4 or np.max(np.abs(flight.t_s[sel] - t0_s)) > 20 * STATE_WINDOW_S:
-            return None
-        sel = np.sort(sel)
+    if flight.t_s.size < 4:
+        return None
+    dist = np.abs(flight.t_s - t0_s)
+    cadence_s = float(np.median(np.diff(flight.t_s)))
+    if float(dist.min()) > max(STATE_WINDOW_S, cadence_s):
+        return None          # t0 inside a telemetry gap: the state there would be an extrapolation across it
+    sel = np.flatnonzero(dist <= STATE_WINDOW_S)
+    if sel.size < 4:         # a sparse cadence: the 8 nearest samples
+        sel = np.sort(np.argsort(dist)[:8])
     ref = sel[np.argmin(np.abs(flight.t_s[sel] - t0_s))]
     c0 = dcm_from_quat(np.ascontiguousarray(flight.q_BN[ref], dtype=float))
     tau = flight.t_s[sel] - flight.t_s[ref]

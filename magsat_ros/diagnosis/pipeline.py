@@ -73,6 +73,7 @@ class _Choice:
     second_test: dict[str, Any] = field(default_factory=dict)
     sigma_df: dict[str, np.ndarray] = field(default_factory=dict)
     nl_sel: dict[str, Any] = field(default_factory=dict)
+    rival_theta: Theta | None = None       # an ambiguous verdict's second hypothesis, refitted alone
 
 
 def diagnose(flight: FlightData, model: Params, library: Mapping[str, Effect], cfg: DiagnosisConfig,
@@ -95,6 +96,8 @@ def diagnose(flight: FlightData, model: Params, library: Mapping[str, Effect], c
         v, alternatives = _alternatives(d, sc, ch, v)
     # ---- how far it shrinks (held-out)
     shrink = holdout_shrinkage(d, ch.theta, ch.arF) if d.holdout else None
+    if v["kind"] == "ambiguous" and shrink is not None and ch.rival_theta is not None:
+        v, shrink, alternatives = _held_out_decides(d, ch, v, shrink, alternatives, st)
     v = _must_replicate(v, shrink, sc, d, st)
     floor_t = np.array([stationary_sd(m) * d.scale[d.fit_idx[c]] for c, m in enumerate(ch.arF)])
     misfit_train = misfit(d, d.train, d.run_all(d.train, ch.theta, [], "training corrected"), floor_t) \
@@ -212,10 +215,13 @@ def _second_effect(d: Diagnoser, sc: _Screen, ch: _Choice, sel: list[str], runs_
     """A second effect: tested on the residual at the refitted point, given the first (signatures of the others
     from the nominal pass: first order in the fitted parameters), kept only if the joint refit confirms it
     (``refit.confirm_second``); ``ch`` moves to the pair's optimum then. A proposal whose joint refit ends on its
-    widened prior bound is not credible: the next one the residual test proposes is tried instead (at most
-    ``second_tries`` proposals). Returns the selection."""
+    widened prior bound, or that the joint refit does not confirm, is not kept: the next one the residual test
+    proposes is tried instead, at most ``second_tries`` proposals, each after the first at alpha / second_tries
+    (two density-like signatures, say, whose linear test prefers the one whose nonlinear refit gains nothing).
+    Returns the selection."""
     tried: list[str] = []
     base = [i for n in sel for i in sc.eff_idx[n]]
+    base_alpha = st.alpha
     for _ in range(st.second_tries):
         groups = {n: g for n, g in sc.eff_idx.items() if n not in tried}
         attF = select_effects(subsystem(ch.sysF, sc.all_eff), groups, d.library, current_values(d, ch.theta),
@@ -236,9 +242,9 @@ def _second_effect(d: Diagnoser, sc: _Screen, ch: _Choice, sel: list[str], runs_
         if test["kept"]:
             ch.theta, ch.refit, ch.sysF, ch.arF = theta2, refit2, sysF2, arF2
             return sel2
-        if not test["on_widened_bound"]:
-            return sel
         tried.append(extra[0])
+        # the next proposal is tested at alpha / second_tries (Bonferroni over the proposals tried)
+        st = Settings(**{**st.__dict__, "alpha": base_alpha / st.second_tries})
     return sel
 
 
@@ -264,9 +270,53 @@ def _alternatives(d: Diagnoser, sc: _Screen, ch: _Choice, v: dict[str, Any]
     order = sorted(v["effects"], key=lambda n: _penalized(d, n, alternatives[n], st_lr=d.cfg.settings.ambiguity_lr))
     v = {**v, "effects": order, "verdict": f"ambiguous between {order[0]} and {order[1]}"}
     ch.theta = alternatives[order[0]].pop("_theta")
-    alternatives[order[1]].pop("_theta")
+    ch.rival_theta = alternatives[order[1]].pop("_theta")
     ch.att.selected = [order[0]]
     return v, {n: alternatives[n] for n in order}
+
+
+def _replicated(shrink: Mapping[str, Any] | None, st: Settings) -> bool:
+    """The correction improves the held-out arcs (one-sided out-of-sample likelihood ratio at replication_alpha)."""
+    p = ((shrink or {}).get("replication") or {}).get("p_one_sided", math.nan)
+    return bool(math.isfinite(p) and p < st.replication_alpha)
+
+
+def held_out_choice(v: Mapping[str, Any], shrinks: Sequence[Mapping[str, Any] | None], st: Settings
+                    ) -> tuple[int, dict[str, Any]] | None:
+    """An "ambiguous between X and Y" that the held-out arcs resolve: ``shrinks`` holds each hypothesis's
+    held-out figures (X's, Y's: each refitted alone on the training arcs). Where exactly one of them improves the
+    held-out arcs (``_replicated``), the verdict is that one: (its index in ``v["effects"]``, "effect X"). The
+    held-out arcs are data the training fit did not see, and a rival whose correction does not carry over to them
+    is not an equally good explanation. None where both or neither do (neither: ``_must_replicate``)."""
+    ok = [_replicated(sh, st) for sh in shrinks]
+    if ok[0] == ok[1]:
+        return None
+    keep = 0 if ok[0] else 1
+    name, other = v["effects"][keep], v["effects"][1 - keep]
+    p_other = ((shrinks[1 - keep] or {}).get("replication") or {}).get("p_one_sided", math.nan)
+    return keep, {"verdict": f"effect {name}", "kind": "single", "effects": [name],
+                  "detail": f"ambiguous between {v['effects'][0]} and {v['effects'][1]} on the training arcs; only "
+                            f"{name} improves the held-out arcs ({other}: one-sided p = {p_other:.2g})",
+                  "rejected_verdict": v["verdict"]}
+
+
+def _held_out_decides(d: Diagnoser, ch: _Choice, v: dict[str, Any], shrink: dict[str, Any],
+                      alternatives: dict[str, Any], st: Settings
+                      ) -> tuple[dict[str, Any], dict[str, Any], dict[str, Any]]:
+    """``held_out_choice`` on an ambiguous verdict: the second hypothesis tried on the held-out arcs too (``shrink``:
+    the first's figures); ``ch`` moves to the one named."""
+    assert ch.rival_theta is not None
+    shrink2 = holdout_shrinkage(d, ch.rival_theta, ch.arF)
+    choice = held_out_choice(v, [shrink, shrink2], st)
+    if choice is None:
+        return v, shrink, alternatives
+    keep, v1 = choice
+    if keep == 1:
+        ch.theta, shrink = ch.rival_theta, shrink2
+    name = v1["effects"][0]
+    ch.att.selected = [name]
+    ch.att.ambiguous_with = []
+    return v1, shrink, {name: alternatives[name]}
 
 
 def _penalized(d: Diagnoser, name: str, alt: Mapping[str, Any], st_lr: float) -> float:

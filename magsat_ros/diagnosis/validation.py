@@ -42,12 +42,12 @@ from .pipeline import DiagnosisConfig, diagnose
 __all__ = ["make_cases", "run_case", "score", "validate", "OUT_OF_LIBRARY", "SMOKE_CASES", "DEV_SEED",
            "DEV_SEEDS", "HELD_OUT_SEED", "read_results"]
 
-#: the seeds the rules were developed on (9001, 7703, 4409 and 6113 were held-out sweeps of earlier rules; after their
-#: figures were reported their cases were used to develop the rules), and the seed of the held-out sweep whose figures
-#: are reported
+#: the seeds the rules were developed on (9001, 7703, 4409, 6113 and 8231 were held-out sweeps of earlier rules; after
+#: their figures were reported their cases were used to develop the rules), and the seed of the held-out sweep whose
+#: figures are reported
 DEV_SEED = 2
-DEV_SEEDS = (2, 9001, 7703, 4409, 6113)
-HELD_OUT_SEED = 8231
+DEV_SEEDS = (2, 9001, 7703, 4409, 6113, 8231)
+HELD_OUT_SEED = 5297
 #: single-effect magnitude: log-uniform between these fractions of the prior half-width (1.5 = beyond the prior)
 AMPLITUDE_RANGE = (0.02, 1.5)
 #: each effect of a pair: log-uniform in these fractions of its prior half-width

@@ -63,9 +63,8 @@ def test_state_estimate_recovers_attitude_rate_and_wheel_momentum():
 
 def test_an_arc_starting_inside_a_telemetry_gap_is_left_out():
     """Definitive attitude every 10 s over 12,000 s with a gap of +-1,500 s around t = 3,000 s: of the arcs of
-    3,000 s the one starting in the gap has no state to start from (no sample within +-60 s, the nearest beyond
-    the 20 windows ``estimate_state`` reaches for) and is left out; the others keep their starts and are
-    numbered 0, 1, 2."""
+    3,000 s the one starting in the gap has no state to start from (no sample within +-60 s of it) and is left
+    out; the others keep their starts and are numbered 0, 1, 2."""
     from magsat_ros.diagnosis.baseline import plan_arcs
     t = np.arange(0.0, 12000.0, 10.0)
     t = t[np.abs(t - 3000.0) > 1500.0]
@@ -78,3 +77,26 @@ def test_an_arc_starting_inside_a_telemetry_gap_is_left_out():
     assert [a.t0_s for a in arcs] == [0.0, 6000.0, 9000.0]
     assert [a.index for a in arcs] == [0, 1, 2]
     assert all(a.x0 is not None for a in arcs)
+
+
+def test_no_state_is_extrapolated_across_a_gap_but_a_sparse_cadence_gives_one():
+    """A start 300 s inside a gap (samples every 10 s, none in [2,700, 4,000) s): the nearest samples are all
+    on one side, minutes away, and a state extrapolated from them would start the arc degrees off: None. With a
+    sparse cadence instead (every 150 s, no gap), the 8 nearest samples give the state exactly (noise-free
+    rotation at a constant rate)."""
+    w_B = np.array([2e-4, -1.1e-3, -1.5e-4])
+    R0 = Rotation.from_rotvec([0.1, -0.2, 0.3])
+
+    def flight(t):
+        R = R0 * Rotation.from_rotvec(np.outer(t, w_B))
+        return FlightData(nominal_params().epoch, t, R.as_quat(), t, np.full(t.size, 1500.0), t,
+                          np.zeros((t.size, 3)), t, np.full(t.size, 6.9), [])
+    t = np.arange(0.0, 8000.0, 10.0)
+    gap = flight(t[(t < 2700.0) | (t >= 4000.0)])
+    assert estimate_state(gap, 3000.0, nominal_params(), 6.9) is None
+    assert estimate_state(gap, 2690.0 + 50.0, nominal_params(), 6.9) is not None   # 50 s past the last sample
+    sparse = flight(np.arange(0.0, 8000.0, 150.0))
+    x = estimate_state(sparse, 3000.0 + 40.0, nominal_params(), 6.9)
+    truth = R0 * Rotation.from_rotvec(3040.0 * w_B)
+    assert (truth.inv() * Rotation.from_matrix(dcm_from_quat(x[IQ:IQ + 4]).T)).magnitude() < 1e-9
+    np.testing.assert_allclose(x[IW:IW + 3], w_B, atol=1e-10)

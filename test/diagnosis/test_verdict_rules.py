@@ -87,3 +87,35 @@ def test_a_comparison_setting_outside_its_range_is_one_line_naming_its_key():
     with pytest.raises(ParameterError, match="prior_widen = 0.5"):
         SelectionSettings.from_mapping({"prior_widen": 0.5})
     assert SelectionSettings.from_mapping({"select_candidates": 6}).candidates == 6
+
+
+def _held_out(before: np.ndarray, after: np.ndarray) -> dict:
+    return {"replication": replication(before, after)}
+
+
+def test_an_ambiguity_the_held_out_arcs_resolve_names_the_hypothesis_that_replicates():
+    """Held-out residual s + e (|s| = 6). X corrects s exactly (z ~ 3 + N(0, 1)); Y's correction d_y (|d_y| = 6)
+    is orthogonal to s, so it only adds its own misfit (z ~ -3 + N(0, 1)). The held-out arcs name X, whichever
+    hypothesis the training comparison put first; a Y that also carries over (0.9 s) leaves the ambiguity."""
+    from magsat_ros.diagnosis.pipeline import held_out_choice
+    rng = np.random.default_rng(11)
+    n = 3000
+    s_ = rng.normal(size=n)
+    s_ *= 6.0 / np.linalg.norm(s_)
+    d_y = rng.normal(size=n)
+    d_y -= (d_y @ s_) / (s_ @ s_) * s_
+    d_y *= 6.0 / np.linalg.norm(d_y)
+    e = rng.normal(size=n)
+    x_fig, y_fig = _held_out(s_ + e, e), _held_out(s_ + e, s_ + e - d_y)
+    st = Settings()
+    for order, figs in ((["inertia_Ixz", "com_offset"], [y_fig, x_fig]), (["com_offset", "inertia_Ixz"], [x_fig, y_fig])):
+        v = {"verdict": f"ambiguous between {order[0]} and {order[1]}", "kind": "ambiguous", "effects": order}
+        keep, v1 = held_out_choice(v, figs, st)
+        assert order[keep] == "com_offset"
+        assert v1["verdict"] == "effect com_offset" and v1["rejected_verdict"] == v["verdict"]
+    both = [x_fig, _held_out(s_ + e, 0.1 * s_ + e)]
+    neither = [y_fig, _held_out(s_ + e, s_ + e + d_y)]
+    v = {"verdict": "ambiguous between com_offset and inertia_Ixz", "kind": "ambiguous",
+         "effects": ["com_offset", "inertia_Ixz"]}
+    assert held_out_choice(v, both, st) is None
+    assert held_out_choice(v, neither, st) is None
