@@ -34,7 +34,7 @@ lint: $(STAMP)
 
 # -rs: every skip with its reason; test/conftest.py fails the run if the Basilisk tests skip with bsk installed
 test: $(STAMP) check lint
-	$(PY) -m pytest -q -rs -p no:cacheprovider test
+	$(PY) -m pytest -q -rs -p no:cacheprovider --durations=25 test
 
 # regenerate config/magsat.yaml, config/tools.yaml and docs/PARAMETERS.md from config/schema.yaml
 params: $(STAMP)

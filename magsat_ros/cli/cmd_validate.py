@@ -32,6 +32,13 @@ def format_validation(rep: dict) -> str:
     lines.append(f"  held-out shrinkage / oracle's (median): {_pct(rep['shrinkage_over_oracle_median'])} "
                  "(target >= 80%)")
     lines.append(f"  pairs with both effects found: {_pct(rep['pairs_both_found'])} (target >= 50%)")
+    if rep.get("follow_up"):
+        fu = rep["follow_up"]
+        lines.append(f"  ambiguous verdicts followed up with their proposed experiment: {fu['ambiguous_cases']} "
+                     f"({fu['experiment_resolvable']} with a resolving plan): {fu['resolved_to_truth']} resolved to "
+                     f"the truth, {fu['still_ambiguous']} still ambiguous, {fu['other_verdict']} other "
+                     f"({fu['wrong_after_experiment']} a wrong effect); top-1 at SNR >= 2 after them "
+                     f"{_pct(rep['top1_at_snr_ge_2_after_experiment'])}")
     lines.append(f"  parameter error / prior width (median |.|): {rep['param_error_over_prior_width_median']:.3g}; "
                  f"90% interval coverage {_pct(rep['interval_coverage_90'])} (target 85-95%)")
     lines.append("  top-1 by SNR:")
@@ -80,7 +87,7 @@ def run(args: argparse.Namespace) -> int:
     from ..core.progress import Progress
     with Progress("magsat validate-diagnosis", enabled=not args.json or args.out is not None) as prog:
         rep = validate(args.cases, args.seed, args.days, progress=lambda msg: prog.note(f"  {msg}"),
-                       span_days=(lo, hi), jobs=args.jobs, out=args.out)
+                       span_days=(lo, hi), jobs=args.jobs, out=args.out, experiments=args.experiments)
     emit(rep, args.json, format_validation(rep))
     return 0
 
@@ -101,6 +108,9 @@ def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
     p.add_argument("--jobs", type=int, default=1, help="cases run in parallel processes (default 1)")
     p.add_argument("--out", default=None, metavar="FILE.jsonl",
                    help="append each case's result as it completes; cases already in FILE are not run again")
+    p.add_argument("--experiments", action="store_true",
+                   help="follow up every 'ambiguous between X and Y' verdict as a user would: fly the experiment the "
+                        "diagnoser proposes (the case's truth, from the end of its flight) and diagnose it blind")
     p.add_argument("--score", default=None, metavar="FILE.jsonl", help="score the results in FILE and exit")
     p.add_argument("--json", action="store_true", help="print the report as JSON")
     p.set_defaults(func=run)

@@ -37,6 +37,7 @@ from ..core.errors import MagsatError
 from .bagio import read_flight_bag, write_flight_bag
 from .effects import Effect, load_effects, load_settings, nominal_params
 from .flight import generate_flight
+from .flightdata import FlightData
 from .pipeline import DiagnosisConfig, diagnose
 
 __all__ = ["make_cases", "run_case", "score", "validate", "OUT_OF_LIBRARY", "SMOKE_CASES", "DEV_SEED",
@@ -164,10 +165,11 @@ def make_cases(n: int, seed: int, library: Mapping[str, Effect],
 
 
 def run_case(case: Mapping[str, Any], days: float, cfg: DiagnosisConfig, library: Mapping[str, Effect],
-             workdir: Path) -> dict[str, Any]:
+             workdir: Path, experiments: bool = False) -> dict[str, Any]:
     """Generate the flight, write and re-read it as a bag, diagnose blind, then score against the truth.
 
     The case's own ``days`` and ``epoch_utc`` (``make_cases``) take precedence over ``days`` and the model's epoch.
+    ``experiments``: an "ambiguous between X and Y" verdict is followed up as a user would (``_follow_up``).
     """
     t0 = time.perf_counter()
     days = float(case.get("days", days))
@@ -225,7 +227,53 @@ def run_case(case: Mapping[str, Any], days: float, cfg: DiagnosisConfig, library
                              "covered": bool(ci[0] <= tv <= ci[1])})
     res["param_errors"] = errs
     res["decision"] = _decision_inputs(rep)
+    if experiments and v.kind == "ambiguous":
+        res["experiment"] = _follow_up(case, rep, blind, model, cfg, library, workdir)
     return res
+
+
+#: the follow-up flight's noise seed: the case's seed plus this (a flight the diagnosis has not seen)
+FOLLOW_UP_SEED_OFFSET = 500_000_000
+
+
+def _follow_up(case: Mapping[str, Any], rep: Any, blind: FlightData, model: Any, cfg: DiagnosisConfig,
+               library: Mapping[str, Effect], workdir: Path) -> dict[str, Any]:
+    """The experiment the diagnoser proposes for an ambiguous verdict (``experiment.design_experiment``, as
+    ``magsat diagnose --propose-experiment``), flown with the case's truth from the end of its flight
+    (``generate_flight`` with the plan's commands and the flight's other power-on commands, a new noise seed),
+    and diagnosed blind with the whole library (as ``magsat flight --commands-script`` then ``magsat diagnose``).
+    Returns the plan, its predicted separation and the new verdict (``predicted`` as in the case results)."""
+    from .experiment import design_experiment, hypotheses_from_report, load_experiment_settings
+    from .experiment_text import design_json
+    from .flight import default_commands, flight_settings
+    hx, hy = hypotheses_from_report(rep, library)
+    defaults = {n: val for _, n, val in default_commands(model, flight_settings())}
+    des = design_experiment(blind, model, library, cfg, hx, hy, None, defaults, load_experiment_settings())
+    js = design_json(des)
+    best = des["plans"][0]
+    out: dict[str, Any] = {"hypotheses": [hx.name, hy.name], "plan": best.name,
+                           "commands": [[float(t), n, v] for t, n, v in best.commands],
+                           "predicted_separation": float(best.separation["min"]), "resolvable": js["resolvable"],
+                           "days": float(des["days"]), "epoch_utc": des["epoch_utc"]}
+    if not js["resolvable"]:
+        return out
+    m2 = model.replace(epoch_utc=des["epoch_utc"])
+    given0 = {n for t, n, _ in best.commands if t == 0.0}
+    cmds = sorted([c for c in default_commands(m2, flight_settings()) if c[1] not in given0] + list(best.commands),
+                  key=lambda c: c[0])
+    fd2, _ = generate_flight(case["truth"], float(des["days"]), epoch_utc=des["epoch_utc"],
+                             seed=int(case["seed"]) + FOLLOW_UP_SEED_OFFSET, commands=cmds, faults=case.get("faults"))
+    bag = workdir / f"case_{case['seed']}_experiment"
+    if bag.exists():
+        shutil.rmtree(bag)
+    write_flight_bag(fd2, bag)
+    rep2 = diagnose(read_flight_bag(bag), m2, library, cfg)
+    shutil.rmtree(bag, ignore_errors=True)
+    v2 = rep2.verdict
+    out.update(verdict=v2.verdict, verdict_kind=v2.kind, named=list(v2.effects),
+               predicted="none" if v2.kind == "none" else "not explained" if v2.kind == "not_explained"
+               else (v2.effects or rep2.which["selected"])[0])
+    return out
 
 
 def _decision_inputs(rep: Any) -> dict[str, Any]:
@@ -324,9 +372,38 @@ def score(results: Sequence[Mapping[str, Any]], library: Mapping[str, Effect],
         "confidently_wrong": (sum(1 for r in results if _confidently_wrong(r)) / len(results)) if results else
         float("nan"),
         "confidently_wrong_cases": sum(1 for r in results if _confidently_wrong(r)),
+        **_follow_up_figures(results, hi_snr),
         "beyond_prior_verdicts": sum(1 for r in results if r.get("beyond_prior")),
         "counts": {"null": len(nulls), "single": len(singles), "pair": len(pairs), "out_of_library": len(ool)},
     }
+
+
+def _follow_up_figures(results: Sequence[Mapping[str, Any]], hi_snr: Sequence[Mapping[str, Any]]) -> dict[str, Any]:
+    """With follow-up experiments (``validate(experiments=True)``): of the single- and pair-effect cases whose
+    verdict was ambiguous, how many the proposed experiment resolved to a truth effect ("effect X", X in the
+    truth), left ambiguous, or turned into another verdict; and top-1 at SNR >= 2 with each followed-up case
+    scored by its new verdict. {} when no case was followed up."""
+    fu = [r for r in results if r.get("experiment") and r["kind"] in ("single", "pair")]
+    if not fu:
+        return {}
+
+    def truth(r: Mapping[str, Any]) -> set[str]:
+        return set(str(r["label"]).split("+"))
+    done = [r for r in fu if "verdict_kind" in r["experiment"]]
+    resolved = [r for r in done if r["experiment"]["verdict_kind"] == "single"
+                and r["experiment"]["predicted"] in truth(r)]
+    still = [r for r in done if r["experiment"]["verdict_kind"] == "ambiguous"]
+
+    def pred(r: Mapping[str, Any]) -> str:
+        e = r.get("experiment") or {}
+        return str(e["predicted"]) if "predicted" in e and e.get("verdict_kind") != "ambiguous" else str(r["predicted"])
+    return {"follow_up": {"ambiguous_cases": len(fu), "experiment_resolvable": len(done),
+                          "resolved_to_truth": len(resolved), "still_ambiguous": len(still),
+                          "other_verdict": len(done) - len(resolved) - len(still),
+                          "wrong_after_experiment": sum(1 for r in done if r["experiment"]["verdict_kind"] == "single"
+                                                        and r["experiment"]["predicted"] not in truth(r))},
+            "top1_at_snr_ge_2_after_experiment": (sum(1 for r in hi_snr if pred(r) == r["label"]) / len(hi_snr))
+            if hi_snr else float("nan")}
 
 
 def _confidently_wrong(r: Mapping[str, Any]) -> bool:
@@ -351,7 +428,7 @@ def read_results(path: str | Path) -> list[dict[str, Any]]:
     return out
 
 
-def _run_one(case: Mapping[str, Any], days: float) -> dict[str, Any]:
+def _run_one(case: Mapping[str, Any], days: float, experiments: bool = False) -> dict[str, Any]:
     """One case in a fresh temporary directory (a worker process' entry point). A case whose diagnosis refuses
     its data (``MagsatError``) is a result too: verdict "error: ...", scored as a miss, and the sweep goes on."""
     lib = load_effects()
@@ -359,7 +436,7 @@ def _run_one(case: Mapping[str, Any], days: float) -> dict[str, Any]:
     t0 = time.perf_counter()
     with tempfile.TemporaryDirectory(prefix="magsat_validate_") as tmp:
         try:
-            return run_case(case, days, cfg, lib, Path(tmp))
+            return run_case(case, days, cfg, lib, Path(tmp), experiments)
         except MagsatError as e:
             return {"label": case["label"], "kind": case["kind"], "truth": case["truth"], "seed": case["seed"],
                     "days": float(case.get("days", days)), "epoch_utc": case.get("epoch_utc"),
@@ -382,8 +459,9 @@ def _json_line(r: Mapping[str, Any]) -> str:
 
 def validate(n_cases: int, seed: int, days: float | None = None, cases: Sequence[Mapping[str, Any]] | None = None,
              progress: Callable[[str], None] | None = None, span_days: tuple[float, float] = (1.0, 5.0),
-             jobs: int = 1, out: str | Path | None = None) -> dict[str, Any]:
-    """Run the cases (``days`` fixes every span; else each case's own from ``span_days``), ``jobs`` in parallel.
+             jobs: int = 1, out: str | Path | None = None, experiments: bool = False) -> dict[str, Any]:
+    """Run the cases (``days`` fixes every span; else each case's own from ``span_days``), ``jobs`` in parallel;
+    ``experiments``: each ambiguous verdict followed up with the experiment it proposes (``run_case``).
 
     With ``out``, each result is appended to that JSON-lines file as it completes, and cases already in it (same
     seed) are not run again: an interrupted sweep resumes, and its partial results are usable (``read_results``).
@@ -411,12 +489,12 @@ def validate(n_cases: int, seed: int, days: float | None = None, cases: Sequence
     try:
         if jobs <= 1 or len(pending) <= 1:
             for c in pending:
-                finish(_run_one(c, float(c.get("days", 0.75))))
+                finish(_run_one(c, float(c.get("days", 0.75)), experiments))
         else:
             import multiprocessing as mp
             from concurrent.futures import ProcessPoolExecutor, as_completed
             with ProcessPoolExecutor(max_workers=jobs, mp_context=mp.get_context("spawn")) as ex:
-                futs = [ex.submit(_run_one, c, float(c.get("days", 0.75))) for c in pending]
+                futs = [ex.submit(_run_one, c, float(c.get("days", 0.75)), experiments) for c in pending]
                 for f in as_completed(futs):
                     finish(f.result())
     finally:

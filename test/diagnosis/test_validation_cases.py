@@ -68,3 +68,31 @@ def test_top1_where_the_true_model_fits_leaves_out_only_cases_the_oracle_cannot_
     assert rep["top1_at_snr_ge_2"] == 2 / 4
     assert rep["truth_does_not_fit_at_snr_ge_2"] == [3]
     assert rep["top1_at_snr_ge_2_where_truth_fits"] == 2 / 3
+
+
+def test_follow_up_experiments_are_scored_by_their_new_verdict():
+    """An ambiguous case the experiment resolves to the truth counts as top-1 after it, one it leaves ambiguous
+    keeps its first verdict (a miss), one resolved to the other effect is a wrong effect; cases without a
+    follow-up keep theirs; a sweep without follow-ups has no follow-up figures."""
+    def case(seed, label, verdict, kind, pred, exp=None):
+        r = {"seed": seed, "kind": "single", "label": label, "predicted": pred, "verdict": verdict,
+             "verdict_kind": kind, "named": [pred], "selected": [pred], "snr": 10.0,
+             "oracle_rms_after_noise_units": 1.0, "shrinkage": 0.9, "oracle_shrinkage": 0.9}
+        if exp is not None:
+            r["experiment"] = exp
+        return r
+    amb = "ambiguous between aero_boom_root_offset and aero_boom_linear"
+    res = [case(1, "aero_boom_linear", amb, "ambiguous", "aero_boom_root_offset",
+                {"resolvable": True, "verdict_kind": "single", "predicted": "aero_boom_linear"}),
+           case(2, "aero_boom_linear", amb, "ambiguous", "aero_boom_root_offset",
+                {"resolvable": True, "verdict_kind": "ambiguous", "predicted": "aero_boom_root_offset"}),
+           case(3, "aero_boom_root_offset", amb, "ambiguous", "aero_boom_root_offset",
+                {"resolvable": True, "verdict_kind": "single", "predicted": "aero_boom_linear"}),
+           case(4, "aero_boom_linear", amb, "ambiguous", "aero_boom_root_offset", {"resolvable": False}),
+           case(5, "srp", "effect srp", "single", "srp")]
+    rep = score(res, LIB)
+    assert rep["top1_at_snr_ge_2"] == 2 / 5                    # cases 3 and 5 (3's first pick is its truth)
+    assert rep["follow_up"] == {"ambiguous_cases": 4, "experiment_resolvable": 3, "resolved_to_truth": 1,
+                                "still_ambiguous": 1, "other_verdict": 1, "wrong_after_experiment": 1}
+    assert rep["top1_at_snr_ge_2_after_experiment"] == 2 / 5  # 1 and 5 (3 is now wrong; 2 and 4 stay misses)
+    assert "follow_up" not in score(res[4:], LIB)

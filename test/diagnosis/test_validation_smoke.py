@@ -7,13 +7,9 @@ from __future__ import annotations
 
 import pytest
 
-from magsat_ros.diagnosis.effects import load_effects, load_settings
-from magsat_ros.diagnosis.pipeline import DiagnosisConfig
-from magsat_ros.diagnosis.validation import SMOKE_CASES, run_case
+from magsat_ros.diagnosis.validation import SMOKE_CASES, validate
 
 DAYS = 0.75
-LIB = load_effects()
-CFG = DiagnosisConfig.from_mapping(load_settings())
 
 
 def _case(label, truth, seed):
@@ -22,9 +18,10 @@ def _case(label, truth, seed):
 
 
 @pytest.fixture(scope="module")
-def results(tmp_path_factory):
-    d = tmp_path_factory.mktemp("val")
-    return {lab: run_case(_case(lab, tr, s), DAYS, CFG, LIB, d) for lab, tr, s in SMOKE_CASES}
+def results():
+    """The seven cases, two at a time (``validate``'s process pool: the machine's two cores)."""
+    rep = validate(0, 0, days=DAYS, cases=[_case(lab, tr, s) for lab, tr, s in SMOKE_CASES], jobs=2)
+    return {r["label"]: r for r in rep["results"]}
 
 
 def test_true_null_is_no_significant_gap(results):
