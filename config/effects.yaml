@@ -163,6 +163,8 @@ diagnosis:
   interval_noise_replicates: 16  # replicate flights at the fit (noise through the closed loop) for each reported value's
                            # bias and spread (parametric bootstrap); the bias is known to 1/4 of its spread at 16;
                            # 0 = off (intervals from the noise model alone)
+  pair_test_replicates: 16  # replicate flights under each of two collinear hypotheses (e.g. the two boom laws)
+                           # for the parametric-bootstrap test of their cost gap (hypothesis_test.py); 0 = off
   refit_max_nfev: 8        # scipy least_squares evaluations in the nonlinear refit (each one batched simulator pass)
   holdout_fraction: 0.4    # default share of the span held out when --train/--holdout are not given
   max_fit_arcs: 16         # at most this many training arcs, evenly spaced, enter the batched passes (run time)

@@ -31,11 +31,13 @@ class SelectionSettings:
     max_iter: int = 5              # Levenberg-Marquardt iterations per stage (within the prior, widened)
     prior_widen: float = 4.0       # widened bound: this many prior widths, centred on the prior
     noise_replicates: int = 16     # noisy closed-loop replicates at the fit for its bias and spread (0 = off)
+    pair_replicates: int = 16      # replicates under each of two collinear hypotheses for their test (0 = off)
 
     @classmethod
     def from_mapping(cls, m: Mapping[str, Any]) -> "SelectionSettings":
         keys = {"select_candidates": "candidates", "select_max_arcs": "max_arcs", "select_max_iter": "max_iter",
-                "prior_widen": "prior_widen", "interval_noise_replicates": "noise_replicates"}
+                "prior_widen": "prior_widen", "interval_noise_replicates": "noise_replicates",
+                "pair_test_replicates": "pair_replicates"}
         kw = {f: type(getattr(cls(), f))(m[k]) for k, f in keys.items() if k in m}
         out = cls(**kw)
         check_ranges({k: getattr(out, f) for k, f in keys.items()}, _SELECTION_RANGES)
@@ -44,7 +46,8 @@ class SelectionSettings:
 
 #: valid ranges of the nonlinear comparison's settings (config keys of config/effects.yaml's diagnosis: block)
 _SELECTION_RANGES = {"select_candidates": (1, 16), "select_max_arcs": (2, 64), "select_max_iter": (1, 50),
-                     "prior_widen": (1.0, 100.0), "interval_noise_replicates": (0, 256)}
+                     "prior_widen": (1.0, 100.0), "interval_noise_replicates": (0, 256),
+                     "pair_test_replicates": (0, 256)}
 
 
 CH = {c: i for i, c in enumerate(CHANNELS)}

@@ -30,6 +30,7 @@ from .attribution import Attribution, Settings, canonical_correlation, select_ef
 from .channels import CHANNELS
 from .effects import Effect
 from .flightdata import FlightData
+from .hypothesis_test import bootstrap_pair_test, collinear_competitor
 from .linear import build_system, fit_noise_models, general_residuals
 from .model import CH, ArcRun, Diagnoser, DiagnosisConfig, Theta, _theta_after, flight_binned
 from .priors import beyond_prior, beyond_prior_verdict
@@ -177,6 +178,7 @@ def _choose(d: Diagnoser, sc: _Screen, st: Settings) -> _Choice:
         ch.nl_sel = nonlinear_selection(d, att0.ranking, sc.ar, st, d.cfg.selection, sc.runs0)
     if not ch.nl_sel.get("best"):
         return ch
+    _pair_test(d, sc, ch, st)
     sel = [ch.nl_sel["best"]]
     theta = ch.nl_sel["_thetas"][sel[0]].copy()
     theta, ch.refit, runs_fit = nonlinear_refit(d, theta, sel, sc.ar, bounds=key_bounds(d, sel, ch.nl_sel))
@@ -208,6 +210,30 @@ def _choose(d: Diagnoser, sc: _Screen, st: Settings) -> _Choice:
         pos += k
     ch.att = att
     return ch
+
+
+def _pair_test(d: Diagnoser, sc: _Screen, ch: _Choice, st: Settings) -> None:
+    """The comparison's best and its most collinear credible competitor (canonical correlation of their nominal
+    signatures above ``pair_collinearity``), told apart by ``hypothesis_test.bootstrap_pair_test``: the one it
+    keeps is the best with no rival; "ambiguous" makes the competitor the rival; nothing concluded changes
+    nothing. Off with ``pair_test_replicates`` < 2. The test is recorded in ``nl_sel["pair_test"]``."""
+    n_rep = int(d.cfg.selection.pair_replicates)
+    x = ch.nl_sel["best"]
+    sys_e = subsystem(sc.sys0, sc.all_eff)
+    y = collinear_competitor(d, ch.nl_sel, lambda n: canonical_correlation(sys_e, sc.eff_idx[x], sc.eff_idx[n]),
+                             st.pair_collinearity) if n_rep >= 2 else None
+    if y is None:
+        return
+    test = bootstrap_pair_test(d, x, y, ch.nl_sel["_thetas"], sc.ar, n_rep, st.alpha)
+    ch.nl_sel["pair_test"] = test
+    dec, rival = test["decision"], ch.nl_sel.get("rival")
+    if dec in (x, y):
+        other = y if dec == x else x
+        ch.nl_sel["best"] = dec
+        ch.nl_sel["rival"] = None if rival in (x, y) else rival
+        ch.nl_sel["pair_test_rejected"] = other
+    elif dec == "ambiguous":
+        ch.nl_sel["rival"] = y
 
 
 def _second_effect(d: Diagnoser, sc: _Screen, ch: _Choice, sel: list[str], runs_fit: list[ArcRun],

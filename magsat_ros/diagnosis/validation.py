@@ -288,7 +288,7 @@ def _decision_inputs(rep: Any) -> dict[str, Any]:
     return {
         "cost_nominal": nl.get("cost_nominal"), "n_residuals": nl.get("n_residuals"),
         "candidates": [{k: c.get(k) for k in keep} for c in nl.get("candidates", [])],
-        "best": nl.get("best"), "rival": nl.get("rival"),
+        "best": nl.get("best"), "rival": nl.get("rival"), "pair_test": nl.get("pair_test"),
         "ranking": [{"effect": r["effect"], "share": r["explained_share"], "p_holm": r["p_holm"]}
                     for r in w.get("ranking", [])[:6]],
         "second_effect_test": w.get("second_effect_test") or {},
