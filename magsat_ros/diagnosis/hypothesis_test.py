@@ -12,8 +12,8 @@ as the flight was made), each replicate is fitted by both hypotheses as the flig
 estimated states, one Gauss-Newton step from each fit, the flight fit's noise models), and T's distribution under
 each hypothesis is compared with the flight's T. A hypothesis under which the flight's T is an outlier
 (|T - mean| / (sd sqrt(1 + 1/B)) above the t(B - 1) quantile at 1 - alpha / 2) is rejected. One of the two
-rejected: the other is the verdict; neither: the data cannot tell them apart (ambiguous); both: nothing is
-concluded here.
+rejected: the other is the test's ``decision``; neither: "ambiguous"; both: None. (The diagnosis uses only the
+non-rejection of the competitor: ``pipeline._pair_test``.)
 """
 from __future__ import annotations
 

@@ -38,7 +38,7 @@ from .refit import (confirm_second, current_values, fit_entry, interval_sigma, k
                     nonlinear_refit, oracle_theta, subsystem, system_at, value_list)
 from .result import Cost, DiagnosisReport, FlightSummary, Verdict
 from .selection import nonlinear_selection, penalized_cost
-from .shrinkage import holdout_shrinkage, misfit, stationary_sd, traces
+from .shrinkage import holdout_shrinkage, misfit, replication_between, stationary_sd, traces
 from .where import where_report
 
 __all__ = ["DiagnosisConfig", "Theta", "diagnose", "flight_binned", "DiagnosisReport"]
@@ -213,10 +213,12 @@ def _choose(d: Diagnoser, sc: _Screen, st: Settings) -> _Choice:
 
 
 def _pair_test(d: Diagnoser, sc: _Screen, ch: _Choice, st: Settings) -> None:
-    """The comparison's best and its most collinear credible competitor (canonical correlation of their nominal
-    signatures above ``pair_collinearity``), told apart by ``hypothesis_test.bootstrap_pair_test``: the one it
-    keeps is the best with no rival; "ambiguous" makes the competitor the rival; nothing concluded changes
-    nothing. Off with ``pair_test_replicates`` < 2. The test is recorded in ``nl_sel["pair_test"]``."""
+    """The comparison's best and its closest collinear credible competitor (canonical correlation of their nominal
+    signatures above ``pair_collinearity``), tested by ``hypothesis_test.bootstrap_pair_test``: a competitor the
+    test does not reject is the rival ("ambiguous between X and Y"). The test only adds an ambiguity, it never
+    names one of the two: its replicates are the model's own (its numerical resolution, no telemetry gaps), so the
+    flight's gap carries model error they lack, and on development seeds the test rejected a true boom law (z = 4.7
+    and 7.4) whose rival it accepted. Off with ``pair_test_replicates`` < 2; recorded in ``nl_sel["pair_test"]``."""
     n_rep = int(d.cfg.selection.pair_replicates)
     x = ch.nl_sel["best"]
     sys_e = subsystem(sc.sys0, sc.all_eff)
@@ -226,13 +228,7 @@ def _pair_test(d: Diagnoser, sc: _Screen, ch: _Choice, st: Settings) -> None:
         return
     test = bootstrap_pair_test(d, x, y, ch.nl_sel["_thetas"], sc.ar, n_rep, st.alpha)
     ch.nl_sel["pair_test"] = test
-    dec, rival = test["decision"], ch.nl_sel.get("rival")
-    if dec in (x, y):
-        other = y if dec == x else x
-        ch.nl_sel["best"] = dec
-        ch.nl_sel["rival"] = None if rival in (x, y) else rival
-        ch.nl_sel["pair_test_rejected"] = other
-    elif dec == "ambiguous":
+    if not test[f"under_{y}"]["rejected"]:
         ch.nl_sel["rival"] = y
 
 
@@ -241,7 +237,9 @@ def _second_effect(d: Diagnoser, sc: _Screen, ch: _Choice, sel: list[str], runs_
     """A second effect: tested on the residual at the refitted point, given the first (signatures of the others
     from the nominal pass: first order in the fitted parameters), kept only if the joint refit confirms it
     (``refit.confirm_second``); ``ch`` moves to the pair's optimum then. A proposal whose joint refit ends on its
-    widened prior bound, or that the joint refit does not confirm, is not kept: the next one the residual test
+    widened prior bound, or that the joint refit does not confirm, or whose addition does not improve the held-out
+    arcs (``shrinkage.replication_between``: the step from the first effect's fit to the pair's, one-sided at
+    ``replication_alpha``, as every named effect must), is not kept: the next one the residual test
     proposes is tried instead, at most ``second_tries`` proposals, each after the first at alpha / second_tries
     (two density-like signatures, say, whose linear test prefers the one whose nonlinear refit gains nothing).
     Returns the selection."""
@@ -264,6 +262,9 @@ def _second_effect(d: Diagnoser, sc: _Screen, ch: _Choice, sel: list[str], runs_
         theta2, refit2, runs2 = nonlinear_refit(d, theta2, sel2, ch.arF, bounds=key_bounds(d, sel2, ch.nl_sel))
         sysF2, arF2 = system_at(d, runs2, sc.runs0, sc.pids)
         test = confirm_second(d, sel2, theta2, refit2, runs_fit, ch.arF, sysF2, sc.eff_idx, sc.all_eff, st)
+        if test["kept"] and d.holdout:
+            rep2 = replication_between(d, ch.theta, theta2, ch.arF)
+            test = {**test, "held_out": rep2, "kept": _replicated({"replication": rep2}, st)}
         ch.second_test = {**test, "not_credible_before": list(tried)} if tried else test
         if test["kept"]:
             ch.theta, ch.refit, ch.sysF, ch.arF = theta2, refit2, sysF2, arF2

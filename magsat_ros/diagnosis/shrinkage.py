@@ -14,7 +14,7 @@ from .channels import CHANNELS
 from .linear import general_residuals
 from .model import CH, GAP_ABOVE_FLOOR, ArcRun, Diagnoser, Theta
 
-__all__ = ["holdout_shrinkage", "misfit", "replication", "stationary_sd", "traces"]
+__all__ = ["holdout_shrinkage", "misfit", "replication", "replication_between", "stationary_sd", "traces"]
 
 
 def holdout_shrinkage(d: Diagnoser, theta: Theta, ar: Sequence[stats.ArModel]) -> dict[str, Any]:
@@ -96,6 +96,17 @@ def replication(r_before: np.ndarray, r_after: np.ndarray) -> dict[str, Any]:
     z = gain / (2.0 * dn) if dn > 0.0 else 0.0
     return {"samples": int(rb.size), "gain": gain, "correction_norm": dn, "z": z,
             "p_one_sided": float(sst.norm.sf(z))}
+
+
+def replication_between(d: Diagnoser, theta_before: Theta, theta_after: Theta, ar: Sequence[stats.ArModel]
+                        ) -> dict[str, Any]:
+    """``replication`` of the step from one fitted model to another on the held-out arcs (e.g. a second effect
+    added to the first): does the change the training arcs chose also improve the arcs they did not see?"""
+    before = d.run_all(d.holdout, theta_before, [], "held-out: model before")
+    after = d.run_all(d.holdout, theta_after, [], "held-out: model after")
+    ab, _, _, _ = d.make_arcs(d.holdout, before, d.fit_idx, [], struct=False)
+    aa, _, _, _ = d.make_arcs(d.holdout, after, d.fit_idx, [], struct=False)
+    return _replication_at(ab, aa, ar)
 
 
 def _replication_at(ab: Sequence[Any], aa: Sequence[Any], ar: Sequence[stats.ArModel]) -> dict[str, Any]:
