@@ -16,7 +16,8 @@ experiment:
   dump_band_test_rpm: 50.0     # a narrower momentum-dump band: more dumps (coil firings)
   coils_off_test: true         # coils disabled for one segment, enabled again after it
   excursion_max_deg: 5.0       # *assumed*: a plan's predicted roll and yaw (either hypothesis) must stay within this,
-                               # half the flight's 10 deg roll-yaw coil bound, so that noise cannot add firings; a plan
-                               # that fires coils where holding every setting does not is not admissible either
+                               # half the flight's 10 deg roll-yaw coil bound, so that noise cannot add firings (or
+                               # within holding every setting's own excursion, where that is larger); a plan that
+                               # fires coils where holding every setting does not is not admissible either
   default_days: [0.5, 2.0]     # new flight span: the old flight's, clipped to this range (--experiment-days sets it)
   runners_up: 3                # runner-up plans printed after the winner

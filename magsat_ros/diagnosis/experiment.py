@@ -31,7 +31,9 @@ the new flight's residual at the better hypothesis, after the per-arc nuisance f
 
 Admissible plans only: a plan must not make the spacecraft fire its coils where holding every setting does not
 (coil decisions cannot be predicted to the bin under noise: an arc whose firings differ diverges for any model),
-and the predicted roll and yaw of both hypotheses must stay within ``excursion_max_deg``.
+and the predicted roll and yaw of both hypotheses must stay within ``excursion_max_deg``, or within what holding every
+setting gives where that is larger (a flight whose own roll exceeds the limit would otherwise have no admissible
+plan at all, the hold included).
 """
 from __future__ import annotations
 
@@ -504,7 +506,9 @@ def design_experiment(flight: FlightData, model: Params, library: Mapping[str, E
                 continue
             per_plan[i]["XY"].append(_arcs_for(ch[i], specs, "X", "Y", "dY", d.scale, d.fit_idx, settle))
             per_plan[i]["YX"].append(_arcs_for(ch[i], specs, "Y", "X", "dX", d.scale, d.fit_idx, settle))
-    exc_max = float(st.get("excursion_max_deg", 5.0))
+    # a plan may take roll and yaw as far as holding every setting does, where that is beyond excursion_max_deg
+    exc_hold = max(per_plan[0]["exc"]) if per_plan[0]["exc"] else 0.0
+    exc_max = max(float(st.get("excursion_max_deg", 5.0)), exc_hold)
     for i, pl in enumerate(plans):
         dxy = _distance(per_plan[i]["XY"], ar)
         dyx = _distance(per_plan[i]["YX"], ar)
@@ -513,7 +517,7 @@ def design_experiment(flight: FlightData, model: Params, library: Mapping[str, E
         if per_plan[i]["fires"]:
             why.append(f"coil firings the hold has not (arcs {', '.join(str(k + 1) for k in per_plan[i]['fires'])})")
         if exc > exc_max:
-            why.append(f"roll/yaw up to {exc:.2g} deg > {exc_max:g} deg")
+            why.append(f"roll/yaw up to {exc:.2g} deg > {exc_max:.2g} deg")
         pl.separation = {"truth_" + hx.name: dxy, "truth_" + hy.name: dyx, "min": min(dxy, dyx),
                          "arcs_counted": len(per_plan[i]["XY"]), "arcs_coil_decisions_differ": per_plan[i]["differ"],
                          "max_roll_yaw_deg": exc, "admissible": not why, "not_admissible_because": "; ".join(why)}

@@ -228,7 +228,10 @@ def run_case(case: Mapping[str, Any], days: float, cfg: DiagnosisConfig, library
     res["param_errors"] = errs
     res["decision"] = _decision_inputs(rep)
     if experiments and v.kind == "ambiguous":
-        res["experiment"] = _follow_up(case, rep, blind, model, cfg, library, workdir)
+        try:
+            res["experiment"] = _follow_up(case, rep, blind, model, cfg, library, workdir)
+        except MagsatError as e:      # the case's own result stands; the follow-up records why it could not run
+            res["experiment"] = {"error": str(e)}
     return res
 
 
