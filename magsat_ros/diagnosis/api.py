@@ -62,7 +62,7 @@ def run_flight(effects: str | None, days: float, epoch: str | None, seed: int, o
                progress: Any = None, commands: str | None = None,
                commands_script: str | None = None) -> dict[str, Any]:
     """`magsat flight`: truth -> telemetry -> bag (or CSV); the labels go to the manifest file only."""
-    from .flight import default_commands, flight_settings
+    from .flight import with_default_commands
     lib = load_effects()
     ov = parse_effects_arg(effects, lib)
     base = nominal_params(model)
@@ -72,12 +72,7 @@ def run_flight(effects: str | None, days: float, epoch: str | None, seed: int, o
     user = parse_commands_arg(commands)
     if commands_script:
         user = sorted(user + read_commands_script(commands_script, base), key=lambda c: c[0])
-    cmds = None
-    if user:
-        b = base.replace(epoch_utc=epoch) if epoch else base
-        given0 = {n for t, n, _ in user if t == 0.0}
-        cmds = [c for c in default_commands(b, flight_settings()) if c[1] not in given0] + user
-        cmds.sort(key=lambda c: c[0])
+    cmds = with_default_commands(base.replace(epoch_utc=epoch) if epoch else base, user) if user else None
     fd, man = generate_flight(ov, days, epoch, seed, base, commands=cmds, progress=progress)
     if csv or out_p.suffix.lower() == ".csv":
         from .flightdata import write_flight_csv
@@ -168,17 +163,14 @@ def run_diagnose(bag: str, model: str | None = None, train_days: float | None = 
 
 def _propose(rep: DiagnosisReport, fd: Any, m: Params, lib: Mapping[str, Any], cfg: DiagnosisConfig,
              days: float | None, out: str | None, progress: Any) -> tuple[dict[str, Any], str]:
-    from .experiment import design_experiment, format_script, hypotheses_from_report, load_experiment_settings
+    from .experiment import design_for_report, format_script, load_experiment_settings
     from .experiment_text import design_json, format_design, script_header
-    from .flight import default_commands, flight_settings
     v = rep.verdict
     if v.kind != "ambiguous":
         return ({"needed": False, "reason": f"verdict {v.verdict!r} is not ambiguous"},
                 f"\nno experiment needed: the verdict ({v.verdict}) is not ambiguous")
-    hx, hy = hypotheses_from_report(rep, lib)
     st = load_experiment_settings()
-    defaults = {n: val for _, n, val in default_commands(m, flight_settings())}
-    des = design_experiment(fd, m, lib, cfg, hx, hy, days, defaults, st, progress=progress)
+    des = design_for_report(rep, fd, m, lib, cfg, days, progress)
     js = design_json(des)
     text = format_design(des, int(st.get("runners_up", 3)))
     if out is not None and not js["resolvable"]:

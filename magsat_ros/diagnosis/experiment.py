@@ -55,7 +55,7 @@ from .flightdata import FlightData
 from .result import DiagnosisReport
 
 __all__ = ["Hypothesis", "Plan", "load_experiment_settings", "hypotheses_from_report", "final_settings",
-           "candidate_plans", "design_experiment", "format_script", "script_commands", "read_script_header",
+           "candidate_plans", "design_experiment", "design_for_report", "format_script", "script_commands", "read_script_header",
            "realized_separation"]
 
 CH = {c: i for i, c in enumerate(CHANNELS)}
@@ -435,6 +435,17 @@ def _theta(h: Hypothesis, library: Mapping[str, Effect], Theta: Any) -> Any:
     elif h.on:
         t.switches.add(h.name)
     return t
+
+
+def design_for_report(rep: Any, flight: FlightData, model: Params, library: Mapping[str, Effect], cfg: Any,
+                      days: float | None = None, progress: Callable[[str], None] | None = None) -> dict[str, Any]:
+    """``design_experiment`` for an ambiguous report's two hypotheses, from the flight's default power-on commands
+    and config/experiment.yaml (what ``magsat diagnose --propose-experiment`` designs)."""
+    from .flight import default_commands, flight_settings
+    hx, hy = hypotheses_from_report(rep, library)
+    defaults = {n: val for _, n, val in default_commands(model, flight_settings())}
+    return design_experiment(flight, model, library, cfg, hx, hy, days, defaults, load_experiment_settings(),
+                             progress=progress)
 
 
 def design_experiment(flight: FlightData, model: Params, library: Mapping[str, Effect], cfg: Any,

@@ -50,6 +50,14 @@ def default_commands(model: Params, settings: Mapping[str, Any]) -> list[tuple[f
     return cmds
 
 
+def with_default_commands(model: Params, user: list[tuple[float, str, Any]]) -> list[tuple[float, str, Any]]:
+    """The user's commands with the flight's default power-on commands (``default_commands``) for every setting
+    the user does not give at t = 0, in time order."""
+    given0 = {n for t, n, _ in user if t == 0.0}
+    return sorted([c for c in default_commands(model, flight_settings()) if c[1] not in given0] + list(user),
+                  key=lambda c: c[0])
+
+
 def generate_flight(effects: Mapping[str, Any], days: float, epoch_utc: str | None = None, seed: int = 0,
                     model: Params | None = None, commands: list[tuple[float, str, Any]] | None = None,
                     settings: Mapping[str, Any] | None = None, simulate: Any = None,

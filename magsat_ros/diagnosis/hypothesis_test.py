@@ -22,8 +22,6 @@ from typing import TYPE_CHECKING, Any, Mapping, Sequence
 
 import numpy as np
 
-from .linear import build_system
-
 if TYPE_CHECKING:
     from . import stats
     from .model import Diagnoser, Theta
@@ -47,11 +45,8 @@ def collinear_competitor(d: "Diagnoser", nl_sel: Mapping[str, Any], rho_of: Any,
 def _ss(d: "Diagnoser", name: str, sig: Sequence[Any], nominal: Sequence[np.ndarray],
         ar: Sequence["stats.ArModel"], data: Sequence[np.ndarray] | None) -> float:
     """Twice the whitened cost left after one Gauss-Newton step in ``name``'s parameters (nuisance per arc)."""
-    from .model import ArcRun
-    pids = [k.key for k in d.library[name].keys]
-    runs = [ArcRun(nominal[k], r.nuisance, r.columns) for k, r in enumerate(sig)]
-    arcs, labels, _, _ = d.make_arcs(d.train, runs, d.fit_idx, pids, struct=False, data=data)
-    return float(build_system(arcs, ar, labels).fit(list(range(len(pids)))).ss_resid)
+    from .refit import replicate_fit
+    return float(replicate_fit(d, sig, nominal, [k.key for k in d.library[name].keys], ar, data).ss_resid)
 
 
 def bootstrap_pair_test(d: "Diagnoser", x: str, y: str, thetas: Mapping[str, "Theta"],

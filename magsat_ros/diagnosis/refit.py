@@ -155,12 +155,8 @@ def noise_bootstrap(d: Diagnoser, theta: Theta, names: Sequence[str], ar: Sequen
     runs = d.run_all(d.train, theta, pids, "interval: signatures at the fit")
     reps = d.replicates(theta, n_rep)
     nominal = [d.run_nominal([r[0][k] for r in reps], theta) for k in range(len(d.train))]
-    betas = []
-    for b, (_, data) in enumerate(reps):
-        runs_b = [ArcRun(nominal[k][b], r.nuisance, r.columns) for k, r in enumerate(runs)]
-        arcs, labels, _, _ = d.make_arcs(d.train, runs_b, d.fit_idx, pids, struct=False, data=data)
-        betas.append(build_system(arcs, ar, labels).fit(list(range(len(pids)))).beta)
-    B = np.asarray(betas)
+    B = np.asarray([replicate_fit(d, runs, [nominal[k][b] for k in range(len(d.train))], pids, ar, data).beta
+                    for b, (_, data) in enumerate(reps)])
     out, pos = {}, 0
     for n in par:
         k = d.library[n].n_params
@@ -168,6 +164,17 @@ def noise_bootstrap(d: Diagnoser, theta: Theta, names: Sequence[str], ar: Sequen
                   "n": np.array([n_rep])}
         pos += k
     return out
+
+
+def replicate_fit(d: Diagnoser, sig: Sequence[ArcRun], nominal: Sequence[np.ndarray], pids: Sequence[str],
+                  ar: Sequence[stats.ArModel], data: Sequence[np.ndarray] | None) -> Any:
+    """One Gauss-Newton step in ``pids`` on the training arcs (nuisance per arc, noise models ``ar``): the
+    signatures and nuisance of ``sig`` (runs at the fit from the flight's starts), the expected-value runs
+    ``nominal`` (per arc, from the data's own starts) and ``data`` (per arc, binned; None: the flight's).
+    Returns the regression's ``SubFit``."""
+    runs = [ArcRun(nominal[k], r.nuisance, r.columns) for k, r in enumerate(sig)]
+    arcs, labels, _, _ = d.make_arcs(d.train, runs, d.fit_idx, list(pids), struct=False, data=data)
+    return build_system(arcs, ar, labels).fit(list(range(len(pids))))
 
 
 def fit_entry(d: Diagnoser, name: str, theta: Theta, sigma: np.ndarray | None,

@@ -17,12 +17,17 @@ from .model import CH, GAP_ABOVE_FLOOR, ArcRun, Diagnoser, Theta
 __all__ = ["holdout_shrinkage", "misfit", "replication", "replication_between", "stationary_sd", "traces"]
 
 
+def _holdout_arcs(d: Diagnoser, theta: Theta, label: str) -> tuple[list[ArcRun], list[Any]]:
+    """The model at ``theta`` on the held-out arcs: its runs and their arcs on the fit channels."""
+    runs = d.run_all(d.holdout, theta, [], label)
+    arcs, _, _, _ = d.make_arcs(d.holdout, runs, d.fit_idx, [], struct=False)
+    return runs, arcs
+
+
 def holdout_shrinkage(d: Diagnoser, theta: Theta, ar: Sequence[stats.ArModel]) -> dict[str, Any]:
     """RMS per channel on the held-out arcs, nominal vs corrected, nuisance re-estimated per arc."""
-    before = d.run_all(d.holdout, Theta(), [], "held-out nominal")
-    after = d.run_all(d.holdout, theta, [], "held-out corrected")
-    ab, _, _, _ = d.make_arcs(d.holdout, before, d.fit_idx, [], struct=False)
-    aa, _, _, _ = d.make_arcs(d.holdout, after, d.fit_idx, [], struct=False)
+    _, ab = _holdout_arcs(d, Theta(), "held-out nominal")
+    after, aa = _holdout_arcs(d, theta, "held-out corrected")
     sb = general_residuals(ab, beta=np.zeros(0))
     sa = general_residuals(aa, beta=np.zeros(0))
     K = len(ab)
@@ -102,10 +107,8 @@ def replication_between(d: Diagnoser, theta_before: Theta, theta_after: Theta, a
                         ) -> dict[str, Any]:
     """``replication`` of the step from one fitted model to another on the held-out arcs (e.g. a second effect
     added to the first): does the change the training arcs chose also improve the arcs they did not see?"""
-    before = d.run_all(d.holdout, theta_before, [], "held-out: model before")
-    after = d.run_all(d.holdout, theta_after, [], "held-out: model after")
-    ab, _, _, _ = d.make_arcs(d.holdout, before, d.fit_idx, [], struct=False)
-    aa, _, _, _ = d.make_arcs(d.holdout, after, d.fit_idx, [], struct=False)
+    _, ab = _holdout_arcs(d, theta_before, "held-out: model before")
+    _, aa = _holdout_arcs(d, theta_after, "held-out: model after")
     return _replication_at(ab, aa, ar)
 
 

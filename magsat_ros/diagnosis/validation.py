@@ -188,12 +188,7 @@ def run_case(case: Mapping[str, Any], days: float, cfg: DiagnosisConfig, library
     shutil.rmtree(bag, ignore_errors=True)
     v = rep.verdict
     sel = rep.which["selected"]
-    if v.kind == "none":
-        pred = "none"
-    elif v.kind == "not_explained":
-        pred = "not explained"
-    else:
-        pred = (v.effects or sel)[0]
+    pred = _predicted(rep)
     sh = rep.shrinkage or {}
     osh = rep.oracle_shrinkage or {}
     b = sh.get("all", {}).get("rms_before_noise_units", float("nan"))
@@ -235,6 +230,16 @@ def run_case(case: Mapping[str, Any], days: float, cfg: DiagnosisConfig, library
     return res
 
 
+def _predicted(rep: Any) -> str:
+    """The label a report's verdict is scored as: "none", "not explained", or its (first) effect."""
+    v = rep.verdict
+    if v.kind == "none":
+        return "none"
+    if v.kind == "not_explained":
+        return "not explained"
+    return str((v.effects or rep.which["selected"])[0])
+
+
 #: the follow-up flight's noise seed: the case's seed plus this (a flight the diagnosis has not seen)
 FOLLOW_UP_SEED_OFFSET = 500_000_000
 
@@ -246,12 +251,11 @@ def _follow_up(case: Mapping[str, Any], rep: Any, blind: FlightData, model: Any,
     (``generate_flight`` with the plan's commands and the flight's other power-on commands, a new noise seed),
     and diagnosed blind with the whole library (as ``magsat flight --commands-script`` then ``magsat diagnose``).
     Returns the plan, its predicted separation and the new verdict (``predicted`` as in the case results)."""
-    from .experiment import design_experiment, hypotheses_from_report, load_experiment_settings
+    from .experiment import design_for_report
     from .experiment_text import design_json
-    from .flight import default_commands, flight_settings
-    hx, hy = hypotheses_from_report(rep, library)
-    defaults = {n: val for _, n, val in default_commands(model, flight_settings())}
-    des = design_experiment(blind, model, library, cfg, hx, hy, None, defaults, load_experiment_settings())
+    from .flight import with_default_commands
+    des = design_for_report(rep, blind, model, library, cfg)
+    hx, hy = des["hypotheses"]
     js = design_json(des)
     best = des["plans"][0]
     out: dict[str, Any] = {"hypotheses": [hx.name, hy.name], "plan": best.name,
@@ -261,11 +265,9 @@ def _follow_up(case: Mapping[str, Any], rep: Any, blind: FlightData, model: Any,
     if not js["resolvable"]:
         return out
     m2 = model.replace(epoch_utc=des["epoch_utc"])
-    given0 = {n for t, n, _ in best.commands if t == 0.0}
-    cmds = sorted([c for c in default_commands(m2, flight_settings()) if c[1] not in given0] + list(best.commands),
-                  key=lambda c: c[0])
     fd2, _ = generate_flight(case["truth"], float(des["days"]), epoch_utc=des["epoch_utc"],
-                             seed=int(case["seed"]) + FOLLOW_UP_SEED_OFFSET, commands=cmds, faults=case.get("faults"))
+                             seed=int(case["seed"]) + FOLLOW_UP_SEED_OFFSET,
+                             commands=with_default_commands(m2, list(best.commands)), faults=case.get("faults"))
     bag = workdir / f"case_{case['seed']}_experiment"
     if bag.exists():
         shutil.rmtree(bag)
@@ -273,9 +275,7 @@ def _follow_up(case: Mapping[str, Any], rep: Any, blind: FlightData, model: Any,
     rep2 = diagnose(read_flight_bag(bag), m2, library, cfg)
     shutil.rmtree(bag, ignore_errors=True)
     v2 = rep2.verdict
-    out.update(verdict=v2.verdict, verdict_kind=v2.kind, named=list(v2.effects),
-               predicted="none" if v2.kind == "none" else "not explained" if v2.kind == "not_explained"
-               else (v2.effects or rep2.which["selected"])[0])
+    out.update(verdict=v2.verdict, verdict_kind=v2.kind, named=list(v2.effects), predicted=_predicted(rep2))
     return out
 
 
