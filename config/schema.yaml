@@ -1639,6 +1639,33 @@ parameters:
     users: [reconcile]
     note: "scipy least_squares evaluations per fit (each evaluation is one pass of the closed-form observables)"
     group: "flight reconciliation (`magsat reconcile`)"
+  reconcile_closed_loop_days:
+    type: number
+    default: 8.0
+    unit: "d"
+    range: [1.0, 60.0]
+    source: setting
+    users: [reconcile]
+    note: "span of each closed-loop run of `magsat reconcile --closed-loop`: two slow cycles at the flight's 'of the order of five days', four at the nominal model's 1.9 days"
+    group: "flight reconciliation (`magsat reconcile`)"
+  reconcile_closed_loop_iterations:
+    type: integer
+    default: 4
+    unit: "iterations"
+    range: [1, 20]
+    source: setting
+    users: [reconcile]
+    note: "at most this many closed-loop flights of the fit's point (defect correction: closed-loop minus closed-form value added to the closed form, refit, fly again)"
+    group: "flight reconciliation (`magsat reconcile`)"
+  reconcile_closed_loop_tolerance_sigma:
+    type: number
+    default: 0.1
+    unit: "1"
+    range: [0.001, 10.0]
+    source: setting
+    users: [reconcile]
+    note: "the defect correction has converged when no closed-loop observation's correction moved by more than this many of its uncertainties"
+    group: "flight reconciliation (`magsat reconcile`)"
   reconcile_starts:
     type: integer
     default: 6

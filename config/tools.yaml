@@ -57,6 +57,9 @@
     reconcile_profile_points: 13                # points; setting: grid points per parameter of the profile likelihood, evenly spread over the parameter's prior
     reconcile_separation_sigma: 3.0             # 1; setting: a candidate observation separates two explanations when their predictions differ by at least this many of its accuracies
     reconcile_max_nfev: 400                     # evaluations; setting: scipy least_squares evaluations per fit (each evaluation is one pass of the closed-form observables)
+    reconcile_closed_loop_days: 8.0             # d; setting: span of each closed-loop run of `magsat reconcile --closed-loop`: two slow cycles at the flight's 'of the order of five days', four at the nominal model's 1.9 days
+    reconcile_closed_loop_iterations: 4         # iterations; setting: at most this many closed-loop flights of the fit's point (defect correction: closed-loop minus closed-form value added to the closed form, refit, fly again)
+    reconcile_closed_loop_tolerance_sigma: 0.1  # 1; setting: the defect correction has converged when no closed-loop observation's correction moved by more than this many of its uncertainties
     reconcile_starts: 6                         # starts; setting: extra starting points (scrambled Sobol, seeded) of the joint fit inside the prior box, beside the nominal values; the best is kept (Eq. 23's pole makes the fit multimodal)
     reconcile_profile_max_nfev: 60              # evaluations; setting: scipy least_squares evaluations per profile point (warm-started from the neighbouring point)
     reconcile_mission_start_utc: "1979-11-02T00:00:00"# -; assumed: *assumed*: first day of attitude data an observation may refer to (launch 1979-10-30 plus the first days of acquisition)

@@ -2,7 +2,9 @@
 shipped observations and the full library: the replay, the joint fit, sensitivities, profiles, conflicts,
 explanations, the NRLMSIS credibility check; not the flown traces). The baseline in the same run is one model
 evaluation (every observation's observable once, timed alone): the run's wall time over (evaluations x that) says
-how much of it is the model. ``--quick``: the best fit and sensitivities only.
+how much of it is the model. ``--quick``: the best fit and sensitivities only. ``--closed-loop``: the closed-loop
+fit (the trim point and the long period flown in the closed loop; ``closed_loop_flights`` counts the batched
+simulator calls' parameter sets).
 """
 from __future__ import annotations
 
@@ -43,20 +45,25 @@ def _one_evaluation_s(repeats: int = 51) -> float:
 
 def bench_reconcile(args: Any) -> tuple[dict[str, Any], str]:
     quick = bool(getattr(args, "quick", False))
+    closed = bool(getattr(args, "closed_loop", False))
     load0 = os.getloadavg()[0]
     t_eval = _one_evaluation_s()
     t0 = time.perf_counter()
-    rep = reconcile(profiles=not quick, analyse=not quick)
+    rep = reconcile(profiles=not quick, analyse=not quick, closed_loop=closed)
     wall = time.perf_counter() - t0
     n = int(rep["evaluations"])
-    out = {"target": "reconcile", "quick": quick, "wall_s": wall, "target_s": TARGET_S,
+    cl = rep.get("closed_loop")
+    out = {"target": "reconcile", "quick": quick, "closed_loop": closed, "wall_s": wall,
+           "closed_loop_flights": (len(cl["iterations"]) + 1 + len(cl["sets"])) if cl else 0, "target_s": TARGET_S,
            "meets_target": bool(wall <= TARGET_S) if not quick else None, "model_evaluations": n,
            "evaluations_per_s": n / max(wall, 1e-9), "one_evaluation_s": t_eval,
            "wall_over_evaluations_x_one": wall / max(n * t_eval, 1e-9), "fitted_parameters": len(rep["parameters"]),
            "observations": len(rep["observations"]), "chi2_best": rep["chi2_best"], "cpu_count": os.cpu_count(),
            "load_avg_1min_start": load0, "load_avg_1min": os.getloadavg()[0]}
     text = (f"reconcile {out['observations']} observations over {out['fitted_parameters']} parameters"
-            + (" (--quick: fit and sensitivities only)" if quick else "") + f": {wall:.1f} s (target <= "
+            + (" (--quick: fit and sensitivities only)" if quick else "")
+            + (f" (--closed-loop: {out['closed_loop_flights']} parameter sets flown)" if closed else "")
+            + f": {wall:.1f} s (target <= "
             f"{TARGET_S:.0f} s); {n} model evaluations ({out['evaluations_per_s']:.0f}/s; one evaluation alone "
             f"{1e3 * t_eval:.2f} ms, so the run is {out['wall_over_evaluations_x_one']:.2f} x its evaluations); machine load "
             f"{load0:.1f} -> {out['load_avg_1min']:.1f} on {out['cpu_count']} cores")

@@ -1,4 +1,5 @@
-"""`magsat reconcile [--observations FILE] [--effects a,b,...] [--json] [--figures DIR] [--params FILE] [--quick]`:
+"""`magsat reconcile [--observations FILE] [--effects a,b,...] [--json] [--figures DIR] [--params FILE] [--quick]
+[--closed-loop]`:
 fit the library's parameters to the seed's flight observations jointly (magsat_ros/reconcile). The logic is
 ``run_reconcile(...)``; argparse stays in ``register``.
 """
@@ -15,10 +16,11 @@ __all__ = ["run_reconcile", "register"]
 
 def run_reconcile(observations: str | None = None, effects: str | None = None, figures: str | None = None,
                   params_path: str | None = None, quick: bool = False,
-                  progress: Any = lambda _m: None) -> tuple[dict[str, Any], str]:
+                  progress: Any = lambda _m: None, closed_loop: bool = False) -> tuple[dict[str, Any], str]:
     """The reconciliation report and its text; ``quick``: the best fit and sensitivities only (no profiles,
     conflicts, explanations, credibility or flown traces). ``figures``: the profile figure and the nominal vs
-    reconciled pitch-axis traces (two 5-day nonlinear simulations) into that directory."""
+    reconciled pitch-axis traces (two 5-day nonlinear simulations) into that directory. ``closed_loop``: the trim
+    point and the long period measured in closed-loop runs (magsat_ros/reconcile/closed_loop.py)."""
     from ..reconcile.analysis import reconcile
     from ..reconcile.report import format_report, write_figures
 
@@ -27,7 +29,7 @@ def run_reconcile(observations: str | None = None, effects: str | None = None, f
     if effects is not None and not names:
         raise MagsatError("--effects: give one or more effect names, e.g. density_scale,inertia_Ixz")
     rep = reconcile(observations, names, params_path, profiles=not quick, analyse=not quick, progress=progress,
-                    traces_dir=out_dir if not quick else None)
+                    traces_dir=out_dir if not quick else None, closed_loop=closed_loop)
     rep["figures"] = write_figures(rep, out_dir) if out_dir is not None else []
     if rep.get("traces", {}).get("figure"):
         rep["figures"].append(rep["traces"]["figure"])
@@ -38,7 +40,8 @@ def _cmd(args: argparse.Namespace) -> int:
     from ..core.progress import Progress
 
     with Progress("magsat reconcile") as prog:
-        report, text = run_reconcile(args.observations, args.effects, args.figures, args.params, args.quick, prog)
+        report, text = run_reconcile(args.observations, args.effects, args.figures, args.params, args.quick, prog,
+                                     args.closed_loop)
     emit(report, args.json, text)
     return 0
 
@@ -55,4 +58,7 @@ def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
     p.add_argument("--figures", default=None, metavar="DIR", help="write the profile figure (PNG) into DIR")
     p.add_argument("--params", default=None, metavar="FILE", help="a ROS 2 parameter file (default: config/magsat.yaml)")
     p.add_argument("--quick", action="store_true", help="the best fit and sensitivities only")
+    p.add_argument("--closed-loop", action="store_true",
+                   help="measure the trim point and the long period in closed-loop runs (batched over the parameter "
+                        "sets), not from the closed forms")
     p.set_defaults(func=_cmd)

@@ -19,10 +19,12 @@ from . import observables as O
 from ..core.params import Params
 from . import scenarios as S
 
-__all__ = ["rollyaw_sim_params", "compare_closed_form", "arc_rms_deg", "elliptic_traces"]
+__all__ = ["closed_form_setting", "rollyaw_sim_params", "compare_closed_form", "arc_rms_deg", "elliptic_traces"]
 
 
-def _closed_form_setting(p: Params) -> Params:
+def closed_form_setting(p: Params) -> Params:
+    """``p`` in the setting of the seed's roll/yaw analysis: the pitch loop only, coils and magnetic torque off, no
+    solar pressure, the coefficient aerodynamics on an exponential atmosphere."""
     return p.replace(fsw_mode="pitch_only", coils_enabled=False, magnetic_torque_enabled=False,
                      srp_enabled=False, aero_model="coefficient", atmosphere_density_model="exponential",
                      magnetic_model="dipole")  # no magnetic torque: the cheap field model suffices
@@ -33,7 +35,7 @@ def rollyaw_sim_params(params: Params) -> Params:
     uplinked at the integral equilibrium angle of Eq. 23 for this orbit (the seed's practice: it nulls the
     secular pitch torque, so the wheel momentum, hence h_w in Eqs. 27-30, stays constant without dumps)."""
     circ = S.circular_params(params, float(params["paper_rollyaw_orbit_period_min"]))
-    circ = _closed_form_setting(circ)
+    circ = closed_form_setting(circ)
     a_m = paper.semi_major_axis_for_period_m(float(params["paper_rollyaw_orbit_period_min"]) * 60.0,
                                              paper._mu_m3_s2(params))
     theta_e = paper.equilibrium_pitch_integral_series_rad(a_m, 0.0, circ, n_terms=(12, 12))     # Eq. 23, e = 0
@@ -127,7 +129,7 @@ def elliptic_traces(mission_params: Params, hist: S.MissionHistory, date: str, o
     roll-yaw resonance (omega_3 ~ w0) and a net drift, which the circular closed form cannot show."""
     from ..sim import simulate
 
-    p = _closed_form_setting(S.params_on_date(mission_params, hist, date))
+    p = closed_form_setting(S.params_on_date(mission_params, hist, date))
     a, e, _ = S.elements_on(hist, S.utc(date))
     theta_e = paper.equilibrium_pitch_integral_series_rad(a, e, p, n_terms=(12, 12))            # Eq. 23
     p = p.replace(pitch_bias_deg=math.degrees(theta_e))

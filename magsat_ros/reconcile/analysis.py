@@ -13,6 +13,7 @@ from typing import Any, Callable, Sequence
 import numpy as np
 
 from ..core.params import Params, load_params
+from . import closed_loop as CL
 from . import fit as F
 from .model import ReconcileModel
 from .observations import ObservationSet, load_observations
@@ -148,21 +149,62 @@ def _separations(m: ReconcileModel, alts: list[dict[str, Any]], dchi2: float, ad
     return seps
 
 
+def _closed_loop_nominal(m: ReconcileModel, nom: Any, days: float) -> Any:
+    """The nominal evaluation with the closed-loop observations' values from the closed loop at the nominal point."""
+    from .model import Evaluation
+
+    cl = CL.closed_loop_values(m, [m.nominal()], days)[0]
+    values = dict(nom.values)
+    res = nom.residuals.copy()
+    for i, o in enumerate(m.obs.observations):
+        if o.name in cl:
+            values[o.name] = cl[o.name]["value"]
+            res[i] = o.residual(values[o.name])
+    return Evaluation(nom.params, values, res)
+
+
+def _closed_loop_report(m: ReconcileModel, rep: dict[str, Any], record: list[dict[str, Any]], days: float,
+                        tol: float, progress: Callable[[str], None]) -> dict[str, Any]:
+    """Every parameter set the report shows (reconciled, and each alternative explanation) flown in the closed loop
+    in one batched call per epoch: their closed-loop values beside the closed form's."""
+    sets = [("reconciled", np.array([q["best"] for q in rep["parameters"]]))]
+    for e in rep.get("explanations", []):
+        for a in e.get("alternatives", []):
+            sets.append((f"{e['observation']}: {a['effect']}", np.asarray(a["x"], dtype=float)))
+    progress(f"closed loop: {len(sets)} parameter sets flown side by side")
+    cl = CL.closed_loop_values(m, [x for _, x in sets], days)
+    saved, m.corrections = m.corrections, {}
+    closed_form = [m.evaluate(x).values for _, x in sets]
+    m.corrections = saved
+    obs = {o.name: o for o in m.obs.observations if o.observable in CL.CLOSED_LOOP_OBSERVABLES}
+    return {"days": days, "setting": "the seed's Figs. 10-11 setting: pitch loop closed, coils off, exponential "
+                                     "atmosphere, the date's elliptic mean orbit, boom at each set's trim",
+            "iterations": record, "converged": bool(record) and record[-1]["moved_sigma"] < tol,
+            "corrections": dict(m.corrections),
+            "sets": [{"label": lab, "observations": {
+                n: {"closed_loop": cl[j][n]["value"], "closed_form": closed_form[j][n],
+                    "closed_loop_residual": o.residual(cl[j][n]["value"]), "sense": cl[j][n]["sense"],
+                    "slow_cycles": cl[j][n]["cycles"]} for n, o in obs.items()}}
+                     for j, (lab, _) in enumerate(sets)]}
+
+
 def reconcile(observations_path: str | None = None, effects: Sequence[str] | None = None,
               params_path: str | None = None, profiles: bool = True, analyse: bool = True,
-              progress: Callable[[str], None] = lambda _m: None, traces_dir: Any = None) -> dict[str, Any]:
+              progress: Callable[[str], None] = lambda _m: None, traces_dir: Any = None,
+              closed_loop: bool = False) -> dict[str, Any]:
     """The whole reconciliation (see the module doc). ``profiles`` / ``analyse`` off: only the best fit.
-    ``traces_dir``: also fly the nominal and the reconciled model (``traces.trace_comparison``), figure there."""
+    ``traces_dir``: also fly the nominal and the reconciled model (``traces.trace_comparison``), figure there.
+    ``closed_loop``: the trim point and the long period from closed-loop runs (``closed_loop.refine``)."""
     t0 = time.perf_counter()
     base = load_params(params_path)
     obs = load_observations(observations_path, base)
     chosen = select_parameters(library_parameters(base), effects)
-    return _run(base, obs, chosen, profiles, analyse, progress, t0, traces_dir=traces_dir)
+    return _run(base, obs, chosen, profiles, analyse, progress, t0, traces_dir=traces_dir, closed_loop=closed_loop)
 
 
 def _run(base: Params, obs: ObservationSet, chosen: list[FitParam], profiles: bool, analyse: bool,
          progress: Callable[[str], None], t0: float, shared: ReconcileModel | None = None,
-         traces_dir: Any = None) -> dict[str, Any]:
+         traces_dir: Any = None, closed_loop: bool = False) -> dict[str, Any]:
     """The reconciliation of ``obs`` over ``chosen``; ``shared``: a model whose mission replay is reused (its base
     must agree with ``base`` on everything the orbit decay depends on)."""
     level = float(base["reconcile_confidence_level"])
@@ -175,6 +217,12 @@ def _run(base: Params, obs: ObservationSet, chosen: list[FitParam], profiles: bo
     nom = m.evaluate(m.nominal(), probes=True)
     progress(f"fitting {len(m.fit)} parameters to {len(obs.observations)} observations")
     best = F.fit(m, starts=starts, max_nfev=nfev)
+    cl_record: list[dict[str, Any]] = []
+    if closed_loop:
+        best, cl_record = CL.refine(m, best.x, float(base["reconcile_closed_loop_days"]),
+                                    int(base["reconcile_closed_loop_iterations"]),
+                                    float(base["reconcile_closed_loop_tolerance_sigma"]), nfev, progress)
+        nom = _closed_loop_nominal(m, nom, float(base["reconcile_closed_loop_days"]))
     ev = m.evaluate(best.x, probes=True)
     n_obs = len(obs.observations)
     T = F.threshold(level, n_obs)
@@ -232,6 +280,9 @@ def _run(base: Params, obs: ObservationSet, chosen: list[FitParam], profiles: bo
         progress(f"flying the nominal and the reconciled model on the {date} orbit (nonlinear simulation)")
         rep["traces"] = trace_comparison(m.mission_params(base), ev.params, m.history, date,
                                          float(base["paper_trace_days"]), traces_dir)
+    if closed_loop:
+        rep["closed_loop"] = _closed_loop_report(m, rep, cl_record, float(base["reconcile_closed_loop_days"]),
+                                                 float(base["reconcile_closed_loop_tolerance_sigma"]), progress)
     rep["evaluations"] = m.n_eval
     rep["wall_s"] = time.perf_counter() - t0
     return rep

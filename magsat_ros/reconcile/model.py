@@ -48,6 +48,9 @@ class ReconcileModel:
         self.progress = progress
         self.n_eval = 0
         self._trim_memo: tuple[Any, float] = (None, math.nan)
+        # observation name -> closed-loop minus closed-form value at the last closed-loop point
+        # (``closed_loop.refine``): added to the closed form, so the fit meets the closed loop there
+        self.corrections: dict[str, float] = {}
 
     def restricted(self, fit: Sequence[FitParam], obs: ObservationSet | None = None,
                    base: Params | None = None) -> "ReconcileModel":
@@ -56,6 +59,7 @@ class ReconcileModel:
         out = ReconcileModel(self.base if base is None else base, fit, self.obs if obs is None else obs, self.progress)
         out.__dict__["_decay"] = self._decay
         out.n_eval = self.n_eval
+        out.corrections = dict(self.corrections)
         return out
 
     @cached_property
@@ -145,6 +149,7 @@ class ReconcileModel:
         res = []
         for o in self.obs.observations:
             v, slope = self._value_and_slope(o, p)
+            v += self.corrections.get(o.name, 0.0)
             values[o.name] = v
             res.append(o.residual(v, slope))
         if probes:

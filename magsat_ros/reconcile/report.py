@@ -73,6 +73,20 @@ def _analysis(rep: dict[str, Any]) -> list[str]:
     return lines
 
 
+def _closed_loop_lines(cl: dict[str, Any]) -> list[str]:
+    n = len(cl["iterations"])
+    lines = [f"closed loop ({cl['days']:g} d runs; {cl['setting']}): the fit met the closed loop after {n} flight"
+             + ("s" if n != 1 else "") + (" (converged)" if cl["converged"] else " (not converged: last iteration's"
+                                                                                 " corrections moved)"),
+             "  corrections added to the closed forms at the reconciled point: "
+             + ", ".join(f"{k} {v:+.3g}" for k, v in cl["corrections"].items())]
+    for s in cl["sets"]:
+        parts = [f"{k} {v['closed_loop']:.3g} (closed form {v['closed_form']:.3g}; {v['closed_loop_residual']:+.2f}"
+                 f" sigma, {v['slow_cycles']} slow cycles, {v['sense']})" for k, v in s["observations"].items()]
+        lines.append(f"  {s['label']}: " + "; ".join(parts))
+    return lines
+
+
 def format_report(rep: dict[str, Any]) -> str:
     out = [f"magsat reconcile: {len(rep['observations'])} flight observations ({rep['observations_file']}), "
            f"{len(rep['parameters'])} fitted parameters", ""]
@@ -101,6 +115,8 @@ def format_report(rep: dict[str, Any]) -> str:
             out.append(f"  {k:<10} boom {s['boom']}: mean declination {s['mean_declination_deg']:+.2f} deg "
                        f"(closed-form trim point {s['closed_form_delta_f_deg']:+.2f}), largest distance from NON "
                        f"{s['max_distance_from_non_deg']:.1f} deg, slow period (Eq. 37) {s['long_period_days']:.2f} d")
+    if rep.get("closed_loop"):
+        out += [""] + _closed_loop_lines(rep["closed_loop"])
     if rep.get("figures"):
         out += ["", "figures: " + ", ".join(rep["figures"])]
     out += ["", f"{rep['evaluations']} model evaluations, wall time {rep['wall_s']:.1f} s"]

@@ -134,7 +134,8 @@ def _run_segment(envc, j0, j1, k_base, x, pv, mats, geom, sp, noise, n0, hold, f
 
 
 def member_params_list(params: Any, n: int, member_overrides: Mapping[str, Any] | None) -> tuple[list[Any], dict]:
-    """Per-member Params from {key: array(n)} (config keys), plus the special (non-config) overrides."""
+    """Per-member Params from {key: array(n)} (config keys; an array-valued key as array(n, ...), one row per
+    member), plus the special (non-config) overrides."""
     ov = dict(member_overrides or {})
     special = {k: np.broadcast_to(np.asarray(ov.pop(k), dtype=float), (n,)) for k in SPECIAL_OVERRIDES if k in ov}
     arrays = {}
@@ -149,7 +150,7 @@ def member_params_list(params: Any, n: int, member_overrides: Mapping[str, Any] 
         arrays[key] = a
     plist = []
     for i in range(n):
-        kw = {k: a[i].item() if hasattr(a[i], "item") else a[i] for k, a in arrays.items()}
+        kw = {k: (a[i].item() if np.ndim(a[i]) == 0 else np.asarray(a[i]).tolist()) for k, a in arrays.items()}
         plist.append(params.replace(**kw) if kw else params)
     return plist, special
 
@@ -250,7 +251,7 @@ def _check_members(params: Any, days: float, seeds: Sequence[int], member_overri
         raise ParameterError(f"days: {days!r} is out of range (0, 400]")
     if not (isinstance(record_every, (int, np.integer)) and record_every >= 1):
         raise ParameterError(f"record_every: expected an integer >= 1, got {record_every!r}")
-    ov_len = [np.size(v) for v in (member_overrides or {}).values() if np.ndim(v) > 0]
+    ov_len = [len(v) for v in (member_overrides or {}).values() if np.ndim(v) > 0]   # array keys: (B, ...)
     n = max([len(seeds)] + ov_len) if batch is None else batch
     n_rec_planned = int(round(float(days) * 86400.0 / float(params["control_period_s"]))) // int(record_every) + 1
     n = check_batch(n, n_rec_planned)
