@@ -48,6 +48,7 @@ effects:
       aero_boom_linear_m2: {nominal: 0.0, prior: [-0.15, 0.15], step: 0.03}
     source: "*assumed*: the size that moves the zero-bias trim length over the seed's 4.7 / 5.7 / 6.98 m spread"
     separate_with: "boom-length steps to two or more lengths (a linear and a root-offset law differ in curvature in L)"
+    separated_by: boom_steps   # at one boom length the two laws are not named apart (diagnosis: one_boom_length_span_m)
   aero_boom_root_offset:
     title: "boom-length aerodynamic law: a root offset (effective length L + offset)"
     kind: parameter
@@ -55,6 +56,7 @@ effects:
       aero_boom_root_offset_m: {nominal: 0.0, prior: [-2.5, 2.5], step: 0.5}
     source: "*assumed*: root shadowing by the body; 2.3 m moves the Eqs. 8-9 trim length 6.98 m to the flight's 4.7 m"
     separate_with: "boom-length steps to two or more lengths (a linear and a root-offset law differ in curvature in L)"
+    separated_by: boom_steps   # at one boom length the two laws are not named apart (diagnosis: one_boom_length_span_m)
   com_offset:
     title: "centre-of-mass offset from the aerodynamic reference point"
     kind: parameter
@@ -149,6 +151,12 @@ diagnosis:
   second_tries: 2          # second-effect proposals tried when one is not kept (its joint refit not confirmed, or on
                            # its widened prior bound); each after the first at alpha / second_tries (Bonferroni), each
                            # costs one joint nonlinear refit
+  one_boom_length_span_m: 0.5  # m; a flight whose boom length spans less holds one boom length, and the two boom-length
+                           # laws (separated_by: boom_steps) are not named apart on it: at one length both add a yaw
+                           # bias torque, and their signatures differ only through the root offset's small roll/pitch
+                           # terms and the model's own error (on development seeds 4409, 8231 and 5297 one law was
+                           # named for the other at SNR 1.8-55). *assumed*: half the 1-m spacing of the seed's trim
+                           # positions (4.7 / 5.7 / 6.98 m)
   misfit_max: 1.5          # the corrected model must fit its training arcs to <= 1.5 x the noise floor (RMS) in every fit
                            # channel (arcs with the flight's coil decisions), else "not explained by the library"
   prior_margin: 1.5        # linear screening: values more than 1.5 prior widths outside the prior are not credible

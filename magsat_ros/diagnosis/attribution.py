@@ -46,6 +46,8 @@ class Settings:
                                           # model must reach; above it: "not explained by the library"
     replication_alpha: float = 0.05       # a named effect must improve the held-out arcs (out-of-sample LR), one-sided
     second_tries: int = 2                 # second-effect proposals tried when one ends on its widened prior bound
+    one_boom_length_span_m: float = 0.5   # a flight whose boom length spans less than this holds one boom length:
+                                          # the effects ``separated_by: boom_steps`` are not named apart on it
 
     @classmethod
     def from_mapping(cls, m: Mapping[str, Any]) -> "Settings":
@@ -67,7 +69,8 @@ def check_ranges(values: Mapping[str, float], ranges: Mapping[str, tuple[float, 
 #: valid ranges of the settings that are levels, shares or counts (config/effects.yaml's diagnosis: block)
 _RANGES = {"alpha": (1e-9, 0.5), "replication_alpha": (1e-9, 0.5), "min_library_share": (0.0, 1.0),
            "min_library_share_beyond_prior": (0.0, 1.0), "min_second_share": (0.0, 1.0),
-           "pair_collinearity": (0.0, 1.0), "second_tries": (1, 10), "max_effects": (1, 2)}
+           "pair_collinearity": (0.0, 1.0), "second_tries": (1, 10), "max_effects": (1, 2),
+           "one_boom_length_span_m": (0.0, 10.0)}
 
 
 @dataclass

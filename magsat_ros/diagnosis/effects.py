@@ -47,6 +47,8 @@ class Effect:
     separate_with: str = ""
     report: str = ""
     batch_override: Mapping[str, float] = field(default_factory=dict)
+    separated_by: str = ""                      # a manoeuvre (SEPARATED_BY) without which the flight cannot tell
+                                                # this effect from the other effects with the same tag
 
     @property
     def n_params(self) -> int:
@@ -92,6 +94,18 @@ def load_settings(path: str | Path | None = None) -> dict[str, Any]:
     return dict(doc.get("diagnosis") or {})
 
 
+#: the manoeuvres an effect's ``separated_by`` may name: boom_steps = boom-length steps (the flight's boom length
+#: must span at least the diagnosis setting ``one_boom_length_span_m``)
+SEPARATED_BY = ("boom_steps",)
+
+
+def _separated_by(spec: Mapping[str, Any], where: str) -> str:
+    v = str(spec.get("separated_by", "") or "")
+    if v and v not in SEPARATED_BY:
+        raise ParameterError(f"{where}: separated_by must be one of {', '.join(SEPARATED_BY)}, got {v!r}")
+    return v
+
+
 def load_effects(path: str | Path | None = None) -> dict[str, Effect]:
     """Read and validate the effect library; returns {name: Effect} in file order."""
     p = Path(path) if path is not None else effects_config_path()
@@ -119,7 +133,8 @@ def load_effects(path: str | Path | None = None) -> dict[str, Effect]:
             if not keys:
                 raise ParameterError(f"{where}: a parameter effect needs at least one key")
             eff = Effect(name, str(spec.get("title", name)), kind, tuple(keys), {}, str(spec.get("source", "")),
-                         str(spec.get("separate_with", "")), str(spec.get("report", "")))
+                         str(spec.get("separate_with", "")), str(spec.get("report", "")),
+                         separated_by=_separated_by(spec, where))
         elif kind == "model_form":
             switch = dict(spec.get("switch") or {})
             if not switch:
@@ -128,7 +143,8 @@ def load_effects(path: str | Path | None = None) -> dict[str, Effect]:
                 validate_value(key, v)
             eff = Effect(name, str(spec.get("title", name)), kind, (), switch, str(spec.get("source", "")),
                          str(spec.get("separate_with", "")), str(spec.get("report", "")),
-                         {str(k): float(v) for k, v in (spec.get("batch_override") or {}).items()})
+                         {str(k): float(v) for k, v in (spec.get("batch_override") or {}).items()},
+                         separated_by=_separated_by(spec, where))
         else:
             raise ParameterError(f"{where}: kind must be 'parameter' or 'model_form', got {kind!r}")
         out[name] = eff

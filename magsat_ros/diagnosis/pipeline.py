@@ -99,6 +99,8 @@ def diagnose(flight: FlightData, model: Params, library: Mapping[str, Effect], c
     shrink = holdout_shrinkage(d, ch.theta, ch.arF) if d.holdout else None
     if v["kind"] == "ambiguous" and shrink is not None and ch.rival_theta is not None:
         v, shrink, alternatives = _held_out_decides(d, ch, v, shrink, alternatives, st)
+    if v["kind"] in ("single", "pair"):
+        v, shrink, alternatives = _unseparated(d, sc, ch, v, shrink, alternatives, st)
     v = _must_replicate(v, shrink, sc, d, st)
     floor_t = np.array([stationary_sd(m) * d.scale[d.fit_idx[c]] for c, m in enumerate(ch.arF)])
     misfit_train = misfit(d, d.train, d.run_all(d.train, ch.theta, [], "training corrected"), floor_t) \
@@ -344,6 +346,62 @@ def _held_out_decides(d: Diagnoser, ch: _Choice, v: dict[str, Any], shrink: dict
     ch.att.selected = [name]
     ch.att.ambiguous_with = []
     return v1, shrink, {name: alternatives[name]}
+
+
+def unseparated_sibling(name: str, library: Mapping[str, Effect], boom_span_m: float, st: Settings) -> str | None:
+    """The library effect that a flight whose boom length spans ``boom_span_m`` cannot tell ``name`` from: another
+    effect with the same ``separated_by`` manoeuvre, when the flight does not contain it (boom_steps: a span below
+    ``one_boom_length_span_m``). None if there is none, or if the flight separates them."""
+    tag = library[name].separated_by
+    if not tag or (tag == "boom_steps" and boom_span_m >= st.one_boom_length_span_m):
+        return None
+    return next((n for n, e in library.items() if n != name and e.separated_by == tag), None)
+
+
+def _boom_span_m(d: Diagnoser) -> float:
+    """The range of the flight's boom length over the arcs the diagnosis fits and holds out (each arc's fitted
+    window: from ``settle_s`` after its start to its end, every boom sample inside and the length in force at both
+    ends), m. A boom moved once before the first fitted window is one boom length."""
+    fd = d.flight
+    t, L = np.asarray(fd.boom_t_s, dtype=float), np.asarray(fd.boom_length_m, dtype=float)
+    if L.size == 0:
+        return 0.0
+    seen = []
+    for a in list(d.train) + list(d.holdout):
+        t0, t1 = a.t0_s + d.cfg.settle_s, a.t1_s
+        if t1 <= t0:
+            continue
+        seen += [fd.boom_at(t0), fd.boom_at(t1)] + list(L[(t > t0) & (t < t1)])
+    return float(max(seen) - min(seen)) if seen else 0.0
+
+
+def _unseparated(d: Diagnoser, sc: _Screen, ch: _Choice, v: dict[str, Any], shrink: dict[str, Any] | None,
+                 alternatives: dict[str, Any], st: Settings
+                 ) -> tuple[dict[str, Any], dict[str, Any] | None, dict[str, Any]]:
+    """A named effect the flight cannot tell from another library effect (``unseparated_sibling``) is not named
+    alone. "effect X" becomes "ambiguous between X and Y", each refitted alone (``_alternatives``: the data's
+    preference first), with the manoeuvre that separates them; in "effects X and Y" the member is flagged
+    (``unseparated``: {member: its alternative}) and the pair stands, since refitting the other pairing is a
+    second joint search. The held-out arcs fly the same boom length, so they cannot decide either."""
+    span = _boom_span_m(d)
+    sib = {n: unseparated_sibling(n, d.library, span, st) for n in v["effects"]}
+    sib = {n: y for n, y in sib.items() if y is not None and y not in v["effects"]}
+    if not sib:
+        return v, shrink, alternatives
+    why = (f"the flight holds one boom length (span {span:.2f} m < {st.one_boom_length_span_m:g} m), and the library's "
+           f"boom-length laws are separated only by boom-length steps")
+    if v["kind"] == "pair":
+        (x, y), = list(sib.items())[:1]
+        return ({**v, "unseparated": {x: y}, "verdict": f"{v['verdict']} (or {y} for {x})",
+                 "separate_with": d.library[x].separate_with, "detail": why}, shrink, alternatives)
+    x = v["effects"][0]
+    y = sib[x]
+    amb = {"verdict": f"ambiguous between {x} and {y}", "kind": "ambiguous", "effects": [x, y],
+           "separate_with": d.library[x].separate_with, "detail": why,
+           **({"rejected_verdict": v["rejected_verdict"]} if v.get("rejected_verdict") else {})}
+    amb, alternatives = _alternatives(d, sc, ch, amb)
+    shrink = holdout_shrinkage(d, ch.theta, ch.arF) if d.holdout else None
+    return amb, shrink, alternatives
 
 
 def _penalized(d: Diagnoser, name: str, alt: Mapping[str, Any], st_lr: float) -> float:

@@ -50,6 +50,8 @@ class Verdict:
     rejected_verdict: str | None = None      # not explained by the misfit check: the verdict it replaced
     beyond_prior: Any = None                 # the named effects fitted beyond their prior, with value and prior
     prior_detail: str | None = None
+    unseparated: dict[str, str] | None = None  # pair: a named effect this flight cannot tell from another (its
+                                               # alternative, ``separated_by`` in the library)
 
     def __post_init__(self) -> None:
         if self.kind not in VERDICT_KINDS:

@@ -198,7 +198,8 @@ def run_case(case: Mapping[str, Any], days: float, cfg: DiagnosisConfig, library
         "label": case["label"], "kind": case["kind"], "truth": case["truth"], "seed": case["seed"],
         "days": days, "epoch_utc": case.get("epoch_utc"), "amplitude_fraction": case.get("amplitude_fraction"),
         "verdict": v.verdict, "verdict_kind": v.kind, "named": list(v.effects),
-        "beyond_prior": sorted(v.beyond_prior or {}), "predicted": pred, "selected": sel, "snr": snr,
+        "beyond_prior": sorted(v.beyond_prior or {}), "unseparated": dict(v.unseparated or {}),
+        "predicted": pred, "selected": sel, "snr": snr,
         "shrinkage": sh.get("all", {}).get("gap_closed_share", float("nan")),
         "oracle_shrinkage": osh.get("all", {}).get("gap_closed_share", float("nan")) if osh else float("nan"),
         "rms_after_noise_units": sh.get("all", {}).get("rms_after_noise_units", float("nan")),
@@ -410,11 +411,13 @@ def _follow_up_figures(results: Sequence[Mapping[str, Any]], hi_snr: Sequence[Ma
 
 
 def _confidently_wrong(r: Mapping[str, Any]) -> bool:
-    """A named effect ("effect X" / "effects X and Y", no ambiguity flag) that is not in the truth."""
+    """A named effect ("effect X" / "effects X and Y", no ambiguity flag) that is not in the truth. A pair's member
+    flagged as not separated from another effect on this flight (``unseparated``) is not named with confidence."""
     if r.get("verdict_kind") not in ("single", "pair"):
         return False
     truth = set(r["label"].split("+")) if r["kind"] in ("single", "pair") else set()
-    return any(n not in truth for n in r.get("named", []))
+    flagged = r.get("unseparated") or {}
+    return any(n not in truth for n in r.get("named", []) if n not in flagged)
 
 
 def read_results(path: str | Path) -> list[dict[str, Any]]:

@@ -134,12 +134,14 @@ def test_effect_beyond_its_prior_is_reported_as_such():
 
 def test_rival_outside_its_prior_is_no_rival():
     """Flown at 4.7 m with a 1.5 m root offset: a com_offset along the boom fits the same constant yaw torque as
-    well (cost within 1), but only at ~0.1 m, three times its prior's edge: it is not a rival, the verdict names
-    the root offset alone."""
+    well (cost within 1), but only at ~0.1 m, three times its prior's edge: it is not a rival. The flight holds
+    one boom length, so the root offset is not named apart from the other boom law (``separated_by``): the verdict
+    is the two boom laws, the root offset first, with the boom steps that would separate them."""
     rep = _diagnose({"aero_boom_root_offset_m": 1.5}, 0.7, 14,
                     ("aero_boom_root_offset", "aero_boom_linear", "com_offset"),
                     commands=[(0.0, "boom_length_m", 4.7), (0.0, "rollyaw_error_bound_deg", 10.0)])
-    assert rep.verdict.verdict == "effect aero_boom_root_offset"
+    assert rep.verdict.verdict == "ambiguous between aero_boom_root_offset and aero_boom_linear"
+    assert "boom-length steps" in rep.verdict.separate_with and "one boom length" in rep.verdict.detail
     c = {r["effect"]: r for r in rep.which["nonlinear_selection"]["candidates"]}
     assert c["com_offset"]["beyond_prior"] and abs(c["com_offset"]["value"][1]) > 0.03
     assert abs(c["com_offset"]["cost"] - c["aero_boom_root_offset"]["cost"]) < 5.0

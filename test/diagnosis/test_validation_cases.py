@@ -47,6 +47,13 @@ def test_confidently_wrong_definition():
     assert not _confidently_wrong({**r, "named": ["srp"]})
     assert _confidently_wrong({"kind": "null", "label": "none", "verdict_kind": "single", "named": ["srp"]})
     assert not _confidently_wrong({"kind": "pair", "label": "srp+igrf", "verdict_kind": "single", "named": ["igrf"]})
+    # a pair's member flagged as not separated from another effect on this flight is not named with confidence
+    pair = {"kind": "pair", "label": "aero_boom_root_offset+ir_pitch_bias", "verdict_kind": "pair",
+            "named": ["ir_pitch_bias", "aero_boom_linear"]}
+    assert _confidently_wrong(pair)
+    assert not _confidently_wrong({**pair, "unseparated": {"aero_boom_linear": "aero_boom_root_offset"}})
+    assert _confidently_wrong({**pair, "named": ["srp", "aero_boom_linear"],
+                               "unseparated": {"aero_boom_linear": "aero_boom_root_offset"}})
 
 
 def test_results_file_survives_a_truncated_last_line(tmp_path):

@@ -1,5 +1,6 @@
 """The verdict's later rules on constructed inputs whose answer follows from the rule's text: the held-out
-replication test's size and power against their closed forms, and the beyond-prior share rule."""
+replication test's size and power against their closed forms, the beyond-prior share rule, and the rule that
+effects separated only by a manoeuvre the flight lacks are not named apart."""
 from __future__ import annotations
 
 import numpy as np
@@ -74,6 +75,8 @@ def test_a_setting_outside_its_range_is_one_line_naming_it():
         Settings.from_mapping({"replication_alpha": 1.5})
     with pytest.raises(ParameterError, match="second_tries = 0"):
         Settings.from_mapping({"second_tries": 0})
+    with pytest.raises(ParameterError, match=r"one_boom_length_span_m = -1.0 is outside its valid range \[0, 10\]"):
+        Settings.from_mapping({"one_boom_length_span_m": -1.0})
     assert Settings.from_mapping({"replication_alpha": 0.05}).replication_alpha == 0.05
 
 
@@ -119,3 +122,35 @@ def test_an_ambiguity_the_held_out_arcs_resolve_names_the_hypothesis_that_replic
          "effects": ["com_offset", "inertia_Ixz"]}
     assert held_out_choice(v, both, st) is None
     assert held_out_choice(v, neither, st) is None
+
+
+def test_boom_laws_are_not_named_apart_on_a_flight_at_one_boom_length():
+    """The library tags both boom-length laws ``separated_by: boom_steps``: on a flight whose boom length spans
+    less than ``one_boom_length_span_m`` each has the other as its unseparated alternative; with boom steps, or
+    for an effect without the tag, there is none; an effect left out of the diagnosis is no alternative."""
+    from magsat_ros.diagnosis.effects import load_effects
+    from magsat_ros.diagnosis.pipeline import unseparated_sibling
+    lib = load_effects()
+    st = Settings.from_mapping({})
+    assert st.one_boom_length_span_m == 0.5
+    assert unseparated_sibling("aero_boom_linear", lib, 0.0, st) == "aero_boom_root_offset"
+    assert unseparated_sibling("aero_boom_root_offset", lib, 0.49, st) == "aero_boom_linear"
+    assert unseparated_sibling("aero_boom_root_offset", lib, 0.5, st) is None       # boom steps separate them
+    assert unseparated_sibling("com_offset", lib, 0.0, st) is None
+    assert unseparated_sibling("aero_boom_linear", {n: e for n, e in lib.items() if n != "aero_boom_root_offset"},
+                               0.0, st) is None
+
+
+def test_an_unknown_separating_manoeuvre_is_one_line_naming_it(tmp_path):
+    import pytest
+    import yaml
+
+    from magsat_ros.core.errors import ParameterError
+    from magsat_ros.diagnosis.effects import effects_config_path, load_effects
+    doc = yaml.safe_load(effects_config_path().read_text(encoding="utf-8"))
+    doc["effects"]["aero_boom_linear"]["separated_by"] = "wheel_steps"
+    f = tmp_path / "effects.yaml"
+    f.write_text(yaml.safe_dump(doc), encoding="utf-8")
+    with pytest.raises(ParameterError, match="effect 'aero_boom_linear': separated_by must be one of boom_steps, "
+                                             "got 'wheel_steps'"):
+        load_effects(f)
