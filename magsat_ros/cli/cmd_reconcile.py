@@ -19,7 +19,8 @@ def run_reconcile(observations: str | None = None, effects: str | None = None, f
                   progress: Any = lambda _m: None, closed_loop: bool = False) -> tuple[dict[str, Any], str]:
     """The reconciliation report and its text; ``quick``: the best fit and sensitivities only (no profiles,
     conflicts, explanations, credibility or flown traces). ``figures``: the profile figure and the nominal vs
-    reconciled pitch-axis traces (two 5-day nonlinear simulations) into that directory. ``closed_loop``: the trim
+    reconciled pitch-axis traces (two 5-day nonlinear simulations) into that directory, and both models flown with
+    `magsat flight` (their bags, model files and ``reconcile_flight_traces.png``). ``closed_loop``: the trim
     point and the long period measured in closed-loop runs (magsat_ros/reconcile/closed_loop.py)."""
     from ..reconcile.analysis import reconcile
     from ..reconcile.report import format_report, write_figures
@@ -33,6 +34,8 @@ def run_reconcile(observations: str | None = None, effects: str | None = None, f
     rep["figures"] = write_figures(rep, out_dir) if out_dir is not None else []
     if rep.get("traces", {}).get("figure"):
         rep["figures"].append(rep["traces"]["figure"])
+    if rep.get("flown", {}).get("figure"):
+        rep["figures"].append(rep["flown"]["figure"])
     return rep, format_report(rep)
 
 

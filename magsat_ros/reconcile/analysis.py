@@ -149,6 +149,18 @@ def _separations(m: ReconcileModel, alts: list[dict[str, Any]], dchi2: float, ad
     return seps
 
 
+def _flown_table(rep: dict[str, Any]) -> None:
+    """The flown table: each trim-point and long-period observation, the seed's value, and what the nominal and the
+    reconciled model's `magsat flight` show (their slow motion, measured from the flown definitive attitude)."""
+    field = {"trim_point_deg": "trim_point_deg", "long_motion_period_days": "long_period_days"}
+    fl = rep["flown"]["flights"]
+    rep["flown"]["table"] = [{"observation": o["name"], "unit": o["unit"], "seed": o["seed"],
+                              "nominal_model": float(fl["nominal"][field[o["observable"]]]),
+                              "reconciled_model": float(fl["reconciled"][field[o["observable"]]])}
+                             for o in rep["observations"] if o["observable"] in field
+                             and o["epoch"] == rep["flown"]["date"]]
+
+
 def _closed_loop_nominal(m: ReconcileModel, nom: Any, days: float) -> Any:
     """The nominal evaluation with the closed-loop observations' values from the closed loop at the nominal point."""
     from .model import Evaluation
@@ -280,6 +292,12 @@ def _run(base: Params, obs: ObservationSet, chosen: list[FitParam], profiles: bo
         progress(f"flying the nominal and the reconciled model on the {date} orbit (nonlinear simulation)")
         rep["traces"] = trace_comparison(m.mission_params(base), ev.params, m.history, date,
                                          float(base["paper_trace_days"]), traces_dir)
+        from .flown import flown_comparison
+
+        progress(f"flying the nominal and the reconciled model with magsat flight on the {date} orbit")
+        rep["flown"] = flown_comparison({"nominal": m.mission_params(base), "reconciled": ev.params}, m.history, date,
+                                        float(base["paper_trace_days"]), int(base["seed"]), traces_dir)
+        _flown_table(rep)
     if closed_loop:
         rep["closed_loop"] = _closed_loop_report(m, rep, cl_record, float(base["reconcile_closed_loop_days"]),
                                                  float(base["reconcile_closed_loop_tolerance_sigma"]), progress)

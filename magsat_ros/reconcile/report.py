@@ -115,6 +115,14 @@ def format_report(rep: dict[str, Any]) -> str:
             out.append(f"  {k:<10} boom {s['boom']}: mean declination {s['mean_declination_deg']:+.2f} deg "
                        f"(closed-form trim point {s['closed_form_delta_f_deg']:+.2f}), largest distance from NON "
                        f"{s['max_distance_from_non_deg']:.1f} deg, slow period (Eq. 37) {s['long_period_days']:.2f} d")
+    if rep.get("flown"):
+        f = rep["flown"]
+        out += ["", f"flown with magsat flight ({f['date']} orbit, {f['days']:g} d, the whole flight logic, each model's "
+                    f"trim and Eq. 23 bias commanded; slow motion from the definitive attitude):",
+                f"  {'observation':<20} {'seed':<22} {'nominal model':>14} {'reconciled model':>17}"]
+        out += [f"  {r['observation']:<20} {r['seed']:<22} {r['nominal_model']:>10.3g} {r['unit']:<3} "
+                f"{r['reconciled_model']:>13.3g} {r['unit']}" for r in f["table"]]
+        out += [f"  {k}: {v['command']}" for k, v in f["flights"].items() if "command" in v]
     if rep.get("closed_loop"):
         out += [""] + _closed_loop_lines(rep["closed_loop"])
     if rep.get("figures"):
