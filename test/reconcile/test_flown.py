@@ -57,3 +57,44 @@ def test_the_flown_slow_motion_agrees_with_the_batched_closed_loop(model):
     assert flown["long_period_days"] == pytest.approx(loop["long_period_days"], rel=0.03)
     assert flown["trim_point_deg"] == pytest.approx(loop["trim_point_deg"], abs=0.15)
     assert flown["boom_length_m"] == pytest.approx(loop["boom_length_m"], abs=1e-3)
+
+
+def test_observations_made_with_magsat_flight_recover_their_truth_in_the_closed_loop_fit(model, tmp_path):
+    """The issue's synthetic check: a known truth flown with `magsat flight`; its trim point and slow period measured
+    from the flown telemetry, the trim length and the equilibrium pitch from the truth's model (the quantities the
+    flight's boom survey and pitch-bias history give); `magsat reconcile --closed-loop` recovers the truth inside its
+    profile intervals. The flown values' sigmas are the flown-vs-closed-loop agreement (0.15 deg, 3%)."""
+    import time
+
+    from magsat_ros.reconcile import analysis
+    from magsat_ros.reconcile.parameters import apply, library_parameters, select_parameters
+
+    truth = {"atmosphere_density_scale": 1.3, "inertia_Ixz_kg_m2": -1.2, "aero_boom_root_offset_m": 1.0}
+    base = model.base.replace(reconcile_profile_points=5, reconcile_starts=0, reconcile_profile_max_nfev=40)
+    chosen = select_parameters(library_parameters(base), list(truth))
+    m = model.restricted(chosen, base=base)
+    p = m.mission_params(apply(base, chosen, [truth[q.name] for q in chosen]))
+    flown = flown_comparison({"truth": p}, m.history, DATE, 8.0, 11, None)["flights"]["truth"]
+    obs = [{"name": "period", "observable": "long_motion_period_days", "unit": "d",
+            "value": float(flown["long_period_days"]),
+            "uncertainty": {"kind": "about", "sigma": 0.03 * float(flown["long_period_days"])}, "epoch": DATE},
+           {"name": "trim_point", "observable": "trim_point_deg", "unit": "deg", "value": float(flown["trim_point_deg"]),
+            "uncertainty": {"kind": "about", "sigma": 0.15}, "epoch": DATE}]
+    for name, observable, unit, date in (("trim", "trim_boom_length_m", "m", DATE),
+                                         ("theta_jan", "theta_e_deg", "deg", DATE),
+                                         ("theta_apr", "theta_e_deg", "deg", "1980-04-20"),
+                                         ("theta_dec", "theta_e_deg", "deg", "1979-12-16")):
+        v = m.observable(observable, p, S.utc(date), {})
+        obs.append({"name": name, "observable": observable, "unit": unit, "value": float(v),
+                    "uncertainty": {"kind": "about", "sigma": max(0.01 * abs(v), 0.01)}, "epoch": date})
+    f = tmp_path / "flown_truth.yaml"
+    f.write_text(yaml.safe_dump({"observations": obs}), encoding="utf-8")
+    o = load_observations(f, base)
+    rep = analysis._run(base, o, chosen, True, False, lambda _m: None, time.perf_counter(), model, closed_loop=True)
+    assert rep["closed_loop"]["converged"] and rep["explained"]
+    best = {q["name"]: q for q in rep["parameters"]}
+    prof = {q["name"]: q for q in rep["profiles"]}
+    for k, v in truth.items():
+        lo, hi = best[k]["prior"]
+        iv = prof[k]["interval"]
+        assert iv is not None and iv[0] - 0.01 * (hi - lo) <= v <= iv[1] + 0.01 * (hi - lo), (k, iv, best[k]["best"])
