@@ -2,9 +2,9 @@
 shipped observations and the full library: the replay, the joint fit, sensitivities, profiles, conflicts,
 explanations, the NRLMSIS credibility check; not the flown traces). The baseline in the same run is one model
 evaluation (every observation's observable once, timed alone): the run's wall time over (evaluations x that) says
-how much of it is the model. ``--quick``: the best fit and sensitivities only. ``--closed-loop``: the closed-loop
-fit (the trim point and the long period flown in the closed loop; ``closed_loop_flights`` counts the batched
-simulator calls' parameter sets).
+how much of it is the model. ``--quick``: the best fit and sensitivities only. The trim point and the long period
+are flown in the closed loop (``closed_loop_flights`` counts the parameter sets flown); ``--closed-form``: from the
+closed forms alone.
 """
 from __future__ import annotations
 
@@ -45,7 +45,7 @@ def _one_evaluation_s(repeats: int = 51) -> float:
 
 def bench_reconcile(args: Any) -> tuple[dict[str, Any], str]:
     quick = bool(getattr(args, "quick", False))
-    closed = bool(getattr(args, "closed_loop", False))
+    closed = not bool(getattr(args, "closed_form", False))
     load0 = os.getloadavg()[0]
     t_eval = _one_evaluation_s()
     t0 = time.perf_counter()
@@ -62,7 +62,8 @@ def bench_reconcile(args: Any) -> tuple[dict[str, Any], str]:
            "load_avg_1min_start": load0, "load_avg_1min": os.getloadavg()[0]}
     text = (f"reconcile {out['observations']} observations over {out['fitted_parameters']} parameters"
             + (" (--quick: fit and sensitivities only)" if quick else "")
-            + (f" (--closed-loop: {out['closed_loop_flights']} parameter sets flown)" if closed else "")
+            + (f" ({out['closed_loop_flights']} parameter sets flown in the closed loop)" if closed
+               else " (--closed-form)")
             + f": {wall:.1f} s (target <= "
             f"{TARGET_S:.0f} s); {n} model evaluations ({out['evaluations_per_s']:.0f}/s; one evaluation alone "
             f"{1e3 * t_eval:.2f} ms, so the run is {out['wall_over_evaluations_x_one']:.2f} x its evaluations); machine load "

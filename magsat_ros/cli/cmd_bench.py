@@ -47,6 +47,6 @@ def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
                         "client subscribed to every channel (interleaved runs, the ratio)")
     p.add_argument("--repeats", type=int, default=None, metavar="N",
                    help="ros --foxglove: interleaved runs of each kind (default 3, 1 with --quick; 1-50)")
-    p.add_argument("--closed-loop", action="store_true",
-                   help="reconcile: the closed-loop fit (`magsat reconcile --closed-loop`)")
+    p.add_argument("--closed-form", action="store_true",
+                   help="reconcile: the closed-form fit (`magsat reconcile --closed-form`) instead of the closed-loop one")
     p.set_defaults(func=run)

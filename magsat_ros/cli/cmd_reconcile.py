@@ -1,5 +1,5 @@
 """`magsat reconcile [--observations FILE] [--effects a,b,...] [--json] [--figures DIR] [--params FILE] [--quick]
-[--closed-loop]`:
+[--closed-form]`:
 fit the library's parameters to the seed's flight observations jointly (magsat_ros/reconcile). The logic is
 ``run_reconcile(...)``; argparse stays in ``register``.
 """
@@ -16,12 +16,13 @@ __all__ = ["run_reconcile", "register"]
 
 def run_reconcile(observations: str | None = None, effects: str | None = None, figures: str | None = None,
                   params_path: str | None = None, quick: bool = False,
-                  progress: Any = lambda _m: None, closed_loop: bool = False) -> tuple[dict[str, Any], str]:
+                  progress: Any = lambda _m: None, closed_loop: bool = True) -> tuple[dict[str, Any], str]:
     """The reconciliation report and its text; ``quick``: the best fit and sensitivities only (no profiles,
     conflicts, explanations, credibility or flown traces). ``figures``: the profile figure and the nominal vs
     reconciled pitch-axis traces (two 5-day nonlinear simulations) into that directory, and both models flown with
-    `magsat flight` (their bags, model files and ``reconcile_flight_traces.png``). ``closed_loop``: the trim
-    point and the long period measured in closed-loop runs (magsat_ros/reconcile/closed_loop.py)."""
+    `magsat flight` (their bags, model files and ``reconcile_flight_traces.png``). ``closed_loop`` (the
+    default): the trim point and the long period measured in closed-loop runs (magsat_ros/reconcile/closed_loop.py);
+    off: from the closed forms (Eqs. 36-37) alone."""
     from ..reconcile.analysis import reconcile
     from ..reconcile.report import format_report, write_figures
 
@@ -44,7 +45,7 @@ def _cmd(args: argparse.Namespace) -> int:
 
     with Progress("magsat reconcile") as prog:
         report, text = run_reconcile(args.observations, args.effects, args.figures, args.params, args.quick, prog,
-                                     args.closed_loop)
+                                     not args.closed_form)
     emit(report, args.json, text)
     return 0
 
@@ -61,7 +62,7 @@ def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
     p.add_argument("--figures", default=None, metavar="DIR", help="write the profile figure (PNG) into DIR")
     p.add_argument("--params", default=None, metavar="FILE", help="a ROS 2 parameter file (default: config/magsat.yaml)")
     p.add_argument("--quick", action="store_true", help="the best fit and sensitivities only")
-    p.add_argument("--closed-loop", action="store_true",
-                   help="measure the trim point and the long period in closed-loop runs (batched over the parameter "
-                        "sets), not from the closed forms")
+    p.add_argument("--closed-form", action="store_true",
+                   help="the trim point and the long period from the closed forms (Eqs. 36-37) alone, not measured in "
+                        "closed-loop runs batched over the parameter sets (the default)")
     p.set_defaults(func=_cmd)

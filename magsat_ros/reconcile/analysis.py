@@ -203,10 +203,11 @@ def _closed_loop_report(m: ReconcileModel, rep: dict[str, Any], record: list[dic
 def reconcile(observations_path: str | None = None, effects: Sequence[str] | None = None,
               params_path: str | None = None, profiles: bool = True, analyse: bool = True,
               progress: Callable[[str], None] = lambda _m: None, traces_dir: Any = None,
-              closed_loop: bool = False) -> dict[str, Any]:
+              closed_loop: bool = True) -> dict[str, Any]:
     """The whole reconciliation (see the module doc). ``profiles`` / ``analyse`` off: only the best fit.
     ``traces_dir``: also fly the nominal and the reconciled model (``traces.trace_comparison``), figure there.
-    ``closed_loop``: the trim point and the long period from closed-loop runs (``closed_loop.refine``)."""
+    ``closed_loop`` (default): the trim point and the long period from closed-loop runs (``closed_loop.refine``);
+    off: from the closed forms alone."""
     t0 = time.perf_counter()
     base = load_params(params_path)
     obs = load_observations(observations_path, base)
