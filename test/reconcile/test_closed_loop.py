@@ -26,7 +26,8 @@ TRUTH = {"atmosphere_density_scale": 1.3, "inertia_Ixz_kg_m2": -1.2, "aero_boom_
 
 @pytest.fixture(scope="module")
 def base():
-    return load_params().replace(reconcile_profile_points=5, reconcile_starts=0, reconcile_profile_max_nfev=40)
+    return load_params().replace(reconcile_profile_points=5, reconcile_starts=0, reconcile_profile_max_nfev=40,
+                                 reconcile_closed_loop_days=5.0)   # three slow cycles of the truth below (run time)
 
 
 @pytest.fixture(scope="module")

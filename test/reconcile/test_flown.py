@@ -60,7 +60,7 @@ def test_the_flown_slow_motion_agrees_with_the_batched_closed_loop(model):
 
 
 def test_observations_made_with_magsat_flight_recover_their_truth_in_the_closed_loop_fit(model, tmp_path):
-    """The issue's synthetic check: a known truth flown with `magsat flight`; its trim point and slow period measured
+    """The synthetic check: a known truth flown with `magsat flight`; its trim point and slow period measured
     from the flown telemetry, the trim length and the equilibrium pitch from the truth's model (the quantities the
     flight's boom survey and pitch-bias history give); `magsat reconcile --closed-loop` recovers the truth inside its
     profile intervals. The flown values' sigmas are the flown-vs-closed-loop agreement (0.15 deg, 3%)."""
@@ -70,11 +70,12 @@ def test_observations_made_with_magsat_flight_recover_their_truth_in_the_closed_
     from magsat_ros.reconcile.parameters import apply, library_parameters, select_parameters
 
     truth = {"atmosphere_density_scale": 1.3, "inertia_Ixz_kg_m2": -1.2, "aero_boom_root_offset_m": 1.0}
-    base = model.base.replace(reconcile_profile_points=5, reconcile_starts=0, reconcile_profile_max_nfev=40)
+    base = model.base.replace(reconcile_profile_points=5, reconcile_starts=0, reconcile_profile_max_nfev=40,
+                              reconcile_closed_loop_days=5.0)   # three slow cycles of this truth (run time)
     chosen = select_parameters(library_parameters(base), list(truth))
     m = model.restricted(chosen, base=base)
     p = m.mission_params(apply(base, chosen, [truth[q.name] for q in chosen]))
-    flown = flown_comparison({"truth": p}, m.history, DATE, 8.0, 11, None)["flights"]["truth"]
+    flown = flown_comparison({"truth": p}, m.history, DATE, 5.0, 11, None)["flights"]["truth"]
     obs = [{"name": "period", "observable": "long_motion_period_days", "unit": "d",
             "value": float(flown["long_period_days"]),
             "uncertainty": {"kind": "about", "sigma": 0.03 * float(flown["long_period_days"])}, "epoch": DATE},
