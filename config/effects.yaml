@@ -155,7 +155,7 @@ diagnosis:
                            # laws (separated_by: boom_steps) are not named apart on it: at one length both add a yaw
                            # bias torque, and their signatures differ only through the root offset's small roll/pitch
                            # terms and the model's own error (on development seeds 4409, 8231 and 5297 one law was
-                           # named for the other at SNR 1.8-55). *assumed*: half the 1-m spacing of the seed's trim
+                           # named for the other at SNR 1.8-57). *assumed*: half the 1-m spacing of the seed's trim
                            # positions (4.7 / 5.7 / 6.98 m)
   misfit_max: 1.5          # the corrected model must fit its training arcs to <= 1.5 x the noise floor (RMS) in every fit
                            # channel (arcs with the flight's coil decisions), else "not explained by the library"
