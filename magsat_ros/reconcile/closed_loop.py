@@ -177,7 +177,8 @@ def refine(m: Any, x: np.ndarray, days: float, iterations: int, tol_sigma: float
         corr, moved = {}, 0.0
         for name, o in obs.items():
             closed_form = ev.values[name] - m.corrections.get(name, 0.0)
-            corr[name] = cl[name]["value"] - closed_form
+            # a motion the run cannot measure (no slow rotation at all) leaves the closed form as it is
+            corr[name] = cl[name]["value"] - closed_form if math.isfinite(cl[name]["value"]) else 0.0
             moved = max(moved, abs(o.delta(closed_form + corr[name], closed_form + m.corrections.get(name, 0.0))))
         rec.append({"x": best.x.tolist(), "chi2_closed_form_corrected": best.chi2,
                     "closed_loop": {n: cl[n]["value"] for n in obs},
