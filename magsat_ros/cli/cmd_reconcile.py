@@ -27,6 +27,13 @@ def run_reconcile(observations: str | None = None, effects: str | None = None, f
     from ..reconcile.report import format_report, write_figures
 
     out_dir = figure_dir(figures, "--figures") if figures else None
+    if out_dir is not None and not quick:
+        from ..reconcile.flown import FLIGHT_LABELS
+
+        old = [str(out_dir / f"{k}_flight") for k in FLIGHT_LABELS if (out_dir / f"{k}_flight").exists()]
+        if old:
+            raise MagsatError(f"--figures: {', '.join(old)} exists already (the flown bags of an earlier run are not "
+                              f"overwritten); give another directory")
     names = [n.strip() for n in effects.split(",") if n.strip()] if effects else None
     if effects is not None and not names:
         raise MagsatError("--effects: give one or more effect names, e.g. density_scale,inertia_Ixz")

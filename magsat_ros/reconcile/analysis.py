@@ -293,10 +293,10 @@ def _run(base: Params, obs: ObservationSet, chosen: list[FitParam], profiles: bo
         progress(f"flying the nominal and the reconciled model on the {date} orbit (nonlinear simulation)")
         rep["traces"] = trace_comparison(m.mission_params(base), ev.params, m.history, date,
                                          float(base["paper_trace_days"]), traces_dir)
-        from .flown import flown_comparison
+        from .flown import FLIGHT_LABELS, flown_comparison
 
         progress(f"flying the nominal and the reconciled model with magsat flight on the {date} orbit")
-        rep["flown"] = flown_comparison({"nominal": m.mission_params(base), "reconciled": ev.params}, m.history, date,
+        rep["flown"] = flown_comparison(dict(zip(FLIGHT_LABELS, (m.mission_params(base), ev.params))), m.history, date,
                                         float(base["paper_trace_days"]), int(base["seed"]), traces_dir)
         _flown_table(rep)
     if closed_loop:

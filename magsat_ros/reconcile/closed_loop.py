@@ -38,7 +38,8 @@ from ..paper import equations as paper
 from ..paper import observables as O
 from ..paper import scenarios as S
 
-__all__ = ["CLOSED_LOOP_OBSERVABLES", "slow_motion", "closed_loop_observables", "closed_loop_values", "refine"]
+__all__ = ["CLOSED_LOOP_OBSERVABLES", "slow_motion", "on_date", "closed_loop_observables", "closed_loop_values",
+           "refine"]
 
 # the observables the closed loop measures (the rest are not motions: trim length, equilibrium pitch, a date)
 CLOSED_LOOP_OBSERVABLES = ("trim_point_deg", "long_motion_period_days")
@@ -75,13 +76,22 @@ def slow_motion(t_s: np.ndarray, ra_rad: np.ndarray, dec_rad: np.ndarray, orbit_
             "sense": "counterclockwise" if slope > 0 else "clockwise", "cycles": cycles}
 
 
+def on_date(p: Params, hist: S.MissionHistory, date: str) -> tuple[Params, float, float]:
+    """``p`` on the replay's mean orbit of ``date`` (``scenarios.params_on_date``), with the pitch bias the seed
+    commands there (Eq. 23's integral equilibrium angle, deg) and the orbit period (s)."""
+    q = S.params_on_date(p, hist, date)
+    a, e, _ = S.elements_on(hist, S.utc(date))
+    bias = math.degrees(paper.equilibrium_pitch_integral_series_rad(a, e, q, n_terms=(12, 12)))
+    return q, bias, 2.0 * math.pi / float(paper.orbit_rate_rad_s(a, paper._mu_m3_s2(q)))
+
+
 def _member_settings(p: Params, hist: S.MissionHistory, date: str) -> tuple[Params, float, float]:
     """A candidate on the date's orbit in the closed-form setting; its trim length (m) and Eq. 23 pitch bias (deg)."""
     from ..paper.rollyaw_sim import closed_form_setting
 
-    q = closed_form_setting(S.params_on_date(p, hist, date))
-    a, e, _ = S.elements_on(hist, S.utc(date))
-    bias = math.degrees(paper.equilibrium_pitch_integral_series_rad(a, e, q, n_terms=(12, 12)))
+    q0, _, _ = on_date(p, hist, date)
+    q = closed_form_setting(q0)
+    _, bias, _ = on_date(q, hist, date)
     trim = O.model_trim_length_m(q)
     if not math.isfinite(trim):
         trim = float(q["trim_boom_length_initial_m"])
@@ -112,8 +122,7 @@ def closed_loop_observables(candidates: Sequence[Params], hist: S.MissionHistory
     over["pitch_bias_deg"] = [b for _, _, b in settings]
     res = simulate(q0, days, seeds=[int(q0["seed"])] * len(settings), member_overrides=over, batch=len(settings),
                    record_every=int(q0["paper_sim_record_every"]))
-    a, e, _ = S.elements_on(hist, when)
-    period_s = 2.0 * math.pi / float(paper.orbit_rate_rad_s(a, paper._mu_m3_s2(q0)))
+    _, _, period_s = on_date(q0, hist, date)
     out = []
     for k, (_, L, b) in enumerate(settings):
         m = slow_motion(res.t_s, res.ra_rel_non_rad[k], res.dec_rel_non_rad[k], period_s)

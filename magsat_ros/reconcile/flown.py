@@ -10,7 +10,6 @@ user repeats it with ``magsat flight --model DIR/<label>_model.yaml --epoch ... 
 """
 from __future__ import annotations
 
-import math
 from pathlib import Path
 from typing import Any, Mapping
 
@@ -18,11 +17,13 @@ import numpy as np
 import yaml
 
 from ..core.params import Params, load_params
-from ..paper import equations as paper
 from ..paper import scenarios as S
-from .closed_loop import slow_motion
+from .closed_loop import on_date, slow_motion
 
-__all__ = ["flown_comparison", "model_file_keys"]
+__all__ = ["FLIGHT_LABELS", "flown_comparison", "model_file_keys"]
+
+#: the models `magsat reconcile --figures DIR` flies, each into DIR/<label>_flight
+FLIGHT_LABELS = ("nominal", "reconciled")
 
 
 def model_file_keys(p: Params, reference: Params) -> dict[str, Any]:
@@ -44,14 +45,11 @@ def _fly(p: Params, hist: S.MissionHistory, date: str, days: float, seed: int) -
     from ..core.environment import build_environment
     from ..diagnosis.flight import default_commands, flight_settings, generate_flight
 
-    q = S.params_on_date(p, hist, date)
-    a, e, _ = S.elements_on(hist, S.utc(date))
-    bias = math.degrees(paper.equilibrium_pitch_integral_series_rad(a, e, q, n_terms=(12, 12)))
+    q, bias, period_s = on_date(p, hist, date)
     cmds = default_commands(q, flight_settings()) + [(0.0, "pitch_bias_deg", round(bias, 4))]
     fd, man = generate_flight({}, days, model=q, seed=seed, commands=cmds)
     env = build_environment(q, fd.t_s)
     att = attitude_channels(fd.q_BN, env.r_N_m, env.v_N_m_s)
-    period_s = 2.0 * math.pi / float(paper.orbit_rate_rad_s(a, paper._mu_m3_s2(q)))
     m = slow_motion(fd.t_s, np.radians(att["ra_deg"]), np.radians(att["dec_deg"]), period_s)
     m.update(pitch_bias_deg=bias, boom_length_m=next((float(v) for t, n, v in cmds if n == "boom_length_m"),
                                                      float(q["trim_boom_length_initial_m"])))

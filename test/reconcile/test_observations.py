@@ -67,3 +67,14 @@ def test_shipped_file_loads_and_rules_follow_their_closed_forms():
     # the date's own uncertainty adds the model's slope in quadrature
     o = by["theta_e_onset"]
     assert o.residual(o.value + 1.0, slope_per_day=0.5) == pytest.approx(1.0 / math.hypot(o.sigma, 0.5))
+
+
+def test_figures_into_a_directory_holding_an_earlier_runs_bags_is_one_line_and_changes_nothing(capsys, tmp_path):
+    bag = tmp_path / "reconciled_flight"
+    bag.mkdir()
+    (bag / "metadata.yaml").write_text("kept\n", encoding="utf-8")
+    assert main(["reconcile", "--figures", str(tmp_path)]) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and "reconciled_flight exists already" in err
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["reconciled_flight"]
+    assert (bag / "metadata.yaml").read_text(encoding="utf-8") == "kept\n"
