@@ -391,7 +391,7 @@ def _unseparated(d: Diagnoser, sc: _Screen, ch: _Choice, v: dict[str, Any], shri
     why = (f"the flight holds one boom length (span {span:.2f} m < {st.one_boom_length_span_m:g} m), and the library's "
            f"boom-length laws are separated only by boom-length steps")
     if v["kind"] == "pair":
-        (x, y), = list(sib.items())[:1]
+        x, y = next(iter(sib.items()))
         return ({**v, "unseparated": {x: y}, "verdict": f"{v['verdict']} (or {y} for {x})",
                  "separate_with": d.library[x].separate_with, "detail": why}, shrink, alternatives)
     x = v["effects"][0]

@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
-from typing import Any
+from typing import Any, NamedTuple
 
 import numpy as np
 
@@ -19,7 +19,7 @@ from . import observables as O
 from ..core.params import Params
 from . import scenarios as S
 
-__all__ = ["closed_form_setting", "rollyaw_sim_params", "compare_closed_form", "arc_rms_deg", "elliptic_traces"]
+__all__ = ["closed_form_setting", "DateSetting", "on_date", "rollyaw_sim_params", "compare_closed_form", "arc_rms_deg", "elliptic_traces"]
 
 
 def closed_form_setting(p: Params) -> Params:
@@ -28,6 +28,28 @@ def closed_form_setting(p: Params) -> Params:
     return p.replace(fsw_mode="pitch_only", coils_enabled=False, magnetic_torque_enabled=False,
                      srp_enabled=False, aero_model="coefficient", atmosphere_density_model="exponential",
                      magnetic_model="dipole")  # no magnetic torque: the cheap field model suffices
+
+
+class DateSetting(NamedTuple):
+    """A model on the replay's mean orbit of a date (``on_date``)."""
+
+    params: Params
+    a_m: float
+    e: float
+    theta_e_rad: float         # Eq. 23's integral equilibrium pitch on that orbit: the bias the seed commands
+    orbit_period_s: float
+
+
+def on_date(mission_params: Params, hist: S.MissionHistory, date: str, closed_form: bool = True) -> DateSetting:
+    """``mission_params`` on the replay's mean orbit of ``date`` (``scenarios.params_on_date``), in the closed-form
+    setting (``closed_form_setting``) unless ``closed_form`` is off, with that orbit's elements, Eq. 23's
+    equilibrium pitch for these parameters and the orbit period."""
+    p = S.params_on_date(mission_params, hist, date)
+    if closed_form:
+        p = closed_form_setting(p)
+    a, e, _ = S.elements_on(hist, S.utc(date))
+    theta_e = paper.equilibrium_pitch_integral_series_rad(a, e, p, n_terms=(12, 12))            # Eq. 23
+    return DateSetting(p, a, e, theta_e, 2.0 * math.pi / float(paper.orbit_rate_rad_s(a, paper._mu_m3_s2(p))))
 
 
 def rollyaw_sim_params(params: Params) -> Params:
@@ -129,9 +151,7 @@ def elliptic_traces(mission_params: Params, hist: S.MissionHistory, date: str, o
     roll-yaw resonance (omega_3 ~ w0) and a net drift, which the circular closed form cannot show."""
     from ..sim import simulate
 
-    p = closed_form_setting(S.params_on_date(mission_params, hist, date))
-    a, e, _ = S.elements_on(hist, S.utc(date))
-    theta_e = paper.equilibrium_pitch_integral_series_rad(a, e, p, n_terms=(12, 12))            # Eq. 23
+    p, a, e, theta_e, _ = on_date(mission_params, hist, date)
     p = p.replace(pitch_bias_deg=math.degrees(theta_e))
     trim = O.model_trim_length_m(p)
     lengths = np.array([min(max(trim + o, 0.0), float(p["trim_boom_length_max_m"])) for o in offsets_m])

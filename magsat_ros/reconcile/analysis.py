@@ -185,9 +185,7 @@ def _closed_loop_report(m: ReconcileModel, rep: dict[str, Any], record: list[dic
             sets.append((f"{e['observation']}: {a['effect']}", np.asarray(a["x"], dtype=float)))
     progress(f"closed loop: {len(sets)} parameter sets flown side by side")
     cl = CL.closed_loop_values(m, [x for _, x in sets], days)
-    saved, m.corrections = m.corrections, {}
-    closed_form = [m.evaluate(x).values for _, x in sets]
-    m.corrections = saved
+    closed_form = [m.evaluate(x, corrected=False).values for _, x in sets]
     obs = {o.name: o for o in m.obs.observations if o.observable in CL.CLOSED_LOOP_OBSERVABLES}
     return {"days": days, "setting": "the seed's Figs. 10-11 setting: pitch loop closed, coils off, exponential "
                                      "atmosphere, the date's elliptic mean orbit, boom at each set's trim",

@@ -34,12 +34,12 @@ import numpy as np
 
 from ..core.errors import ParameterError
 from ..core.params import Params
-from ..paper import equations as paper
 from ..paper import observables as O
 from ..paper import scenarios as S
+from ..paper.rollyaw_sim import on_date
 
-__all__ = ["CLOSED_LOOP_OBSERVABLES", "slow_motion", "on_date", "closed_loop_observables", "closed_loop_values",
-           "refine"]
+__all__ = ["CLOSED_LOOP_OBSERVABLES", "slow_motion", "differing_values", "closed_loop_observables",
+           "closed_loop_values", "refine"]
 
 # the observables the closed loop measures (the rest are not motions: trim length, equilibrium pitch, a date)
 CLOSED_LOOP_OBSERVABLES = ("trim_point_deg", "long_motion_period_days")
@@ -76,26 +76,30 @@ def slow_motion(t_s: np.ndarray, ra_rad: np.ndarray, dec_rad: np.ndarray, orbit_
             "sense": "counterclockwise" if slope > 0 else "clockwise", "cycles": cycles}
 
 
-def on_date(p: Params, hist: S.MissionHistory, date: str) -> tuple[Params, float, float]:
-    """``p`` on the replay's mean orbit of ``date`` (``scenarios.params_on_date``), with the pitch bias the seed
-    commands there (Eq. 23's integral equilibrium angle, deg) and the orbit period (s)."""
-    q = S.params_on_date(p, hist, date)
-    a, e, _ = S.elements_on(hist, S.utc(date))
-    bias = math.degrees(paper.equilibrium_pitch_integral_series_rad(a, e, q, n_terms=(12, 12)))
-    return q, bias, 2.0 * math.pi / float(paper.orbit_rate_rad_s(a, paper._mu_m3_s2(q)))
+def differing_values(p: Params, reference: Params) -> dict[str, Any]:
+    """The keys of ``p`` whose value differs from ``reference``'s, with ``p``'s values as plain Python / YAML
+    values (arrays as lists)."""
+    out: dict[str, Any] = {}
+    for k in p.keys():
+        a = p[k]
+        b = reference[k] if k in reference else None
+        try:
+            same = bool(np.all(np.asarray(a) == np.asarray(b)))
+        except (TypeError, ValueError):
+            same = a == b
+        if not same:
+            out[k] = _plain(a)
+    return out
 
 
 def _member_settings(p: Params, hist: S.MissionHistory, date: str) -> tuple[Params, float, float]:
-    """A candidate on the date's orbit in the closed-form setting; its trim length (m) and Eq. 23 pitch bias (deg)."""
-    from ..paper.rollyaw_sim import closed_form_setting
-
-    q0, _, _ = on_date(p, hist, date)
-    q = closed_form_setting(q0)
-    _, bias, _ = on_date(q, hist, date)
-    trim = O.model_trim_length_m(q)
+    """A candidate on the date's orbit in the closed-form setting; its trim length (m; the configured initial
+    length where the yaw bias has no zero) and Eq. 23 pitch bias (deg)."""
+    ds = on_date(p, hist, date)
+    trim = O.model_trim_length_m(ds.params)
     if not math.isfinite(trim):
-        trim = float(q["trim_boom_length_initial_m"])
-    return q, min(max(trim, 0.0), float(q["trim_boom_length_max_m"])), bias
+        trim = float(ds.params["trim_boom_length_initial_m"])
+    return ds.params, trim, math.degrees(ds.theta_e_rad)
 
 
 def closed_loop_observables(candidates: Sequence[Params], hist: S.MissionHistory, when: datetime,
@@ -115,14 +119,14 @@ def closed_loop_observables(candidates: Sequence[Params], hist: S.MissionHistory
     settings = [(q, min(max((L if boom_length_m is None else float(boom_length_m)) + boom_offset_m, 0.0), Lmax), b)
                 for q, L, b in settings]
     q0 = settings[0][0]
-    keys = sorted({k for q, _, _ in settings for k in q.keys() if _differs(q[k], q0[k])})
+    keys = sorted({k for q, _, _ in settings for k in differing_values(q, q0)})
     over: dict[str, Any] = {k: [_plain(q[k]) for q, _, _ in settings] for k in keys}
     over["trim_boom_length_initial_m"] = [L for _, L, _ in settings]
     over["boom_length_cmd_m"] = [L for _, L, _ in settings]
     over["pitch_bias_deg"] = [b for _, _, b in settings]
     res = simulate(q0, days, seeds=[int(q0["seed"])] * len(settings), member_overrides=over, batch=len(settings),
                    record_every=int(q0["paper_sim_record_every"]))
-    _, _, period_s = on_date(q0, hist, date)
+    period_s = on_date(candidates[0], hist, date).orbit_period_s
     out = []
     for k, (_, L, b) in enumerate(settings):
         m = slow_motion(res.t_s, res.ra_rel_non_rad[k], res.dec_rel_non_rad[k], period_s)
@@ -131,15 +135,8 @@ def closed_loop_observables(candidates: Sequence[Params], hist: S.MissionHistory
     return out
 
 
-def _differs(x: Any, y: Any) -> bool:
-    try:
-        return bool(np.any(np.asarray(x) != np.asarray(y)))
-    except (TypeError, ValueError):
-        return x != y
-
-
 def _plain(v: Any) -> Any:
-    return np.asarray(v).tolist() if np.ndim(v) > 0 else v
+    return np.asarray(v).tolist() if np.ndim(v) > 0 else (v.item() if hasattr(v, "item") else v)
 
 
 _FIELD = {"trim_point_deg": "trim_point_deg", "long_motion_period_days": "long_period_days"}
@@ -182,16 +179,16 @@ def refine(m: Any, x: np.ndarray, days: float, iterations: int, tol_sigma: float
     for it in range(max(int(iterations), 1)):
         progress(f"closed loop: {len(obs)} observations flown at the fit's point (iteration {it + 1})")
         cl = closed_loop_values(m, [best.x], days)[0]
-        ev = m.evaluate(best.x)
+        ev = m.evaluate(best.x, corrected=False)
         corr, moved = {}, 0.0
         for name, o in obs.items():
-            closed_form = ev.values[name] - m.corrections.get(name, 0.0)
+            closed_form = ev.values[name]
             # a motion the run cannot measure (no slow rotation at all) leaves the closed form as it is
             corr[name] = cl[name]["value"] - closed_form if math.isfinite(cl[name]["value"]) else 0.0
             moved = max(moved, abs(o.delta(closed_form + corr[name], closed_form + m.corrections.get(name, 0.0))))
         rec.append({"x": best.x.tolist(), "chi2_closed_form_corrected": best.chi2,
                     "closed_loop": {n: cl[n]["value"] for n in obs},
-                    "closed_form": {n: ev.values[n] - m.corrections.get(n, 0.0) for n in obs},
+                    "closed_form": {n: ev.values[n] for n in obs},
                     "corrections": corr, "moved_sigma": moved})
         m.corrections = corr
         if moved < tol_sigma:

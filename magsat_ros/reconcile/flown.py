@@ -10,6 +10,7 @@ user repeats it with ``magsat flight --model DIR/<label>_model.yaml --epoch ... 
 """
 from __future__ import annotations
 
+import math
 from pathlib import Path
 from typing import Any, Mapping
 
@@ -18,26 +19,13 @@ import yaml
 
 from ..core.params import Params, load_params
 from ..paper import scenarios as S
-from .closed_loop import on_date, slow_motion
+from ..paper.rollyaw_sim import on_date
+from .closed_loop import differing_values, slow_motion
 
-__all__ = ["FLIGHT_LABELS", "flown_comparison", "model_file_keys"]
+__all__ = ["FLIGHT_LABELS", "flown_comparison"]
 
 #: the models `magsat reconcile --figures DIR` flies, each into DIR/<label>_flight
 FLIGHT_LABELS = ("nominal", "reconciled")
-
-
-def model_file_keys(p: Params, reference: Params) -> dict[str, Any]:
-    """The keys of ``p`` that differ from ``reference`` (config/magsat.yaml's model), as plain YAML values."""
-    out: dict[str, Any] = {}
-    for k in p.keys():
-        a, b = p[k], reference[k] if k in reference else None
-        try:
-            same = bool(np.all(np.asarray(a) == np.asarray(b)))
-        except (TypeError, ValueError):
-            same = a == b
-        if not same:
-            out[k] = np.asarray(a).tolist() if np.ndim(a) > 0 else (a.item() if hasattr(a, "item") else a)
-    return out
 
 
 def _fly(p: Params, hist: S.MissionHistory, date: str, days: float, seed: int) -> tuple[Any, Params, list, dict]:
@@ -45,12 +33,13 @@ def _fly(p: Params, hist: S.MissionHistory, date: str, days: float, seed: int) -
     from ..core.environment import build_environment
     from ..diagnosis.flight import default_commands, flight_settings, generate_flight
 
-    q, bias, period_s = on_date(p, hist, date)
+    ds = on_date(p, hist, date, closed_form=False)
+    q, bias = ds.params, math.degrees(ds.theta_e_rad)
     cmds = default_commands(q, flight_settings()) + [(0.0, "pitch_bias_deg", round(bias, 4))]
     fd, man = generate_flight({}, days, model=q, seed=seed, commands=cmds)
     env = build_environment(q, fd.t_s)
     att = attitude_channels(fd.q_BN, env.r_N_m, env.v_N_m_s)
-    m = slow_motion(fd.t_s, np.radians(att["ra_deg"]), np.radians(att["dec_deg"]), period_s)
+    m = slow_motion(fd.t_s, np.radians(att["ra_deg"]), np.radians(att["dec_deg"]), ds.orbit_period_s)
     m.update(pitch_bias_deg=bias, boom_length_m=next((float(v) for t, n, v in cmds if n == "boom_length_m"),
                                                      float(q["trim_boom_length_initial_m"])))
     return fd, q, cmds, {"motion": m, "ra_deg": att["ra_deg"], "dec_deg": att["dec_deg"]}
@@ -76,7 +65,7 @@ def flown_comparison(models: Mapping[str, Params], hist: S.MissionHistory, date:
             mf = out_dir / f"{label}_model.yaml"
             mf.write_text("# written by `magsat reconcile --figures DIR`: the " + label + " model on the " + date
                           + " mean orbit, over config/magsat.yaml\n"
-                          + yaml.safe_dump({"/**": {"ros__parameters": model_file_keys(q, ref)}}, sort_keys=True),
+                          + yaml.safe_dump({"/**": {"ros__parameters": differing_values(q, ref)}}, sort_keys=True),
                           encoding="utf-8")
             bag = out_dir / f"{label}_flight"
             write_flight_bag(fd, bag)

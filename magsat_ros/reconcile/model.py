@@ -141,15 +141,17 @@ class ReconcileModel:
             return v, (up - dn) / 2.0
         return v, 0.0
 
-    def evaluate(self, x: Sequence[float], probes: bool = False) -> Evaluation:
-        """All observations (and the probes) for the fitted parameters at ``x``."""
+    def evaluate(self, x: Sequence[float], probes: bool = False, corrected: bool = True) -> Evaluation:
+        """All observations (and the probes) for the fitted parameters at ``x``; ``corrected`` off: without the
+        closed-loop ``corrections`` (the closed forms alone)."""
         self.n_eval += 1
         p = self.mission_params(apply(self.base, self.fit, x))
         values: dict[str, float] = {}
         res = []
         for o in self.obs.observations:
             v, slope = self._value_and_slope(o, p)
-            v += self.corrections.get(o.name, 0.0)
+            if corrected:
+                v += self.corrections.get(o.name, 0.0)
             values[o.name] = v
             res.append(o.residual(v, slope))
         if probes:
